@@ -1,0 +1,237 @@
+// quatfeat: the feature quaternion, a 3D point stored as a unit quaternion (Maley and Huang).
+#pragma once
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "quatfeat/jpl.hpp"
+
+namespace quatfeat {
+
+/// A point feature stored as a unit quaternion f = [v; b] (paper eq. 2, 6).
+///
+/// Conventions (stated once; README "Conventions" repeats them):
+/// - Storage [x y z w] = [v; b], vector part first, as Eigen::Quaternion::coeffs().
+///   Always unit norm. The Cartesian point is p = v / b (eq. 2); b = 0 is a point at
+///   infinity in direction +-v. f and -f are the same point.
+/// - Products are JPL (eq. 8-9, MATH.md section 1): see jplProduct().
+/// - Error state: a 3-vector d, with the error quaternion on the LEFT (eq. 8):
+///   boxplus(f, d) = Exp(d) (x)JPL f, Exp(d) = [sin|d| d/|d|; cos|d|].
+///   boxminus(y, x) = Log(y (x)JPL x^-1), so boxplus(x, boxminus(y, x)) == y exactly.
+///   To first order d is the paper's vector error v~ (eq. 13), so covariances agree.
+/// - boxminus is the chart's inverse and does not identify f with -f; estimators that
+///   want the short way between two points use shortestBoxminus().
+///
+/// Every member is templated on Scalar, so ceres::Jet passes through.
+template <typename ScalarT>
+class FeatureQuaternion {
+ public:
+  using Scalar = ScalarT;
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+  using Matrix43 = Eigen::Matrix<Scalar, 4, 3>;
+  using Matrix34 = Eigen::Matrix<Scalar, 3, 4>;
+  static constexpr int kAmbientSize = 4;
+  static constexpr int kTangentSize = 3;
+
+  /// The point at the origin of the frame, [0 0 0 1].
+  FeatureQuaternion() : coeffs_(Scalar(0), Scalar(0), Scalar(0), Scalar(1)) {}
+
+  /// f = [p; 1] / sqrt(1 + |p|^2). Throws std::invalid_argument if p is not finite.
+  static FeatureQuaternion FromPoint(const Vector3& p) {
+    requireFinite(p, "FromPoint");
+    Vector4 h;
+    h << p, Scalar(1);
+    return FeatureQuaternion(h / h.norm());
+  }
+
+  /// f = [u/|u|; 0]: the point at infinity in direction u (eq. 29).
+  /// Throws std::invalid_argument if u is zero or not finite.
+  static FeatureQuaternion FromBearing(const Vector3& u) {
+    requireFinite(u, "FromBearing");
+    const Scalar n = u.norm();
+    if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromBearing: zero bearing");
+    Vector4 h;
+    h << u / n, Scalar(0);
+    return FeatureQuaternion(h);
+  }
+
+  /// The point u * depth along a bearing u (|u| need not be 1; depth is along u/|u|).
+  /// depth may be +-infinity (point at infinity) or 0 (the frame origin). Throws
+  /// std::invalid_argument on zero or non-finite u or NaN depth.
+  static FeatureQuaternion FromBearingDepth(const Vector3& u, const Scalar& depth) {
+    requireFinite(u, "FromBearingDepth");
+    using std::isnan;
+    if (isnan(depth)) throw std::invalid_argument("quatfeat::FromBearingDepth: NaN depth");
+    const Scalar n = u.norm();
+    if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromBearingDepth: zero bearing");
+    if (depth == Scalar(0)) return FeatureQuaternion();
+    return FromInverseDepth(u / n, Scalar(1) / depth);
+  }
+
+  /// The point u / rho along a unit-normalized bearing u, rho = inverse depth (0: infinity).
+  /// Throws std::invalid_argument on zero or non-finite u or non-finite rho.
+  static FeatureQuaternion FromInverseDepth(const Vector3& u, const Scalar& rho) {
+    requireFinite(u, "FromInverseDepth");
+    using std::isfinite;
+    if (!isfinite(rho)) throw std::invalid_argument("quatfeat::FromInverseDepth: non-finite rho");
+    const Scalar n = u.norm();
+    if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromInverseDepth: zero bearing");
+    Vector4 h;
+    h << u / n, rho;
+    return FeatureQuaternion(h / h.norm());
+  }
+
+  /// Normalizes xyzw = [v; b]. Throws std::invalid_argument on zero norm or non-finite
+  /// input.
+  static FeatureQuaternion FromCoeffs(const Vector4& xyzw) {
+    requireFinite(xyzw, "FromCoeffs");
+    const Scalar n = xyzw.norm();
+    if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromCoeffs: zero norm");
+    return FeatureQuaternion(xyzw / n);
+  }
+
+  /// Wraps coefficients the caller guarantees to be unit norm and finite (no check, no
+  /// normalization). For hot paths that produce unit quaternions by construction.
+  static FeatureQuaternion FromUnitCoeffsUnchecked(const Vector4& xyzw) {
+    return FeatureQuaternion(xyzw);
+  }
+
+  /// [v; b], unit norm.
+  const Vector4& coeffs() const { return coeffs_; }
+  /// The vector part v.
+  Vector3 vec() const { return coeffs_.template head<3>(); }
+  /// The scalar part b (the homogeneous weight).
+  const Scalar& w() const { return coeffs_(3); }
+
+  /// The Cartesian point v / b (eq. 2). Domain: b != 0; at b = 0 the components are
+  /// +-inf (or NaN where v is 0 too): test isAtInfinity() first, or use point(Vector3*).
+  Vector3 point() const { return vec() / w(); }
+
+  /// The Cartesian point, with a validity flag instead of infinities: returns false and
+  /// leaves *p untouched when |b| <= tolerance.
+  bool point(Vector3* p, const Scalar& tolerance = Scalar(0)) const {
+    using std::abs;
+    if (!(abs(w()) > tolerance)) return false;
+    *p = point();
+    return true;
+  }
+
+  /// The unit direction from the frame origin to the point, sign(b) v / |v|, so that for a
+  /// finite point it is p/|p|. At infinity (b = 0) it is v/|v|. At the origin (v = 0)
+  /// there is no direction: returns [0 0 0].
+  Vector3 bearing() const {
+    const Scalar n = vec().norm();
+    if (!(n > Scalar(0))) return Vector3::Zero();
+    return (w() < Scalar(0) ? Scalar(-1) : Scalar(1)) * vec() / n;
+  }
+
+  /// Inverse distance 1/|p| = |b| / |v| from the frame origin: 0 at infinity; +inf at
+  /// the origin.
+  Scalar inverseDepth() const {
+    using std::abs;
+    return abs(w()) / vec().norm();
+  }
+
+  /// True when |b| <= tolerance (by default exactly 0): the point is at infinity.
+  bool isAtInfinity(const Scalar& tolerance = Scalar(0)) const {
+    using std::abs;
+    return !(abs(w()) > tolerance);
+  }
+
+  /// The same point in another scalar type (e.g. float -> double, double -> Jet).
+  template <typename NewScalar>
+  FeatureQuaternion<NewScalar> cast() const {
+    return FeatureQuaternion<NewScalar>::FromUnitCoeffsUnchecked(
+        coeffs_.template cast<NewScalar>());
+  }
+
+  /// True when the two represent the same point to relative precision prec, treating f
+  /// and -f as equal.
+  bool isApprox(const FeatureQuaternion& other,
+                const Scalar& prec = Eigen::NumTraits<Scalar>::dummy_precision()) const {
+    return coeffs_.isApprox(other.coeffs_, prec) || coeffs_.isApprox(-other.coeffs_, prec);
+  }
+
+  /// f^-1 = [-v; b] as coefficients (a quaternion, not a point: the JPL inverse).
+  Vector4 inverseCoeffs() const { return quaternionInverse(coeffs_); }
+
+  /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, MATH.md section 2). Defined for every d.
+  FeatureQuaternion boxplus(const Vector3& delta) const {
+    Vector4 r = jplProduct(expMap(delta), coeffs_);
+    return FeatureQuaternion(r / r.norm());  // removes rounding drift only
+  }
+
+  /// y.boxminus(x) = Log(y (x)JPL x^-1) (MATH.md section 2): the d with
+  /// x.boxplus(d) == y. |d| <= pi; it does not identify y with -y (see shortestBoxminus).
+  Vector3 boxminus(const FeatureQuaternion& x) const {
+    return logMap(jplProduct(coeffs_, x.inverseCoeffs()));
+  }
+
+  /// The shortest error from x to this point, identifying f with -f: y (x)JPL x^-1 is
+  /// flipped to w >= 0 before Log, so |d| <= pi/2. x.boxplus(d) equals this point up
+  /// to sign. Use it for estimator errors (NEES, residuals against the truth).
+  Vector3 shortestBoxminus(const FeatureQuaternion& x) const {
+    Vector4 q = jplProduct(coeffs_, x.inverseCoeffs());
+    if (q(3) < Scalar(0)) q = -q;
+    return logMap(q);
+  }
+
+  /// F = d boxplus(f, d) / d d at d = 0 = [b I + [v x]; -v^T] (4x3, eq. 13, 16).
+  /// F^T F = I and F^T f = 0.
+  Matrix43 plusJacobian() const { return plusJacobianOf(coeffs_); }
+
+  /// d boxminus(y, f) / d y at y = f, = F^T (3x4, MATH.md section 2).
+  Matrix34 minusJacobian() const { return plusJacobian().transpose(); }
+
+  /// F for any unit [v; b] (eq. 16); used for G of a transformed quaternion too.
+  template <typename Derived>
+  static Matrix43 plusJacobianOf(const Eigen::MatrixBase<Derived>& q) {
+    Matrix43 F;
+    F.template topRows<3>() = q(3) * Matrix3::Identity() + skew(q.template head<3>());
+    F.template bottomRows<1>() = -q.template head<3>().transpose();
+    return F;
+  }
+
+  // ---- The point-parameterization interface (see parameterizations.hpp) ----
+  /// Name used by apps and output files.
+  static const char* name() { return "quaternion"; }
+  /// The homogeneous point: the coefficients themselves.
+  const Vector4& homogeneous() const { return coeffs_; }
+  /// d homogeneous() / d delta at delta = 0: F.
+  Matrix43 homogeneousJacobian() const { return plusJacobian(); }
+  /// d point() / d delta at delta = 0 = (1/b)(b I + [v x]) + (v / b^2) v^T. Domain: b != 0.
+  Matrix3 pointJacobian() const {
+    const Scalar b = w();
+    return (b * Matrix3::Identity() + skew(vec())) / b + vec() * vec().transpose() / (b * b);
+  }
+
+  /// Normalizes in place (a no-op up to rounding: the invariant already holds).
+  void normalize() { coeffs_ /= coeffs_.norm(); }
+  /// The same, as a copy.
+  FeatureQuaternion normalized() const { return FeatureQuaternion(coeffs_ / coeffs_.norm()); }
+
+ private:
+  explicit FeatureQuaternion(const Vector4& unit) : coeffs_(unit) {}
+
+  template <typename Derived>
+  static void requireFinite(const Eigen::MatrixBase<Derived>& x, const char* where) {
+    using std::isfinite;
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+      if (!isfinite(x(i))) {
+        throw std::invalid_argument(std::string("quatfeat::") + where + ": non-finite input");
+      }
+    }
+  }
+
+  Vector4 coeffs_;
+};
+
+using FeatureQuaterniond = FeatureQuaternion<double>;
+using FeatureQuaternionf = FeatureQuaternion<float>;
+
+}  // namespace quatfeat

@@ -1,0 +1,143 @@
+// quatfeat: the JPL quaternion product, the exponential chart on S^3 and small helpers.
+//
+// Storage everywhere is [x y z w] = [vector; scalar], the order of
+// Eigen::Quaternion::coeffs(). The product is the JPL one (MATH.md section 1):
+//
+//   p (x)JPL q = [ p_w q_v + q_w p_v - p_v x q_v ;  p_w q_w - p_v . q_v ]
+//
+// which equals q *Hamilton p. Every function here is templated on Scalar so that
+// ceres::Jet passes through.
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace quatfeat {
+
+/// Skew-symmetric matrix [v x], so that skew(v) * w == v.cross(w).
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 3, 3> skew(const Eigen::MatrixBase<Derived>& v) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
+  using Scalar = typename Derived::Scalar;
+  Eigen::Matrix<Scalar, 3, 3> m;
+  m << Scalar(0), -v(2), v(1),  //
+      v(2), Scalar(0), -v(0),   //
+      -v(1), v(0), Scalar(0);
+  return m;
+}
+
+/// JPL quaternion product p (x)JPL q of two [x y z w] 4-vectors (MATH.md section 1).
+template <typename DerivedP, typename DerivedQ>
+Eigen::Matrix<typename DerivedP::Scalar, 4, 1> jplProduct(const Eigen::MatrixBase<DerivedP>& p,
+                                                          const Eigen::MatrixBase<DerivedQ>& q) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedP, 4);
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedQ, 4);
+  using Scalar = typename DerivedP::Scalar;
+  const auto pv = p.template head<3>();
+  const auto qv = q.template head<3>();
+  const Scalar pw = p(3);
+  const Scalar qw = q(3);
+  Eigen::Matrix<Scalar, 4, 1> r;
+  r.template head<3>() = pw * qv + qw * pv - pv.cross(qv);
+  r(3) = pw * qw - pv.dot(qv);
+  return r;
+}
+
+/// Inverse (conjugate) of a unit quaternion: [-v; w].
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 4, 1> quaternionInverse(
+    const Eigen::MatrixBase<Derived>& q) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 4);
+  Eigen::Matrix<typename Derived::Scalar, 4, 1> r;
+  r << -q(0), -q(1), -q(2), q(3);
+  return r;
+}
+
+namespace internal {
+/// Below this squared angle the Taylor series replace sin(x)/x and atan(x)/x: there the
+/// truncated terms are far below one ulp. Eigen::NumTraits covers float, double and
+/// ceres::Jet (which specializes it).
+template <typename Scalar>
+Scalar seriesThreshold() {
+  return Eigen::NumTraits<Scalar>::epsilon() * Scalar(0.01);
+}
+}  // namespace internal
+
+/// Exponential chart (MATH.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
+/// Defined for every d; |d| is the half-angle of the equivalent rotation.
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 4, 1> expMap(const Eigen::MatrixBase<Derived>& d) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
+  using Scalar = typename Derived::Scalar;
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Scalar theta2 = d.squaredNorm();
+  Eigen::Matrix<Scalar, 4, 1> q;
+  if (theta2 < internal::seriesThreshold<Scalar>()) {
+    // sin(t)/t = 1 - t^2/6 + ..., cos(t) = 1 - t^2/2 + ...; exact derivatives at 0 for Jets.
+    q.template head<3>() = (Scalar(1) - theta2 / Scalar(6)) * d;
+    q(3) = Scalar(1) - theta2 / Scalar(2);
+  } else {
+    const Scalar theta = sqrt(theta2);
+    q.template head<3>() = (sin(theta) / theta) * d;
+    q(3) = cos(theta);
+  }
+  return q;
+}
+
+/// Logarithm of the chart (MATH.md section 2): Log(q) = atan2(|q_v|, q_w) q_v / |q_v|.
+/// The angle is taken over [0, pi] with no sign flip, so expMap(logMap(q)) == q for every
+/// unit q, including q_w < 0. At q = [0 0 0 -1] (|d| = pi, any axis) it returns [pi 0 0].
+/// For a unit q the result has |d| <= pi.
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 3, 1> logMap(const Eigen::MatrixBase<Derived>& q) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 4);
+  using Scalar = typename Derived::Scalar;
+  using std::atan2;
+  using std::sqrt;
+  const auto qv = q.template head<3>();
+  const Scalar w = q(3);
+  const Scalar n2 = qv.squaredNorm();
+  if (n2 < internal::seriesThreshold<Scalar>()) {
+    if (w > Scalar(0)) {
+      // atan(n/w)/n = (1/w)(1 - n^2/(3 w^2)) + O(n^4)
+      return (Scalar(1) / w - n2 / (Scalar(3) * w * w * w)) * qv;
+    }
+    if (n2 == Scalar(0)) {
+      Eigen::Matrix<Scalar, 3, 1> r;
+      r << Scalar(EIGEN_PI), Scalar(0), Scalar(0);
+      return r;
+    }
+  }
+  const Scalar n = sqrt(n2);
+  return (atan2(n, w) / n) * qv;
+}
+
+/// Rotation matrix exp([theta x]) (Rodrigues), the rotation by |theta| about theta.
+/// The pose error of transform() is R = so3Exp(-theta~) R^ = (I - [theta~ x]) R^ + O(theta~^2).
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 3, 3> so3Exp(const Eigen::MatrixBase<Derived>& theta) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
+  using Scalar = typename Derived::Scalar;
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Scalar t2 = theta.squaredNorm();
+  const Eigen::Matrix<Scalar, 3, 3> K = skew(theta);
+  Scalar a, b;  // sin(t)/t and (1 - cos t)/t^2
+  if (t2 < internal::seriesThreshold<Scalar>()) {
+    a = Scalar(1) - t2 / Scalar(6);
+    b = Scalar(0.5) - t2 / Scalar(24);
+  } else {
+    const Scalar t = sqrt(t2);
+    a = sin(t) / t;
+    b = (Scalar(1) - cos(t)) / t2;
+  }
+  return Eigen::Matrix<Scalar, 3, 3>::Identity() + a * K + b * K * K;
+}
+
+}  // namespace quatfeat

@@ -1,0 +1,179 @@
+// quatfeat: camera measurement models of a feature quaternion in the camera frame
+// (paper eq. 5, 24-28; MATH.md section 4).
+#pragma once
+
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Core>
+
+#include "quatfeat/feature_quaternion.hpp"
+
+namespace quatfeat {
+
+/// Why a projection is or is not usable.
+enum class ProjectionStatus {
+  kValid,          ///< In front of the camera, |w_z| above the tolerance.
+  kBehindCamera,   ///< Projects, but the point is behind the camera (w_z / c < 0).
+  kOnImagePlane,   ///< |w_z| <= tolerance: the projection is undefined (y is set to 0).
+};
+
+/// A projection with its validity flag. y is always finite.
+template <typename Scalar>
+struct Projection {
+  Eigen::Matrix<Scalar, 2, 1> y = Eigen::Matrix<Scalar, 2, 1>::Zero();
+  ProjectionStatus status = ProjectionStatus::kOnImagePlane;
+  bool valid() const { return status == ProjectionStatus::kValid; }
+};
+
+namespace internal {
+/// d [x/z, y/z] / d [x y z].
+template <typename Scalar>
+Eigen::Matrix<Scalar, 2, 3> perspectiveJacobian(const Eigen::Matrix<Scalar, 3, 1>& w) {
+  const Scalar iz = Scalar(1) / w(2);
+  Eigen::Matrix<Scalar, 2, 3> D;
+  D << iz, Scalar(0), -w(0) * iz * iz,  //
+      Scalar(0), iz, -w(1) * iz * iz;
+  return D;
+}
+
+/// Cheirality of a homogeneous point [w; c] in the camera frame (MATH.md section 4).
+/// For c != 0 the point is in front when w_z / c > 0. At c = 0 (infinity), f and -f are the
+/// same point; quatfeat's convention is in front when w_z > 0, the sign FromBearing() gives
+/// a bearing that the camera sees.
+template <typename Scalar>
+ProjectionStatus cheirality(const Scalar& wz, const Scalar& c, const Scalar& tolerance) {
+  using std::abs;
+  if (!(abs(wz) > tolerance)) return ProjectionStatus::kOnImagePlane;
+  const bool in_front = (c == Scalar(0)) ? (wz > Scalar(0)) : ((wz > Scalar(0)) == (c > Scalar(0)));
+  return in_front ? ProjectionStatus::kValid : ProjectionStatus::kBehindCamera;
+}
+}  // namespace internal
+
+/// Pinhole projection in normalized coordinates, y = [w_x/w_z, w_y/w_z] (eq. 5), of the
+/// feature g = [w; c] in the camera frame. Defined at infinity (the scale c cancels).
+/// Domain: |w_z| > tolerance; otherwise status kOnImagePlane, y = 0 and no Jacobian.
+/// J_y_g (2x3, optional) = dproj(w) (c I + [w x]), the derivative with respect to the
+/// boxplus error of g (eq. 24 without the focal length).
+template <typename Scalar>
+Projection<Scalar> projectNormalized(const FeatureQuaternion<Scalar>& g,
+                                     Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
+                                     const Scalar& tolerance = Scalar(1e-12)) {
+  Projection<Scalar> out;
+  const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
+  out.status = internal::cheirality(w(2), g.w(), tolerance);
+  if (out.status == ProjectionStatus::kOnImagePlane) return out;
+  out.y << w(0) / w(2), w(1) / w(2);
+  if (J_y_g != nullptr) {
+    *J_y_g = internal::perspectiveJacobian(w) *
+             g.plusJacobian().template topRows<3>();  // (c I + [w x]), eq. 24
+  }
+  return out;
+}
+
+/// Pinhole intrinsics: y_px = [fx x + cx, fy y + cy] for normalized coordinates [x, y].
+template <typename Scalar>
+class PinholeCamera {
+ public:
+  /// Throws std::invalid_argument unless fx, fy are finite and > 0 and cx, cy finite.
+  PinholeCamera(const Scalar& fx, const Scalar& fy, const Scalar& cx, const Scalar& cy)
+      : fx_(fx), fy_(fy), cx_(cx), cy_(cy) {
+    using std::isfinite;
+    if (!(isfinite(fx) && isfinite(fy) && fx > Scalar(0) && fy > Scalar(0))) {
+      throw std::invalid_argument("quatfeat::PinholeCamera: focal lengths must be finite and > 0");
+    }
+    if (!(isfinite(cx) && isfinite(cy))) {
+      throw std::invalid_argument("quatfeat::PinholeCamera: principal point must be finite");
+    }
+  }
+
+  /// Pixel projection of g (eq. 24): y = f [w_x/w_z, w_y/w_z] + c, with J_y_g (2x3)
+  /// with respect to the boxplus error of g. Same domain and flag as projectNormalized.
+  Projection<Scalar> project(const FeatureQuaternion<Scalar>& g,
+                             Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
+                             const Scalar& tolerance = Scalar(1e-12)) const {
+    Projection<Scalar> out = projectNormalized(g, J_y_g, tolerance);
+    if (out.status == ProjectionStatus::kOnImagePlane) return out;
+    out.y = toPixels(out.y);
+    if (J_y_g != nullptr) {
+      J_y_g->row(0) *= fx_;
+      J_y_g->row(1) *= fy_;
+    }
+    return out;
+  }
+
+  /// Normalized -> pixel coordinates.
+  Eigen::Matrix<Scalar, 2, 1> toPixels(const Eigen::Matrix<Scalar, 2, 1>& xn) const {
+    return Eigen::Matrix<Scalar, 2, 1>(fx_ * xn(0) + cx_, fy_ * xn(1) + cy_);
+  }
+  /// Pixel -> normalized coordinates.
+  Eigen::Matrix<Scalar, 2, 1> toNormalized(const Eigen::Matrix<Scalar, 2, 1>& px) const {
+    return Eigen::Matrix<Scalar, 2, 1>((px(0) - cx_) / fx_, (px(1) - cy_) / fy_);
+  }
+
+  const Scalar& fx() const { return fx_; }
+  const Scalar& fy() const { return fy_; }
+  const Scalar& cx() const { return cx_; }
+  const Scalar& cy() const { return cy_; }
+
+ private:
+  Scalar fx_, fy_, cx_, cy_;
+};
+
+/// Unit-vector (cross-product) residual of eq. 25-27: y = u^ x w for the measured unit
+/// bearing u^ and the feature g = [w; c] in the camera frame; 0 when the bearing is exact.
+/// Defined everywhere (also at infinity and for omnidirectional cameras). Rank 2.
+/// - J_y_g (3x3) = [u^ x] (c I + [w x])                      (eq. 26)
+/// - J_y_alpha (3x3) = -[w x][u^ x], for u = (I - [alpha x]) u^ (MATH.md section 4; the
+///   paper's eq. 27 prints -[u^ x][w x], equal only where w is parallel to u^).
+template <typename Scalar>
+Eigen::Matrix<Scalar, 3, 1> unitVectorResidual(const FeatureQuaternion<Scalar>& g,
+                                               const Eigen::Matrix<Scalar, 3, 1>& u_meas,
+                                               Eigen::Matrix<Scalar, 3, 3>* J_y_g = nullptr,
+                                               Eigen::Matrix<Scalar, 3, 3>* J_y_alpha = nullptr) {
+  const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
+  const Eigen::Matrix<Scalar, 3, 3> Su = skew(u_meas);
+  if (J_y_g != nullptr) *J_y_g = Su * g.plusJacobian().template topRows<3>();
+  if (J_y_alpha != nullptr) *J_y_alpha = -skew(w) * Su;
+  return u_meas.cross(w);
+}
+
+/// An orthonormal basis (as the rows of a 2x3 matrix) of the plane perpendicular to the
+/// unit vector u (eq. 28 accepts any such basis). It is built from the coordinate axis
+/// least aligned with u, so it is well conditioned for every u.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 2, 3> tangentBasis(const Eigen::Matrix<Scalar, 3, 1>& u) {
+  using std::abs;
+  Eigen::Matrix<Scalar, 3, 1> a = Eigen::Matrix<Scalar, 3, 1>::Zero();
+  Eigen::Index k = 0;
+  if (abs(u(1)) < abs(u(k))) k = 1;
+  if (abs(u(2)) < abs(u(k))) k = 2;
+  a(k) = Scalar(1);
+  Eigen::Matrix<Scalar, 3, 1> e1 = u.cross(a);
+  e1 /= e1.norm();
+  const Eigen::Matrix<Scalar, 3, 1> e2 = u.cross(e1);
+  Eigen::Matrix<Scalar, 2, 3> B;
+  B.row(0) = e1.transpose();
+  B.row(1) = e2.transpose();
+  return B;
+}
+
+/// The rank-2 reduction of the unit-vector residual (eq. 28): y' = B (u^ x w), B the 2x3
+/// orthonormal basis of the plane perpendicular to u^ (tangentBasis). The residual lies in
+/// that plane, so B loses no information and plays the role of the QR step's M_{1:2}^T.
+/// J_y_g, J_y_alpha (2x3, optional) are B times the 3-row Jacobians.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 2, 1> unitVectorResidualReduced(
+    const FeatureQuaternion<Scalar>& g, const Eigen::Matrix<Scalar, 3, 1>& u_meas,
+    Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
+    Eigen::Matrix<Scalar, 2, 3>* J_y_alpha = nullptr) {
+  const Eigen::Matrix<Scalar, 2, 3> B = tangentBasis(u_meas);
+  Eigen::Matrix<Scalar, 3, 3> Jg, Ja;
+  const Eigen::Matrix<Scalar, 3, 1> y = unitVectorResidual(
+      g, u_meas, J_y_g != nullptr ? &Jg : nullptr, J_y_alpha != nullptr ? &Ja : nullptr);
+  if (J_y_g != nullptr) *J_y_g = B * Jg;
+  if (J_y_alpha != nullptr) *J_y_alpha = B * Ja;
+  return B * y;
+}
+
+}  // namespace quatfeat

@@ -1,0 +1,11 @@
+// quatfeat: the Eigen-only core. Ceres plug-ins: #include <quatfeat/ceres.hpp>.
+#pragma once
+
+#include "quatfeat/camera.hpp"
+#include "quatfeat/feature_quaternion.hpp"
+#include "quatfeat/initialization.hpp"
+#include "quatfeat/jpl.hpp"
+#include "quatfeat/measurement.hpp"
+#include "quatfeat/parameterizations.hpp"
+#include "quatfeat/transform.hpp"
+#include "quatfeat/version.hpp"

@@ -1,0 +1,71 @@
+// quatfeat: moving a feature quaternion between frames (paper eq. 14-23, MATH.md section 3).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "quatfeat/feature_quaternion.hpp"
+
+namespace quatfeat {
+
+/// The homogeneous transformation of eq. 15 applied to a homogeneous 4-vector h = [v; b]:
+/// T h = [R_KJ (v - b p_J_K); b]. Not normalized.
+template <typename Scalar, typename Derived>
+Eigen::Matrix<Scalar, 4, 1> transformHomogeneous(const Eigen::MatrixBase<Derived>& h,
+                                                 const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
+                                                 const Eigen::Matrix<Scalar, 3, 1>& p_J_K) {
+  Eigen::Matrix<Scalar, 4, 1> th;
+  th.template head<3>() = R_KJ * (h.template head<3>() - h(3) * p_J_K);
+  th(3) = h(3);
+  return th;
+}
+
+/// The feature f, given in frame J, expressed in frame K: g = T f / |T f| (eq. 15) with
+/// T = [R_KJ, -R_KJ p_J_K; 0, 1]. R_KJ maps J-coordinates to K-coordinates and p_J_K is
+/// K's origin in J-coordinates. Defined for every unit f and rotation R_KJ (T is
+/// invertible, so |T f| > 0).
+///
+/// Jacobians (optional, computed only when asked for; MATH.md section 3):
+/// - J_g_f (3x3): d g~ / d f~ = (1/s) G^T T F, s = |T f| (eq. 22 with c/b written 1/s,
+///   which has no 0/0 at b = 0).
+/// - J_g_pose (3x6): d g~ / d [theta~; p~], with the pose error R_KJ = (I - [theta~ x]) R^,
+///   p_J_K = p^ + p~: (1/s) G^T [[R^ (v - b p^)] x, -b R^; 0, 0] (eq. 23 as re-derived).
+/// Here f~, g~ are the boxplus errors of f and g.
+template <typename Scalar>
+FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
+                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
+                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K,
+                                    Eigen::Matrix<Scalar, 3, 3>* J_g_f = nullptr,
+                                    Eigen::Matrix<Scalar, 3, 6>* J_g_pose = nullptr) {
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  const Vector4& fc = f.coeffs();
+  const Scalar b = fc(3);
+  const Vector3 r = R_KJ * (fc.template head<3>() - b * p_J_K);  // R (v - b p)
+  Vector4 tf;
+  tf << r, b;  // eq. 15
+  const Scalar s = tf.norm();
+  const Vector4 gc = tf / s;
+  if (J_g_f != nullptr || J_g_pose != nullptr) {
+    const Scalar inv_s = Scalar(1) / s;
+    const Eigen::Matrix<Scalar, 3, 4> Gt =
+        FeatureQuaternion<Scalar>::plusJacobianOf(gc).transpose();  // G^T, eq. 16
+    if (J_g_f != nullptr) {
+      // T F without forming T: the columns of F pushed through eq. 15.
+      const Eigen::Matrix<Scalar, 4, 3> F = f.plusJacobian();
+      Eigen::Matrix<Scalar, 4, 3> TF;
+      TF.template topRows<3>() =
+          R_KJ * (F.template topRows<3>() - p_J_K * F.template bottomRows<1>());
+      TF.template bottomRows<1>() = F.template bottomRows<1>();
+      *J_g_f = inv_s * Gt * TF;  // eq. 22
+    }
+    if (J_g_pose != nullptr) {
+      // Only the top three rows of dT f are non-zero, so only G^T's first three columns.
+      const auto Gt3 = Gt.template leftCols<3>();
+      J_g_pose->template leftCols<3>() = inv_s * Gt3 * skew(r);          // theta~ block
+      J_g_pose->template rightCols<3>() = (-inv_s * b) * Gt3 * R_KJ;     // p~ block
+    }
+  }
+  return FeatureQuaternion<Scalar>::FromUnitCoeffsUnchecked(gc);
+}
+
+}  // namespace quatfeat

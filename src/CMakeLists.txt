@@ -1,0 +1,12 @@
+# Support code for the apps: one small static library per topic, each with its own tests.
+# Headers are included as "<topic>/<file>.hpp" from this folder.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(common)
+foreach(topic triangulation bundle_adjustment vio)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
+    add_subdirectory(${topic})
+  endif()
+endforeach()

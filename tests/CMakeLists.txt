@@ -1,0 +1,20 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# quatfeat_add_test(<name> SOURCES ... LIBS ...): a GoogleTest executable registered with
+# CTest test by test, built with our warnings (and sanitizers when QUATFEAT_SANITIZE).
+function(quatfeat_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(${name} PRIVATE quatfeat::quatfeat GTest::gtest GTest::gtest_main ${ARG_LIBS})
+  quatfeat_add_dev_target(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "QUATFEAT_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
+endfunction()
+
+foreach(topic core ceres triangulation bundle_adjustment vio consumer)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
+    add_subdirectory(${topic})
+  endif()
+endforeach()
