@@ -4,7 +4,7 @@ foreach(app triangulation init_bound bundle_adjust vio benchmarks demo)
     add_subdirectory(${app})
   endif()
 endforeach()
-if(QUATFEAT_INSTALL)
+if(QUATFEAT_INSTALL AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plots)
   install(DIRECTORY plots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quatfeat/plots
           FILES_MATCHING PATTERN "*.py")
 endif()

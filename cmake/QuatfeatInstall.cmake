@@ -5,17 +5,18 @@ include(CMakePackageConfigHelpers)
 
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/quatfeat
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        COMPONENT Development
         FILES_MATCHING PATTERN "*.hpp")
 
 set_target_properties(quatfeat PROPERTIES EXPORT_NAME quatfeat)
-install(TARGETS quatfeat EXPORT quatfeatTargets)
+install(TARGETS quatfeat EXPORT quatfeatTargets COMPONENT Development)
 install(EXPORT quatfeatTargets NAMESPACE quatfeat::
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat COMPONENT Development)
 
 if(QUATFEAT_HAVE_CERES)
-  install(TARGETS quatfeat_ceres EXPORT quatfeatCeresTargets)
+  install(TARGETS quatfeat_ceres EXPORT quatfeatCeresTargets COMPONENT Development)
   install(EXPORT quatfeatCeresTargets NAMESPACE quatfeat::
-          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat)
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat COMPONENT Development)
 endif()
 
 configure_package_config_file(
@@ -29,4 +30,4 @@ write_basic_package_version_file(
   ARCH_INDEPENDENT)
 install(FILES ${PROJECT_BINARY_DIR}/quatfeatConfig.cmake
               ${PROJECT_BINARY_DIR}/quatfeatConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat COMPONENT Development)
