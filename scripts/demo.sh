@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The main demo: builds the apps (Release) and reproduces the paper's Test 1, triangulation
+# of one point from two cameras at depths 10, 100 and 1000 with four parameterizations,
+# then Test 2, the bound of the undelayed initialization. Results go to out/demo/.
+# Usage: scripts/demo.sh [extra flags for quatfeat-triangulation]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="$root/build/demo"
+out="$root/out/demo"
+"$root/scripts/install-deps.sh"
+
+jobs="$(nproc 2>/dev/null || echo 2)"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+      -DQUATFEAT_BUILD_TESTS=OFF -DQUATFEAT_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build" --parallel "$jobs" --target quatfeat-triangulation quatfeat-init-bound
+mkdir -p "$out"
+
+plot=()
+if python3 -c 'import matplotlib' >/dev/null 2>&1; then
+  plot=(--plot)
+else
+  echo "(matplotlib not found: no figures; 'python3 -m pip install matplotlib numpy' adds them)"
+fi
+
+"$build/apps/triangulation/quatfeat-triangulation" --json "$out/triangulation.json" \
+    --csv "$out/triangulation" "${plot[@]}" "$@"
+"$build/apps/init_bound/quatfeat-init-bound" --json "$out/init_bound.json" \
+    --csv "$out/init_bound.csv" "${plot[@]}"
+echo "Results in $out"
