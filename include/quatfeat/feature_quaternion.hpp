@@ -42,57 +42,60 @@ class FeatureQuaternion {
   FeatureQuaternion() : coeffs_(Scalar(0), Scalar(0), Scalar(0), Scalar(1)) {}
 
   /// f = [p; 1] / sqrt(1 + |p|^2). Throws std::invalid_argument if p is not finite.
+  /// Exact for every finite p (no overflow of |p|^2, e.g. |p| = 1e30 in float).
   static FeatureQuaternion FromPoint(const Vector3& p) {
     requireFinite(p, "FromPoint");
-    Vector4 h;
-    h << p, Scalar(1);
-    return FeatureQuaternion(h / h.norm());
+    return FeatureQuaternion(internal::scaledNormalize(homogeneousOf(p, Scalar(1))));
   }
 
   /// f = [u/|u|; 0]: the point at infinity in direction u (eq. 29).
   /// Throws std::invalid_argument if u is zero or not finite.
   static FeatureQuaternion FromBearing(const Vector3& u) {
     requireFinite(u, "FromBearing");
-    const Scalar n = u.norm();
+    const Scalar n = internal::scaledNorm(u);
     if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromBearing: zero bearing");
-    Vector4 h;
-    h << u / n, Scalar(0);
-    return FeatureQuaternion(h);
+    return FeatureQuaternion(homogeneousOf(Vector3(u / n), Scalar(0)));
   }
 
-  /// The point u * depth along a bearing u (|u| need not be 1; depth is along u/|u|).
-  /// depth may be +-infinity (point at infinity) or 0 (the frame origin). Throws
-  /// std::invalid_argument on zero or non-finite u or NaN depth.
+  /// The point (u/|u|) * depth along a bearing u (|u| need not be 1). depth may be
+  /// +-infinity (the point at infinity along +-u, one point) or 0 (the frame origin); a
+  /// negative depth is the point behind, -u |depth|. Throws std::invalid_argument on zero
+  /// or non-finite u or NaN depth.
   static FeatureQuaternion FromBearingDepth(const Vector3& u, const Scalar& depth) {
     requireFinite(u, "FromBearingDepth");
+    using std::isinf;
     using std::isnan;
     if (isnan(depth)) throw std::invalid_argument("quatfeat::FromBearingDepth: NaN depth");
-    const Scalar n = u.norm();
+    const Scalar n = internal::scaledNorm(u);
     if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromBearingDepth: zero bearing");
-    if (depth == Scalar(0)) return FeatureQuaternion();
-    return FromInverseDepth(u / n, Scalar(1) / depth);
+    const Vector3 unit = u / n;
+    if (isinf(depth)) return FeatureQuaternion(homogeneousOf(unit, Scalar(0)));
+    // Through the point, not 1/depth: a subnormal depth would make 1/depth overflow.
+    return FeatureQuaternion(internal::scaledNormalize(homogeneousOf(Vector3(unit * depth), Scalar(1))));
   }
 
-  /// The point u / rho along a unit-normalized bearing u, rho = inverse depth (0: infinity).
-  /// Throws std::invalid_argument on zero or non-finite u or non-finite rho.
+  /// The point u / rho along a unit-normalized bearing u, rho = inverse depth (0: infinity,
+  /// rho < 0: the point -u/|rho|). Throws std::invalid_argument on zero or non-finite u or
+  /// non-finite rho.
   static FeatureQuaternion FromInverseDepth(const Vector3& u, const Scalar& rho) {
     requireFinite(u, "FromInverseDepth");
     using std::isfinite;
     if (!isfinite(rho)) throw std::invalid_argument("quatfeat::FromInverseDepth: non-finite rho");
-    const Scalar n = u.norm();
+    const Scalar n = internal::scaledNorm(u);
     if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromInverseDepth: zero bearing");
-    Vector4 h;
-    h << u / n, rho;
-    return FeatureQuaternion(h / h.norm());
+    return FeatureQuaternion(internal::scaledNormalize(homogeneousOf(Vector3(u / n), rho)));
   }
 
   /// Normalizes xyzw = [v; b]. Throws std::invalid_argument on zero norm or non-finite
   /// input.
+  /// The norm is taken with scaling, so tiny (1e-30) and huge (1e30) finite inputs in
+  /// float normalize correctly instead of under- or overflowing.
   static FeatureQuaternion FromCoeffs(const Vector4& xyzw) {
     requireFinite(xyzw, "FromCoeffs");
-    const Scalar n = xyzw.norm();
-    if (!(n > Scalar(0))) throw std::invalid_argument("quatfeat::FromCoeffs: zero norm");
-    return FeatureQuaternion(xyzw / n);
+    if (!(internal::scaledNorm(xyzw) > Scalar(0))) {
+      throw std::invalid_argument("quatfeat::FromCoeffs: zero norm");
+    }
+    return FeatureQuaternion(internal::scaledNormalize(xyzw));
   }
 
   /// Wraps coefficients the caller guarantees to be unit norm and finite (no check, no
@@ -217,6 +220,15 @@ class FeatureQuaternion {
 
  private:
   explicit FeatureQuaternion(const Vector4& unit) : coeffs_(unit) {}
+
+  // [x; w] without Eigen's comma initializer, whose 3-into-4 block copy trips g++ 12's
+  // -Warray-bounds (a false positive that -Werror consumers would see).
+  static Vector4 homogeneousOf(const Vector3& x, const Scalar& w) {
+    Vector4 h;
+    h.template head<3>() = x;
+    h(3) = w;
+    return h;
+  }
 
   template <typename Derived>
   static void requireFinite(const Eigen::MatrixBase<Derived>& x, const char* where) {

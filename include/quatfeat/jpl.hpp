@@ -64,6 +64,36 @@ template <typename Scalar>
 Scalar seriesThreshold() {
   return Eigen::NumTraits<Scalar>::epsilon() * Scalar(0.01);
 }
+
+/// max_i |x_i| (0 for an empty or zero x); with comparisons only, so Jets pass through.
+template <typename Derived>
+typename Derived::Scalar maxAbsCoeff(const Eigen::MatrixBase<Derived>& x) {
+  using Scalar = typename Derived::Scalar;
+  using std::abs;
+  Scalar m(0);
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    if (abs(x(i)) > m) m = abs(x(i));
+  }
+  return m;
+}
+
+/// |x| computed as m |x / m| with m = max |x_i|, so that it neither overflows nor
+/// underflows for finite x (Eigen's norm() squares first). Returns 0 for x = 0.
+template <typename Derived>
+typename Derived::Scalar scaledNorm(const Eigen::MatrixBase<Derived>& x) {
+  using Scalar = typename Derived::Scalar;
+  const Scalar m = maxAbsCoeff(x);
+  if (!(m > Scalar(0))) return Scalar(0);
+  return m * (x / m).norm();
+}
+
+/// x / |x| with the scaling of scaledNorm(). Domain: x finite and non-zero.
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> scaledNormalize(
+    const Eigen::MatrixBase<Derived>& x) {
+  const Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> y = x / maxAbsCoeff(x);
+  return y / y.norm();
+}
 }  // namespace internal
 
 /// Exponential chart (MATH.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
@@ -107,11 +137,15 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> logMap(const Eigen::MatrixBase<Der
       // atan(n/w)/n = (1/w)(1 - n^2/(3 w^2)) + O(n^4)
       return (Scalar(1) / w - n2 / (Scalar(3) * w * w * w)) * qv;
     }
-    if (n2 == Scalar(0)) {
+    if (qv(0) == Scalar(0) && qv(1) == Scalar(0) && qv(2) == Scalar(0)) {
       Eigen::Matrix<Scalar, 3, 1> r;
       r << Scalar(EIGEN_PI), Scalar(0), Scalar(0);
       return r;
     }
+    // w <= 0 with a tiny vector part: |d| near pi. n2 may have underflowed (or be
+    // subnormal), so take the direction from the scaled norm.
+    const Scalar n = internal::scaledNorm(qv);
+    return (atan2(n, w) / n) * qv;
   }
   const Scalar n = sqrt(n2);
   return (atan2(n, w) / n) * qv;
@@ -123,7 +157,6 @@ template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 3, 3> so3Exp(const Eigen::MatrixBase<Derived>& theta) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
   using Scalar = typename Derived::Scalar;
-  using std::cos;
   using std::sin;
   using std::sqrt;
   const Scalar t2 = theta.squaredNorm();
@@ -135,7 +168,10 @@ Eigen::Matrix<typename Derived::Scalar, 3, 3> so3Exp(const Eigen::MatrixBase<Der
   } else {
     const Scalar t = sqrt(t2);
     a = sin(t) / t;
-    b = (Scalar(1) - cos(t)) / t2;
+    // 1 - cos(t) = 2 sin^2(t/2): no cancellation for small t (in float, 1 - cos(t) is 0
+    // for t below about 3e-4, dropping the second-order term).
+    const Scalar h = sin(t / Scalar(2)) / t;
+    b = Scalar(2) * h * h;
   }
   return Eigen::Matrix<Scalar, 3, 3>::Identity() + a * K + b * K * K;
 }

@@ -51,8 +51,9 @@ class CartesianPoint {
   CartesianPoint boxplus(const Vector3& delta) const { return CartesianPoint(p_ + delta); }
   Vector3 boxminus(const CartesianPoint& x) const { return p_ - x.p_; }
   Vector4 homogeneous() const {
-    Vector4 h;
-    h << p_, Scalar(1);
+    Vector4 h;  // no comma initializer: g++ 12 -Warray-bounds false positive
+    h.template head<3>() = p_;
+    h(3) = Scalar(1);
     return h;
   }
   Matrix43 homogeneousJacobian() const {

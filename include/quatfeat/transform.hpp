@@ -41,8 +41,9 @@ FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
   const Vector4& fc = f.coeffs();
   const Scalar b = fc(3);
   const Vector3 r = R_KJ * (fc.template head<3>() - b * p_J_K);  // R (v - b p)
-  Vector4 tf;
-  tf << r, b;  // eq. 15
+  Vector4 tf;  // eq. 15 (no comma initializer: g++ 12 -Warray-bounds false positive)
+  tf.template head<3>() = r;
+  tf(3) = b;
   const Scalar s = tf.norm();
   const Vector4 gc = tf / s;
   if (J_g_f != nullptr || J_g_pose != nullptr) {
