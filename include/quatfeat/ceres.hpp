@@ -1,0 +1,5 @@
+// quatfeat: the Ceres plug-ins (target quatfeat::ceres). The Eigen-only core is
+// quatfeat/quatfeat.hpp.
+#pragma once
+
+#include "quatfeat/ceres/feature_quaternion_manifold.hpp"

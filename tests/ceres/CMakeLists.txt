@@ -1,0 +1,8 @@
+# Tests of the Ceres plug-ins (quatfeat::ceres); suites are named Ceres*.
+if(NOT QUATFEAT_HAVE_CERES)
+  return()
+endif()
+
+quatfeat_add_test(quatfeat_ceres_manifold_test
+  SOURCES feature_quaternion_manifold_test.cpp
+  LIBS quatfeat::ceres GTest::gmock)
