@@ -51,7 +51,33 @@ struct ImuNoise {
   double accel_bias_walk = 0.0;       // m/s^3/sqrt(Hz)
   double gyro_turn_on_sigma = 0.0;    // rad/s, initial bias 1 sigma
   double accel_turn_on_sigma = 0.0;   // m/s^2, initial bias 1 sigma
+
+  /// The ADIS16448 as the paper simulates it (IV-C: the datasheet's noise and bias
+  /// repeatability, higher-order errors off). Values and sources, MATH.md section 7:
+  /// - white noise: datasheet densities, gyro 0.0135 deg/s/sqrt(Hz) (quoted in kalibr
+  ///   issue 63), accel 0.23 mg/sqrt(Hz);
+  /// - bias random walk: the datasheet gives only in-run stability (14.5 deg/h), so the walk
+  ///   densities are rotors_simulator's ADIS16448 defaults (gazebo_imu_plugin.h), gyro
+  ///   3.8785e-5 rad/s^2/sqrt(Hz), accel 6e-3 m/s^3/sqrt(Hz), as a pure random walk (its
+  ///   1000 s / 300 s correlation times are a higher-order error, off);
+  /// - turn-on bias: datasheet repeatability, gyro 0.5 deg/s, accel about 20 mg (the same
+  ///   figures rotors_simulator uses as turn-on sigmas).
+  /// Defined inline below.
+  static ImuNoise Adis16448();
 };
+
+inline ImuNoise ImuNoise::Adis16448() {
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  constexpr double kStandardGravity = 9.80665;  // m/s^2 per g, for the mg figures
+  ImuNoise n;
+  n.gyro_noise_density = 0.0135 * kDegToRad;          // 2.356e-4 rad/s/sqrt(Hz)
+  n.accel_noise_density = 0.23e-3 * kStandardGravity;  // 2.256e-3 m/s^2/sqrt(Hz)
+  n.gyro_bias_walk = 3.8785e-5;                        // rad/s^2/sqrt(Hz)
+  n.accel_bias_walk = 6.0e-3;                          // m/s^3/sqrt(Hz)
+  n.gyro_turn_on_sigma = 0.5 * kDegToRad;              // 8.727e-3 rad/s
+  n.accel_turn_on_sigma = 20e-3 * kStandardGravity;    // 0.196 m/s^2
+  return n;
+}
 
 /// One simulated run: everything a filter gets, and the truth to score it.
 struct SimRun {
