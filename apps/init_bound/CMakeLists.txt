@@ -1,0 +1,6 @@
+add_executable(quatfeat-init-bound main.cpp)
+target_link_libraries(quatfeat-init-bound PRIVATE quatfeat_triangulation quatfeat_common)
+quatfeat_add_dev_target(quatfeat-init-bound)
+if(QUATFEAT_INSTALL)
+  install(TARGETS quatfeat-init-bound RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

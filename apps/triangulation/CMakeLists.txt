@@ -1,0 +1,6 @@
+add_executable(quatfeat-triangulation main.cpp)
+target_link_libraries(quatfeat-triangulation PRIVATE quatfeat_triangulation quatfeat_common)
+quatfeat_add_dev_target(quatfeat-triangulation)
+if(QUATFEAT_INSTALL)
+  install(TARGETS quatfeat-triangulation RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

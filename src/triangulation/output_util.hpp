@@ -1,0 +1,62 @@
+// Small output helpers shared by the Test 1, sweep and Test 2 reports.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+namespace quatfeat::triangulation::output {
+
+/// A JSON number, or null when not finite (JSON has no NaN or infinity).
+inline nlohmann::json number(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+inline nlohmann::json vector3(const Eigen::Vector3d& v) {
+  return {number(v(0)), number(v(1)), number(v(2))};
+}
+
+/// A 3x3 matrix as a nested list of rows.
+inline nlohmann::json matrix3(const Eigen::Matrix3d& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) rows.push_back(vector3(m.row(i).transpose()));
+  return rows;
+}
+
+/// printf-style formatting into a std::string (tables read better this way).
+template <typename... Args>
+std::string format(const char* fmt, Args... args) {
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), fmt, args...);
+  return buf;
+}
+
+/// Full precision; nan / inf / -inf spelled so that numpy reads them back.
+inline std::string csvNumber(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  std::ostringstream os;
+  os << std::setprecision(17) << x;
+  return os.str();
+}
+
+inline std::ofstream openCsv(const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  return out;
+}
+
+inline void closeCsv(std::ofstream& out, const std::string& path) {
+  out.close();
+  if (!out) throw std::runtime_error("error while writing " + path);
+}
+
+}  // namespace quatfeat::triangulation::output

@@ -1,0 +1,203 @@
+#include "triangulation/report.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include "common/cli.hpp"
+#include "triangulation/output_util.hpp"
+
+namespace quatfeat::triangulation {
+namespace {
+
+using output::closeCsv;
+using output::csvNumber;
+using output::format;
+using output::number;
+using output::openCsv;
+using output::vector3;
+
+nlohmann::json configJson(const Test1Config& c) {
+  nlohmann::json params = nlohmann::json::array();
+  for (Parameterization p : c.parameterizations) params.push_back(parameterizationName(p));
+  return {{"baseline", c.baseline},
+          {"depths", c.depths},
+          {"noise", c.noise},
+          {"trials", c.trials},
+          {"lambda", c.lambda},
+          {"iterations", c.iterations},
+          {"init_factor", c.init_factor},
+          {"seed", c.seed},
+          {"threads", c.threads},
+          {"feature_x", c.feature_x},
+          {"feature_y", c.feature_y},
+          {"converge_probability", c.converge_probability},
+          {"confidence", c.confidence},
+          {"parameterizations", params}};
+}
+
+}  // namespace
+
+void printTable(std::ostream& os, const Test1Result& r) {
+  const Test1Config& c = r.config;
+  os << format("Test 1 (paper IV-A): two-view triangulation, baseline %g, sigma %g, %ld trials, "
+               "LM lambda %g x %d iterations, init at %g x depth, seed %llu\n",
+               c.baseline, c.noise, c.trials, c.lambda, c.iterations, c.init_factor,
+               static_cast<unsigned long long>(c.seed));
+  os << format("converged: squared Mahalanobis distance to the truth (inverse-depth coordinates, "
+               "Fisher information at the truth) <= %.2f = chi2inv(%g, 3)\n",
+               r.converge_threshold, c.converge_probability);
+  os << format("ANEES: mean NEES of the native error (3 dof), two-sided %g%% chi2 band\n\n",
+               100.0 * c.confidence);
+  os << format("%8s %-14s %6s %10s %17s %4s %11s %11s %11s %10s %6s %8s\n", "depth", "param", "conv",
+               "ANEES", "band", "in", "rms e0", "rms e1", "rms e2", "med|dz|/z", "iters", "ms");
+  for (const CellResult& cell : r.cells) {
+    const std::string band = format("[%.3f, %.3f]", cell.anees_band.lo, cell.anees_band.hi);
+    const std::string iters =
+        std::isfinite(cell.median_iterations) ? format("%.1f", cell.median_iterations) : "-";
+    os << format("%8g %-14s %5.1f%% %10.4g %17s %4s %11.3e %11.3e %11.3e %10.3e %6s %8.2f\n", cell.depth,
+                 parameterizationName(cell.parameterization), 100.0 * cell.converged_fraction, cell.anees,
+                 band.c_str(), cell.anees_inside ? "yes" : "NO", cell.rms_native_error(0),
+                 cell.rms_native_error(1), cell.rms_native_error(2), cell.median_rel_depth_error,
+                 iters.c_str(), 1e3 * cell.seconds);
+  }
+  os << format("\nLM time, all %zu cells: %.3f s on %d thread(s)\n", r.cells.size(), r.seconds, c.threads);
+}
+
+nlohmann::json toJson(const Test1Result& r) {
+  nlohmann::json results = nlohmann::json::array();
+  for (const CellResult& cell : r.cells) {
+    results.push_back({{"depth", cell.depth},
+                       {"parameterization", parameterizationName(cell.parameterization)},
+                       {"trials", cell.trials},
+                       {"converged_fraction", cell.converged_fraction},
+                       {"anees", number(cell.anees)},
+                       {"anees_bounds", {number(cell.anees_band.lo), number(cell.anees_band.hi)}},
+                       {"anees_inside", cell.anees_inside},
+                       {"anees_trials", cell.anees_trials},
+                       {"anees_converged", number(cell.anees_converged)},
+                       {"median_rel_depth_error", number(cell.median_rel_depth_error)},
+                       {"rms_native_error", vector3(cell.rms_native_error)},
+                       {"median_iterations", number(cell.median_iterations)},
+                       {"converged", cell.converged},
+                       {"failed", cell.failed},
+                       {"seconds", cell.seconds}});
+  }
+  return {{"config", configJson(r.config)},
+          {"converge_threshold", r.converge_threshold},
+          {"seconds", r.seconds},
+          {"results", results}};
+}
+
+void writeCsv(const std::string& dir, const Test1Result& r) {
+  apps::makeDirectories(dir);
+  const std::string trials_path = dir + "/trials.csv";
+  std::ofstream t = openCsv(trials_path);
+  t << "depth,parameterization,trial,ok,converged,iterations_to_converge,e0,e1,e2,bound0,bound1,bound2,"
+       "P00,P01,P02,P11,P12,P22,nees,truth_mahalanobis2,rel_depth_error\n";
+  for (const CellResult& cell : r.cells) {
+    for (const TrialRecord& rec : cell.records) {
+      const Eigen::Matrix3d& P = rec.covariance;
+      t << csvNumber(cell.depth) << ',' << parameterizationName(cell.parameterization) << ',' << rec.trial
+        << ',' << rec.ok << ',' << rec.converged << ',' << rec.iterations_to_converge;
+      for (int k = 0; k < 3; ++k) t << ',' << csvNumber(rec.native_error(k));
+      for (int k = 0; k < 3; ++k) t << ',' << csvNumber(3.0 * std::sqrt(P(k, k)));
+      t << ',' << csvNumber(P(0, 0)) << ',' << csvNumber(P(0, 1)) << ',' << csvNumber(P(0, 2)) << ','
+        << csvNumber(P(1, 1)) << ',' << csvNumber(P(1, 2)) << ',' << csvNumber(P(2, 2)) << ','
+        << csvNumber(rec.nees) << ',' << csvNumber(rec.truth_mahalanobis2) << ','
+        << csvNumber(rec.rel_depth_error) << '\n';
+    }
+  }
+  closeCsv(t, trials_path);
+
+  const std::string summary_path = dir + "/summary.csv";
+  std::ofstream s = openCsv(summary_path);
+  s << "depth,parameterization,trials,converged_fraction,anees,anees_lo,anees_hi,anees_inside,"
+       "anees_converged,rms_e0,rms_e1,rms_e2,median_rel_depth_error,median_iterations,failed,seconds\n";
+  for (const CellResult& cell : r.cells) {
+    s << csvNumber(cell.depth) << ',' << parameterizationName(cell.parameterization) << ',' << cell.trials
+      << ',' << csvNumber(cell.converged_fraction) << ',' << csvNumber(cell.anees) << ','
+      << csvNumber(cell.anees_band.lo) << ',' << csvNumber(cell.anees_band.hi) << ',' << cell.anees_inside
+      << ',' << csvNumber(cell.anees_converged);
+    for (int k = 0; k < 3; ++k) s << ',' << csvNumber(cell.rms_native_error(k));
+    s << ',' << csvNumber(cell.median_rel_depth_error) << ',' << csvNumber(cell.median_iterations) << ','
+      << cell.failed << ',' << csvNumber(cell.seconds) << '\n';
+  }
+  closeCsv(s, summary_path);
+}
+
+void printTable(std::ostream& os, const SweepResult& r) {
+  os << format("\nSweep: %zu ratios d/b in [%g, %g] x %zu noise levels, %ld trials a cell; a cell "
+               "converges when >= %g%% of its trials do, is consistent when its ANEES is in the band\n",
+               r.config.ratios.size(), r.config.ratios.front(), r.config.ratios.back(), r.config.noises.size(),
+               r.config.base.trials, 100.0 * r.config.min_converged_fraction);
+  os << format("%-14s %8s %22s %6s %22s %6s\n", "param", "sigma", "stops converging at", "#fail",
+               "stops consistent at", "#fail");
+  for (const SweepBoundary& b : r.boundaries) {
+    const std::string conv =
+        std::isfinite(b.first_nonconverging_ratio) ? format("d/b = %g", b.first_nonconverging_ratio) : "never";
+    const std::string cons =
+        std::isfinite(b.first_inconsistent_ratio) ? format("d/b = %g", b.first_inconsistent_ratio) : "never";
+    os << format("%-14s %8g %22s %6d %22s %6d\n", parameterizationName(b.parameterization), b.noise,
+                 conv.c_str(), b.nonconverging_count, cons.c_str(), b.inconsistent_count);
+  }
+  os << format("sweep LM time: %.3f s on %d thread(s)\n", r.seconds, r.config.base.threads);
+}
+
+nlohmann::json toJson(const SweepResult& r) {
+  nlohmann::json cells = nlohmann::json::array();
+  for (const SweepCell& c : r.cells) {
+    cells.push_back({{"noise", c.noise},
+                     {"ratio", c.ratio},
+                     {"parameterization", parameterizationName(c.parameterization)},
+                     {"trials", c.trials},
+                     {"converged_fraction", c.converged_fraction},
+                     {"anees", number(c.anees)},
+                     {"anees_bounds", {number(c.anees_band.lo), number(c.anees_band.hi)}},
+                     {"converges", c.converges},
+                     {"consistent", c.consistent},
+                     {"median_rel_depth_error", number(c.median_rel_depth_error)}});
+  }
+  nlohmann::json bounds = nlohmann::json::array();
+  for (const SweepBoundary& b : r.boundaries) {
+    bounds.push_back({{"parameterization", parameterizationName(b.parameterization)},
+                      {"noise", b.noise},
+                      {"first_nonconverging_ratio", number(b.first_nonconverging_ratio)},
+                      {"nonconverging_count", b.nonconverging_count},
+                      {"first_inconsistent_ratio", number(b.first_inconsistent_ratio)},
+                      {"inconsistent_count", b.inconsistent_count}});
+  }
+  nlohmann::json config = configJson(r.config.base);
+  config.erase("depths");
+  config.erase("noise");
+  config["ratios"] = r.config.ratios;
+  config["noises"] = r.config.noises;
+  config["min_converged_fraction"] = r.config.min_converged_fraction;
+  return {{"config", config}, {"seconds", r.seconds}, {"boundaries", bounds}, {"cells", cells}};
+}
+
+void writeCsv(const std::string& dir, const SweepResult& r) {
+  apps::makeDirectories(dir);
+  const std::string cells_path = dir + "/sweep_cells.csv";
+  std::ofstream c = openCsv(cells_path);
+  c << "noise,ratio,parameterization,trials,converged_fraction,anees,anees_lo,anees_hi,converges,consistent,"
+       "median_rel_depth_error\n";
+  for (const SweepCell& s : r.cells) {
+    c << csvNumber(s.noise) << ',' << csvNumber(s.ratio) << ',' << parameterizationName(s.parameterization) << ','
+      << s.trials << ',' << csvNumber(s.converged_fraction) << ',' << csvNumber(s.anees) << ','
+      << csvNumber(s.anees_band.lo) << ',' << csvNumber(s.anees_band.hi) << ',' << s.converges << ','
+      << s.consistent << ',' << csvNumber(s.median_rel_depth_error) << '\n';
+  }
+  closeCsv(c, cells_path);
+  const std::string bounds_path = dir + "/sweep_boundaries.csv";
+  std::ofstream b = openCsv(bounds_path);
+  b << "parameterization,noise,first_nonconverging_ratio,nonconverging_count,first_inconsistent_ratio,"
+       "inconsistent_count\n";
+  for (const SweepBoundary& s : r.boundaries) {
+    b << parameterizationName(s.parameterization) << ',' << csvNumber(s.noise) << ','
+      << csvNumber(s.first_nonconverging_ratio) << ',' << s.nonconverging_count << ','
+      << csvNumber(s.first_inconsistent_ratio) << ',' << s.inconsistent_count << '\n';
+  }
+  closeCsv(b, bounds_path);
+}
+
+}  // namespace quatfeat::triangulation
