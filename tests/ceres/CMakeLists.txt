@@ -6,3 +6,7 @@ endif()
 quatfeat_add_test(quatfeat_ceres_manifold_test
   SOURCES feature_quaternion_manifold_test.cpp
   LIBS quatfeat::ceres GTest::gmock)
+
+quatfeat_add_test(quatfeat_ceres_cost_test
+  SOURCES reprojection_cost_test.cpp
+  LIBS quatfeat::ceres)

@@ -1,0 +1,245 @@
+// quatfeat: the BAL (Bundle Adjustment in the Large) reprojection error for Cartesian and
+// homogeneous / feature-quaternion points, autodiff functors and analytic cost functions
+// (MATH.md section 9).
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
+
+#include <Eigen/Core>
+
+#include "quatfeat/jpl.hpp"
+
+namespace quatfeat {
+
+/// The BAL camera block: [angle-axis (3), translation (3), f, k1, k2].
+inline constexpr int kBalCameraSize = 9;
+
+/// The BAL model (MATH.md section 9) for a homogeneous point X = [x; w] (w = 1 for a
+/// Cartesian point, w = b for a feature quaternion):
+///   P = R x + t w,  p = -P / P_z,  u = f (1 + k1 |p|^2 + k2 |p|^4) p,  r = u - u_obs.
+/// p is invariant to the scale of X, sign included, so X and -X are the same point and a
+/// point at infinity (w = 0) projects like any other. Returns false only when P_z == 0
+/// (the point on the camera plane), where the projection is undefined.
+template <typename T>
+bool balProjectHomogeneous(const T* camera, const T* x, const T& w, T* u) {
+  T P[3];
+  ceres::AngleAxisRotatePoint(camera, x, P);
+  P[0] += camera[3] * w;
+  P[1] += camera[4] * w;
+  P[2] += camera[5] * w;
+  if (P[2] == T(0)) return false;
+  const T px = -P[0] / P[2];
+  const T py = -P[1] / P[2];
+  const T r2 = px * px + py * py;
+  const T scale = camera[6] * (T(1) + r2 * (camera[7] + camera[8] * r2));
+  u[0] = scale * px;
+  u[1] = scale * py;
+  return true;
+}
+
+/// Autodiff functor of the BAL error for a Cartesian point (the reference a plain Ceres
+/// user writes, as in Ceres' simple_bundle_adjuster): blocks camera (9), point (3).
+struct BalCartesianReprojection {
+  BalCartesianReprojection(double observed_x, double observed_y)
+      : observed{observed_x, observed_y} {}
+
+  template <typename T>
+  bool operator()(const T* camera, const T* point, T* residual) const {
+    T u[2];
+    if (!balProjectHomogeneous(camera, point, T(1), u)) return false;
+    residual[0] = u[0] - T(observed[0]);
+    residual[1] = u[1] - T(observed[1]);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(double observed_x, double observed_y) {
+    return new ceres::AutoDiffCostFunction<BalCartesianReprojection, 2, kBalCameraSize, 3>(
+        new BalCartesianReprojection(observed_x, observed_y));
+  }
+
+  double observed[2];
+};
+
+/// Autodiff functor of the BAL error for a homogeneous point [x y z w] (a feature
+/// quaternion or a SphereManifold<4> point): blocks camera (9), point (4). The Jacobian
+/// with respect to the point is ambient (2x4); Ceres applies the manifold's PlusJacobian.
+struct BalHomogeneousReprojection {
+  BalHomogeneousReprojection(double observed_x, double observed_y)
+      : observed{observed_x, observed_y} {}
+
+  template <typename T>
+  bool operator()(const T* camera, const T* point, T* residual) const {
+    T u[2];
+    if (!balProjectHomogeneous(camera, point, point[3], u)) return false;
+    residual[0] = u[0] - T(observed[0]);
+    residual[1] = u[1] - T(observed[1]);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(double observed_x, double observed_y) {
+    return new ceres::AutoDiffCostFunction<BalHomogeneousReprojection, 2, kBalCameraSize, 4>(
+        new BalHomogeneousReprojection(observed_x, observed_y));
+  }
+
+  double observed[2];
+};
+
+namespace internal {
+
+/// Residual of the BAL model and, when J_r_camera is given, its analytic Jacobians:
+/// J_r_camera (row-major 2x9) and J_r_P (2x3, with respect to P = R x + t w) and R.
+///
+/// Rotation: R = Exp(omega) (Rodrigues). d(R x)/d omega = -[R x]x J_l(omega), with the SO(3)
+/// left Jacobian J_l = I + (1 - cos t)/t^2 [omega]x + (t - sin t)/t^3 [omega]x^2 (from
+/// Exp(omega + d) = Exp(J_l d) Exp(omega)); below t^2 = eps the series I + [omega]x / 2.
+/// Projection: with p = -P/P_z, r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2,
+///   du/dp = f (d I + 2 (k1 + 2 k2 r2) p p^T),  dp/dP = [-1/P_z, 0, P_x/P_z^2; 0, -1/P_z, P_y/P_z^2],
+///   du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p, du/dt = (du/dP) w.
+inline bool balEvaluate(const double* camera, const double* x, double w,
+                        const double* observed, double* residual, double* J_r_camera,
+                        Eigen::Matrix<double, 2, 3>* J_r_P, Eigen::Matrix3d* R_out) {
+  const Eigen::Map<const Eigen::Vector3d> omega(camera);
+  const Eigen::Map<const Eigen::Vector3d> t(camera + 3);
+  const Eigen::Map<const Eigen::Vector3d> xm(x);
+  const double theta2 = omega.squaredNorm();
+  const Eigen::Matrix3d K = skew(omega);
+  double a, b, c;  // sin t / t, (1 - cos t)/t^2, (t - sin t)/t^3
+  if (theta2 > std::numeric_limits<double>::epsilon()) {
+    const double theta = std::sqrt(theta2);
+    const double s = std::sin(theta);
+    const double co = std::cos(theta);
+    a = s / theta;
+    b = (1.0 - co) / theta2;
+    c = (theta - s) / (theta2 * theta);
+  } else {
+    // First order, as ceres::AngleAxisRotatePoint uses there.
+    a = 1.0;
+    b = 0.5;
+    c = 1.0 / 6.0;
+  }
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity() + a * K;
+  if (theta2 > std::numeric_limits<double>::epsilon()) R.noalias() += b * K * K;
+  const Eigen::Vector3d Rx = R * xm;
+  const Eigen::Vector3d P = Rx + w * t;
+  if (P(2) == 0.0) return false;
+  const double iz = 1.0 / P(2);
+  const double px = -P(0) * iz;
+  const double py = -P(1) * iz;
+  const double r2 = px * px + py * py;
+  const double f = camera[6];
+  const double k1 = camera[7];
+  const double k2 = camera[8];
+  const double d = 1.0 + r2 * (k1 + k2 * r2);
+  residual[0] = f * d * px - observed[0];
+  residual[1] = f * d * py - observed[1];
+  if (J_r_camera == nullptr) return true;
+
+  // du/dp (2x2, symmetric) and dp/dP (2x3).
+  const double g = 2.0 * f * (k1 + 2.0 * k2 * r2);
+  Eigen::Matrix2d M;
+  M << f * d + g * px * px, g * px * py,  //
+      g * px * py, f * d + g * py * py;
+  Eigen::Matrix<double, 2, 3> D;
+  D << -iz, 0.0, -px * iz,  // d(-P_x/P_z)/dP_z = P_x/P_z^2 = -p_x/P_z
+      0.0, -iz, -py * iz;
+  const Eigen::Matrix<double, 2, 3> A = M * D;  // du/dP
+  *J_r_P = A;
+  *R_out = R;
+
+  Eigen::Matrix3d J_l = Eigen::Matrix3d::Identity() + b * K;
+  J_l.noalias() += c * K * K;
+  const Eigen::Matrix<double, 2, 3> J_r_omega = -(A * skew(Rx)) * J_l;
+
+  Eigen::Map<Eigen::Matrix<double, 2, kBalCameraSize, Eigen::RowMajor>> J(J_r_camera);
+  J.leftCols<3>() = J_r_omega;
+  J.middleCols<3>(3) = w * A;
+  J(0, 6) = d * px;
+  J(1, 6) = d * py;
+  J(0, 7) = f * r2 * px;
+  J(1, 7) = f * r2 * py;
+  J(0, 8) = f * r2 * r2 * px;
+  J(1, 8) = f * r2 * r2 * py;
+  return true;
+}
+
+}  // namespace internal
+
+/// The BAL error for a Cartesian point with analytic Jacobians: blocks camera (9),
+/// point (3). Same residual as BalCartesianReprojection.
+class BalCartesianAnalyticCost final : public ceres::SizedCostFunction<2, kBalCameraSize, 3> {
+ public:
+  BalCartesianAnalyticCost(double observed_x, double observed_y)
+      : observed_{observed_x, observed_y} {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
+    if (!want) {
+      return internal::balEvaluate(parameters[0], parameters[1], 1.0, observed_, residuals,
+                                   nullptr, nullptr, nullptr);
+    }
+    double J_camera_scratch[2 * kBalCameraSize];
+    double* J_camera = jacobians[0] != nullptr ? jacobians[0] : J_camera_scratch;
+    Eigen::Matrix<double, 2, 3> J_r_P;
+    Eigen::Matrix3d R;
+    if (!internal::balEvaluate(parameters[0], parameters[1], 1.0, observed_, residuals,
+                               J_camera, &J_r_P, &R)) {
+      return false;
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J_r_point(jacobians[1]);
+      J_r_point = J_r_P * R;
+    }
+    return true;
+  }
+
+ private:
+  double observed_[2];
+};
+
+/// The BAL error for a homogeneous point X = [x y z w] with analytic Jacobians: blocks
+/// camera (9), point (4). The point Jacobian is the ambient d r / d X = (du/dP) [R, t]
+/// (2x4); Ceres multiplies it by the manifold's PlusJacobian (F for
+/// FeatureQuaternionManifold, giving the tangent Jacobian of eq. 24 for the BAL model).
+/// Because r is invariant to the scale of X, (d r / d X) X = 0, so this ambient Jacobian
+/// is also exactly J_tangent F^T at a unit X.
+class BalHomogeneousAnalyticCost final
+    : public ceres::SizedCostFunction<2, kBalCameraSize, 4> {
+ public:
+  BalHomogeneousAnalyticCost(double observed_x, double observed_y)
+      : observed_{observed_x, observed_y} {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const double* X = parameters[1];
+    const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
+    if (!want) {
+      return internal::balEvaluate(parameters[0], X, X[3], observed_, residuals, nullptr,
+                                   nullptr, nullptr);
+    }
+    double J_camera_scratch[2 * kBalCameraSize];
+    double* J_camera = jacobians[0] != nullptr ? jacobians[0] : J_camera_scratch;
+    Eigen::Matrix<double, 2, 3> J_r_P;
+    Eigen::Matrix3d R;
+    if (!internal::balEvaluate(parameters[0], X, X[3], observed_, residuals, J_camera,
+                               &J_r_P, &R)) {
+      return false;
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> J_r_X(jacobians[1]);
+      J_r_X.leftCols<3>() = J_r_P * R;
+      J_r_X.col(3) = J_r_P * Eigen::Map<const Eigen::Vector3d>(parameters[0] + 3);
+    }
+    return true;
+  }
+
+ private:
+  double observed_[2];
+};
+
+}  // namespace quatfeat
