@@ -26,6 +26,18 @@ Eigen::Vector3d randomDirection(std::mt19937& rng) {
   return v / v.norm();
 }
 
+// Solves with tolerances tight enough that only the iteration limit stops a converging run.
+ceres::Solver::Summary solveToConvergence(ceres::Problem* problem) {
+  ceres::Solver::Options options;
+  options.max_num_iterations = 50;
+  options.function_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, problem, &summary);
+  return summary;
+}
+
 // ---------------------------------------------------------------- BAL model ---------
 
 // A BAL camera with rotation angle `angle` about a random axis, and the homogeneous
@@ -170,13 +182,7 @@ TEST(CeresBalReprojection, TinyProblemWithPointAtInfinitySolves) {
     problem.SetParameterBlockConstant(camera.data());
   }
   problem.SetManifold(X.data(), new FeatureQuaternionManifold);
-  ceres::Solver::Options options;
-  options.max_num_iterations = 50;
-  options.function_tolerance = 1e-16;
-  options.parameter_tolerance = 1e-16;
-  options.gradient_tolerance = 1e-16;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  const ceres::Solver::Summary summary = solveToConvergence(&problem);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
   EXPECT_NEAR(X.norm(), 1.0, 1e-12);
   EXPECT_LT(std::abs(X(3)), 1e-8);  // at infinity
@@ -275,13 +281,7 @@ TEST(CeresFeatureReprojection, TinyProblemWithPointAtInfinitySolves) {
     problem.SetParameterBlockConstant(cam.p.data());
   }
   problem.SetManifold(f.data(), new FeatureQuaternionManifold);
-  ceres::Solver::Options options;
-  options.max_num_iterations = 50;
-  options.function_tolerance = 1e-16;
-  options.parameter_tolerance = 1e-16;
-  options.gradient_tolerance = 1e-16;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  const ceres::Solver::Summary summary = solveToConvergence(&problem);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
   EXPECT_LT(std::abs(f(3)), 1e-8);
   EXPECT_GT(std::abs(f.head<3>().normalized().dot(direction)), 1.0 - 1e-12);

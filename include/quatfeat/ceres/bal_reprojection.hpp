@@ -42,52 +42,37 @@ bool balProjectHomogeneous(const T* camera, const T* x, const T& w, T* u) {
   return true;
 }
 
-/// Autodiff functor of the BAL error for a Cartesian point (the reference a plain Ceres
-/// user writes, as in Ceres' simple_bundle_adjuster): blocks camera (9), point (3).
-struct BalCartesianReprojection {
-  BalCartesianReprojection(double observed_x, double observed_y)
-      : observed{observed_x, observed_y} {}
+/// Autodiff functor of the BAL error, blocks camera (9) and point (PointSize):
+/// PointSize 3 is a Cartesian point (w = 1: the reference a plain Ceres user writes, as in
+/// Ceres' simple_bundle_adjuster), PointSize 4 a homogeneous point [x y z w] (a feature
+/// quaternion or a SphereManifold<4> point), whose Jacobian is ambient (2x4): Ceres applies
+/// the manifold's PlusJacobian.
+template <int PointSize>
+struct BalReprojection {
+  static_assert(PointSize == 3 || PointSize == 4, "Cartesian (3) or homogeneous (4) points");
+
+  BalReprojection(double observed_x, double observed_y) : observed{observed_x, observed_y} {}
 
   template <typename T>
   bool operator()(const T* camera, const T* point, T* residual) const {
     T u[2];
-    if (!balProjectHomogeneous(camera, point, T(1), u)) return false;
+    const T w = PointSize == 4 ? point[PointSize - 1] : T(1);
+    if (!balProjectHomogeneous(camera, point, w, u)) return false;
     residual[0] = u[0] - T(observed[0]);
     residual[1] = u[1] - T(observed[1]);
     return true;
   }
 
   static ceres::CostFunction* Create(double observed_x, double observed_y) {
-    return new ceres::AutoDiffCostFunction<BalCartesianReprojection, 2, kBalCameraSize, 3>(
-        new BalCartesianReprojection(observed_x, observed_y));
+    return new ceres::AutoDiffCostFunction<BalReprojection, 2, kBalCameraSize, PointSize>(
+        new BalReprojection(observed_x, observed_y));
   }
 
   double observed[2];
 };
 
-/// Autodiff functor of the BAL error for a homogeneous point [x y z w] (a feature
-/// quaternion or a SphereManifold<4> point): blocks camera (9), point (4). The Jacobian
-/// with respect to the point is ambient (2x4); Ceres applies the manifold's PlusJacobian.
-struct BalHomogeneousReprojection {
-  BalHomogeneousReprojection(double observed_x, double observed_y)
-      : observed{observed_x, observed_y} {}
-
-  template <typename T>
-  bool operator()(const T* camera, const T* point, T* residual) const {
-    T u[2];
-    if (!balProjectHomogeneous(camera, point, point[3], u)) return false;
-    residual[0] = u[0] - T(observed[0]);
-    residual[1] = u[1] - T(observed[1]);
-    return true;
-  }
-
-  static ceres::CostFunction* Create(double observed_x, double observed_y) {
-    return new ceres::AutoDiffCostFunction<BalHomogeneousReprojection, 2, kBalCameraSize, 4>(
-        new BalHomogeneousReprojection(observed_x, observed_y));
-  }
-
-  double observed[2];
-};
+using BalCartesianReprojection = BalReprojection<3>;
+using BalHomogeneousReprojection = BalReprojection<4>;
 
 namespace internal {
 
@@ -169,71 +154,45 @@ inline bool balEvaluate(const double* camera, const double* x, double w,
 
 }  // namespace internal
 
-/// The BAL error for a Cartesian point with analytic Jacobians: blocks camera (9),
-/// point (3). Same residual as BalCartesianReprojection.
-class BalCartesianAnalyticCost final : public ceres::SizedCostFunction<2, kBalCameraSize, 3> {
+/// The BAL error with analytic Jacobians, blocks camera (9) and point (PointSize); the same
+/// residual as BalReprojection<PointSize>.
+///
+/// PointSize 3 (Cartesian): d r / d X = (du/dP) R.
+/// PointSize 4 (homogeneous X = [x y z w]): the ambient d r / d X = (du/dP) [R, t] (2x4);
+/// Ceres multiplies it by the manifold's PlusJacobian (F for FeatureQuaternionManifold,
+/// giving the tangent Jacobian of eq. 24 for the BAL model). Because r is invariant to
+/// the scale of X, (d r / d X) X = 0, so this ambient Jacobian is also exactly
+/// J_tangent F^T at a unit X.
+template <int PointSize>
+class BalAnalyticCost final : public ceres::SizedCostFunction<2, kBalCameraSize, PointSize> {
+  static_assert(PointSize == 3 || PointSize == 4, "Cartesian (3) or homogeneous (4) points");
+
  public:
-  BalCartesianAnalyticCost(double observed_x, double observed_y)
-      : observed_{observed_x, observed_y} {}
+  BalAnalyticCost(double observed_x, double observed_y) : observed_{observed_x, observed_y} {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
-    if (!want) {
-      return internal::balEvaluate(parameters[0], parameters[1], 1.0, observed_, residuals,
-                                   nullptr, nullptr, nullptr);
-    }
-    double J_camera_scratch[2 * kBalCameraSize];
-    double* J_camera = jacobians[0] != nullptr ? jacobians[0] : J_camera_scratch;
-    Eigen::Matrix<double, 2, 3> J_r_P;
-    Eigen::Matrix3d R;
-    if (!internal::balEvaluate(parameters[0], parameters[1], 1.0, observed_, residuals,
-                               J_camera, &J_r_P, &R)) {
-      return false;
-    }
-    if (jacobians[1] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J_r_point(jacobians[1]);
-      J_r_point = J_r_P * R;
-    }
-    return true;
-  }
-
- private:
-  double observed_[2];
-};
-
-/// The BAL error for a homogeneous point X = [x y z w] with analytic Jacobians: blocks
-/// camera (9), point (4). The point Jacobian is the ambient d r / d X = (du/dP) [R, t]
-/// (2x4); Ceres multiplies it by the manifold's PlusJacobian (F for
-/// FeatureQuaternionManifold, giving the tangent Jacobian of eq. 24 for the BAL model).
-/// Because r is invariant to the scale of X, (d r / d X) X = 0, so this ambient Jacobian
-/// is also exactly J_tangent F^T at a unit X.
-class BalHomogeneousAnalyticCost final
-    : public ceres::SizedCostFunction<2, kBalCameraSize, 4> {
- public:
-  BalHomogeneousAnalyticCost(double observed_x, double observed_y)
-      : observed_{observed_x, observed_y} {}
-
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
+    const double* camera = parameters[0];
     const double* X = parameters[1];
+    const double w = PointSize == 4 ? X[PointSize - 1] : 1.0;
     const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
     if (!want) {
-      return internal::balEvaluate(parameters[0], X, X[3], observed_, residuals, nullptr,
-                                   nullptr, nullptr);
+      return internal::balEvaluate(camera, X, w, observed_, residuals, nullptr, nullptr,
+                                   nullptr);
     }
     double J_camera_scratch[2 * kBalCameraSize];
     double* J_camera = jacobians[0] != nullptr ? jacobians[0] : J_camera_scratch;
     Eigen::Matrix<double, 2, 3> J_r_P;
     Eigen::Matrix3d R;
-    if (!internal::balEvaluate(parameters[0], X, X[3], observed_, residuals, J_camera,
-                               &J_r_P, &R)) {
+    if (!internal::balEvaluate(camera, X, w, observed_, residuals, J_camera, &J_r_P, &R)) {
       return false;
     }
     if (jacobians[1] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> J_r_X(jacobians[1]);
-      J_r_X.leftCols<3>() = J_r_P * R;
-      J_r_X.col(3) = J_r_P * Eigen::Map<const Eigen::Vector3d>(parameters[0] + 3);
+      Eigen::Map<Eigen::Matrix<double, 2, PointSize, Eigen::RowMajor>> J_r_X(jacobians[1]);
+      J_r_X.template leftCols<3>() = J_r_P * R;
+      if constexpr (PointSize == 4) {
+        J_r_X.col(3) = J_r_P * Eigen::Map<const Eigen::Vector3d>(camera + 3);
+      }
     }
     return true;
   }
@@ -241,5 +200,8 @@ class BalHomogeneousAnalyticCost final
  private:
   double observed_[2];
 };
+
+using BalCartesianAnalyticCost = BalAnalyticCost<3>;
+using BalHomogeneousAnalyticCost = BalAnalyticCost<4>;
 
 }  // namespace quatfeat
