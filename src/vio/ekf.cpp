@@ -1,0 +1,497 @@
+#include "vio/ekf.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <Eigen/Cholesky>
+
+namespace quatfeat::vio {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void requirePositiveFinite(double value, const char* what) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    throw std::invalid_argument(std::string("VIO filter: ") + what +
+                                " must be finite and > 0 (got " + std::to_string(value) + ")");
+  }
+}
+
+void requireNonNegativeFinite(double value, const char* what) {
+  if (!(std::isfinite(value) && value >= 0.0)) {
+    throw std::invalid_argument(std::string("VIO filter: ") + what +
+                                " must be finite and >= 0 (got " + std::to_string(value) + ")");
+  }
+}
+
+void validateSensors(const SensorSetup& s) {
+  requirePositiveFinite(s.bearing_sigma, "bearing sigma");
+  requirePositiveFinite(s.imu.gravity, "gravity");
+  requireNonNegativeFinite(s.imu.noise.gyro_noise_density, "gyro noise density");
+  requireNonNegativeFinite(s.imu.noise.accel_noise_density, "accel noise density");
+  requireNonNegativeFinite(s.imu.noise.gyro_bias_walk, "gyro bias walk");
+  requireNonNegativeFinite(s.imu.noise.accel_bias_walk, "accel bias walk");
+  requireNonNegativeFinite(s.imu.noise.gyro_turn_on_sigma, "gyro turn-on sigma");
+  requireNonNegativeFinite(s.imu.noise.accel_turn_on_sigma, "accel turn-on sigma");
+  if (!s.R_CB.allFinite() ||
+      !(s.R_CB * s.R_CB.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
+      s.R_CB.determinant() < 0.0) {
+    throw std::invalid_argument("VIO filter: R_CB must be a rotation matrix");
+  }
+}
+
+/// Covariance of a normalized-coordinate measurement [x/z, y/z] whose bearing u has
+/// isotropic noise sigma per axis: sigma^2 D D^T with D = d[x/z, y/z]/du (D u = 0, so the
+/// component of the noise along u drops out).
+Eigen::Matrix2d normalizedNoise(const Eigen::Vector3d& u, double sigma) {
+  const double iz = 1.0 / u(2);
+  Eigen::Matrix<double, 2, 3> D;
+  D << iz, 0.0, -u(0) * iz * iz, 0.0, iz, -u(1) * iz * iz;
+  return sigma * sigma * D * D.transpose();
+}
+
+}  // namespace
+
+void EkfConfig::validate() const {
+  if (max_features < 0 || max_features > 500) {
+    throw std::invalid_argument("VIO filter: max_features must be in [0, 500] (got " +
+                                std::to_string(max_features) + ")");
+  }
+  if (!(gate_probability > 0.0 && gate_probability < 1.0)) {
+    throw std::invalid_argument("VIO filter: gate_probability must be in (0, 1) (got " +
+                                std::to_string(gate_probability) + ")");
+  }
+  if (max_gate_rejections < 1) {
+    throw std::invalid_argument("VIO filter: max_gate_rejections must be >= 1 (got " +
+                                std::to_string(max_gate_rejections) + ")");
+  }
+  if (!std::isfinite(init.inverse_depth_rho0)) {
+    throw std::invalid_argument("VIO filter: inverse_depth_rho0 must be finite");
+  }
+  requirePositiveFinite(init.inverse_depth_sigma_rho, "inverse_depth_sigma_rho");
+  requirePositiveFinite(imu_noise_scale, "imu_noise_scale");
+  requirePositiveFinite(bearing_sigma_scale, "bearing_sigma_scale");
+  requirePositiveFinite(sigma_attitude0, "sigma_attitude0");
+  requirePositiveFinite(sigma_velocity0, "sigma_velocity0");
+  requirePositiveFinite(sigma_position0, "sigma_position0");
+}
+
+SensorSetup SensorSetup::FromSimRun(const SimRun& run, const EkfConfig& config) {
+  SensorSetup s;
+  s.imu.gravity = run.gravity;
+  s.imu.noise = run.imu_noise;
+  const double k = config.imu_noise_scale;
+  s.imu.noise.gyro_noise_density *= k;
+  s.imu.noise.accel_noise_density *= k;
+  s.imu.noise.gyro_bias_walk *= k;
+  s.imu.noise.accel_bias_walk *= k;
+  s.R_CB = run.R_CB;
+  s.bearing_sigma = run.bearing_sigma * config.bearing_sigma_scale;
+  return s;
+}
+
+Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise) {
+  Matrix15 P = Matrix15::Zero();
+  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+  P.block<3, 3>(kTheta, kTheta) = config.sigma_attitude0 * config.sigma_attitude0 * I3;
+  P.block<3, 3>(kGyroBias, kGyroBias) = noise.gyro_turn_on_sigma * noise.gyro_turn_on_sigma * I3;
+  P.block<3, 3>(kVel, kVel) = config.sigma_velocity0 * config.sigma_velocity0 * I3;
+  P.block<3, 3>(kAccelBias, kAccelBias) =
+      noise.accel_turn_on_sigma * noise.accel_turn_on_sigma * I3;
+  P.block<3, 3>(kPos, kPos) = config.sigma_position0 * config.sigma_position0 * I3;
+  return P;
+}
+
+RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
+                              bool global_axes) {
+  RelativeMotion m;
+  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d dp_G = x_j.p_G - x_i.p_G;
+  if (global_axes) {
+    m.R_KJ.setIdentity();
+    m.p_J_K = dp_G;
+    m.A.block<3, 3>(3, kPos) = -I3;
+    m.B.block<3, 3>(3, kPos) = I3;
+    return m;
+  }
+  const Eigen::Matrix3d R_BjBi = x_j.R_BG * x_i.R_BG.transpose();
+  const Eigen::Vector3d p_Bi_Bj = x_i.R_BG * dp_G;  // B_j's origin in B_i coordinates
+  m.R_KJ = R_CB * R_BjBi * R_CB.transpose();
+  m.p_J_K = R_CB * p_Bi_Bj;
+  // theta~ = R_CB (theta_j - R_BjBi theta_i): from R_BjBi = (I - [theta_j x]) R^_BjBi (I + [theta_i x]).
+  m.A.block<3, 3>(0, kTheta) = -R_CB * R_BjBi;
+  m.B.block<3, 3>(0, kTheta) = R_CB;
+  // p~ = R_CB (R_BiG (dp_j - dp_i) + [p_Bi_Bj x] theta_i): from (I - [theta_i x]) R^_BiG dp.
+  m.A.block<3, 3>(3, kTheta) = R_CB * skew(p_Bi_Bj);
+  m.A.block<3, 3>(3, kPos) = -R_CB * x_i.R_BG;
+  m.B.block<3, 3>(3, kPos) = R_CB * x_i.R_BG;
+  return m;
+}
+
+template <typename Model>
+Ekf<Model>::Ekf(const EkfConfig& config, const SensorSetup& sensors)
+    : config_(config), sensors_(sensors) {
+  config_.validate();
+  validateSensors(sensors_);
+  // chi^2 with 2 dof has the closed-form quantile -2 ln(1 - p).
+  gate_threshold_ = -2.0 * std::log1p(-config_.gate_probability);
+  P_ = Eigen::MatrixXd::Zero(kImuDim, kImuDim);
+}
+
+template <typename Model>
+void Ekf<Model>::initialize(const ImuState& x0, const Matrix15& P0) {
+  x_ = x0;
+  x_anchor_ = x0;
+  tracks_.clear();
+  P_ = P0;
+  Phi_acc_.setIdentity();
+  Q_acc_.setZero();
+  pending_ = false;
+}
+
+template <typename Model>
+void Ekf<Model>::resetState(const ImuState& x, const std::vector<Track>& tracks,
+                            const Eigen::MatrixXd& P) {
+  const Eigen::Index n = kImuDim + 3 * static_cast<Eigen::Index>(tracks.size());
+  if (P.rows() != n || P.cols() != n) {
+    throw std::invalid_argument("Ekf::resetState: covariance must be (15 + 3 n) square");
+  }
+  x_ = x;
+  x_anchor_ = x;
+  tracks_ = tracks;
+  P_ = P;
+  Phi_acc_.setIdentity();
+  Q_acc_.setZero();
+  pending_ = false;
+}
+
+template <typename Model>
+void Ekf<Model>::propagate(const ImuSample& sample, double dt) {
+  if (!(std::isfinite(dt) && dt > 0.0)) {
+    throw std::invalid_argument("Ekf::propagate: dt must be finite and > 0");
+  }
+  const auto t0 = Clock::now();
+  Matrix15 Phi, Q;
+  x_ = imuStep(x_, sample, dt, sensors_.imu, &Phi, &Q);
+  // Accumulate the interval's transition and noise: Phi_ij <- Phi Phi_ij,
+  // Q_ij <- Phi Q_ij Phi^T + Q (the IMU block alone; features wait for the image).
+  Phi_acc_ = (Phi * Phi_acc_).eval();
+  Q_acc_ = (Phi * Q_acc_ * Phi.transpose()).eval() + Q;
+  pending_ = true;
+  timers_.imu_seconds += secondsSince(t0);
+  ++timers_.imu_steps;
+}
+
+template <typename Model>
+Matrix15 Ekf<Model>::imuCovariance() {
+  flushPropagation();
+  return P_.topLeftCorner<kImuDim, kImuDim>();
+}
+
+template <typename Model>
+void Ekf<Model>::flushPropagation() {
+  if (!pending_) return;
+  const auto t0 = Clock::now();
+  const RelativeMotion rel = relativeMotion(x_anchor_, x_, sensors_.R_CB, Model::kGlobalAxes);
+  const Eigen::Matrix<double, 6, kImuDim> C = rel.A + rel.B * Phi_acc_;
+
+  // Move every feature once with the composed motion (MATH.md section 10 over the whole
+  // interval); drop the few that cannot be represented afterwards (inverse depth only).
+  const int n0 = numFeatures();
+  std::vector<Eigen::Matrix3d> J_f(n0);
+  std::vector<Eigen::Matrix<double, 3, 6>> J_pose(n0);
+  std::vector<Feature> moved(n0);
+  std::vector<char> keep(n0, 1);
+  bool all_kept = true;
+  for (int k = 0; k < n0; ++k) {
+    if (!Model::move(tracks_[k].f, rel.R_KJ, rel.p_J_K, &moved[k], &J_f[k], &J_pose[k])) {
+      keep[k] = 0;
+      all_kept = false;
+    }
+  }
+  if (!all_kept) {
+    int w = 0;
+    for (int k = 0; k < n0; ++k) {
+      if (!keep[k]) continue;
+      moved[w] = moved[k];
+      J_f[w] = J_f[k];
+      J_pose[w] = J_pose[k];
+      ++w;
+    }
+    removeTracks(keep);
+  }
+  const int n = numFeatures();
+  const Eigen::Index nf = 3 * n;
+
+  // Blockwise P <- Phi_full P Phi_full^T + G Q G^T with (docs/vio.md)
+  //   x_j = Phi x_i + w,   F_j = J F_i + M x_i + N w,   M_k = J_pose,k C,  N_k = J_pose,k B.
+  const Matrix15 P_II = P_.topLeftCorner<kImuDim, kImuDim>();
+  if (n > 0) {
+    Eigen::MatrixXd M(nf, kImuDim), N(nf, kImuDim), Y(nf, kImuDim);
+    for (int k = 0; k < n; ++k) {
+      M.middleRows<3>(3 * k) = J_pose[k] * C;
+      N.middleRows<3>(3 * k) = J_pose[k] * rel.B;
+      Y.middleRows<3>(3 * k) = J_f[k] * P_.block<3, kImuDim>(kImuDim + 3 * k, 0);  // J P_FI
+    }
+    const Eigen::MatrixXd X = Y + M * P_II;  // J P_FI + M P_II
+    // Feature-feature block: J P_FF J^T (block diagonal J, rows then columns, in place).
+    auto P_FF = P_.bottomRightCorner(nf, nf);
+    for (int k = 0; k < n; ++k) {
+      P_FF.middleRows(3 * k, 3) = (J_f[k] * P_FF.middleRows(3 * k, 3)).eval();
+    }
+    for (int k = 0; k < n; ++k) {
+      P_FF.middleCols(3 * k, 3) = (P_FF.middleCols(3 * k, 3) * J_f[k].transpose()).eval();
+    }
+    const Eigen::MatrixXd NQ = N * Q_acc_;
+    P_FF.noalias() += X * M.transpose();
+    P_FF.noalias() += M * Y.transpose();
+    P_FF.noalias() += NQ * N.transpose();
+    // Feature-IMU block.
+    Eigen::MatrixXd P_FI = X * Phi_acc_.transpose() + NQ;
+    P_.bottomLeftCorner(nf, kImuDim) = P_FI;
+    P_.topRightCorner(kImuDim, nf) = P_FI.transpose();
+    // Keep P exactly symmetric (the two products above are rounded differently).
+    P_FF = (0.5 * (P_FF + P_FF.transpose())).eval();
+  }
+  Matrix15 P_II_new = Phi_acc_ * P_II * Phi_acc_.transpose() + Q_acc_;
+  P_.topLeftCorner<kImuDim, kImuDim>() = 0.5 * (P_II_new + P_II_new.transpose());
+
+  for (int k = 0; k < n; ++k) tracks_[k].f = moved[k];
+  x_anchor_ = x_;
+  Phi_acc_.setIdentity();
+  Q_acc_.setZero();
+  pending_ = false;
+  timers_.propagation_seconds += secondsSince(t0);
+  ++timers_.propagations;
+}
+
+template <typename Model>
+struct Ekf<Model>::Measurement {
+  int track = 0;
+  Eigen::Vector2d r;                // innovation z - h(x)
+  Eigen::Matrix<double, 2, 3> H_f;  // on the feature's error
+  Eigen::Matrix<double, 2, 3> H_t;  // on the attitude error (global axes only)
+  Eigen::Matrix2d R;
+};
+
+template <typename Model>
+void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, FrameReport* report) {
+  const auto t0 = Clock::now();
+  std::unordered_map<std::int64_t, int> index;
+  index.reserve(tracks_.size() * 2);
+  for (int k = 0; k < numFeatures(); ++k) index.emplace(tracks_[k].id, k);
+
+  std::vector<Measurement> meas;
+  meas.reserve(tracks_.size());
+  for (const FeatureObservation& obs : frame.observations) {
+    const auto it = index.find(obs.id);
+    if (it == index.end()) continue;
+    const int k = it->second;
+    (*seen)[k] = 1;
+    Measurement m;
+    m.track = k;
+    Eigen::Vector2d y;
+    if (!(obs.bearing(2) > 0.0) ||
+        !predictMeasurement<Model>(tracks_[k].f, x_, sensors_.R_CB, &y, &m.H_f, &m.H_t)) {
+      ++tracks_[k].rejections;
+      ++report->gated;
+      continue;
+    }
+    m.r = obs.normalized - y;
+    m.R = normalizedNoise(obs.bearing, sensors_.bearing_sigma);
+    // Per-feature chi^2 gate on S = H P H^T + R (2x2, from the blocks H touches).
+    const Eigen::Index fi = kImuDim + 3 * k;
+    Eigen::Matrix2d S = m.H_f * P_.block<3, 3>(fi, fi) * m.H_f.transpose() + m.R;
+    if (Model::kGlobalAxes) {
+      const Eigen::Matrix<double, 2, 3> HtP = m.H_t * P_.block<3, 3>(kTheta, fi);
+      S += HtP * m.H_f.transpose() + m.H_f * HtP.transpose() +
+           m.H_t * P_.block<3, 3>(kTheta, kTheta) * m.H_t.transpose();
+    }
+    const double chi2 = m.r.dot(S.ldlt().solve(m.r));
+    if (!(chi2 <= gate_threshold_)) {
+      ++tracks_[k].rejections;
+      ++report->gated;
+      continue;
+    }
+    tracks_[k].rejections = 0;
+    meas.push_back(m);
+  }
+  report->used = static_cast<int>(meas.size());
+  timers_.measurements_used += report->used;
+  timers_.measurements_gated += report->gated;
+  if (meas.empty()) {
+    timers_.update_seconds += secondsSince(t0);
+    return;
+  }
+
+  // Batch update with the sparse H (each row pair touches its feature and, with global
+  // axes, the attitude): U = P H^T, S = H U + R, K = U S^-1.
+  const Eigen::Index N = P_.rows();
+  const Eigen::Index m2 = 2 * static_cast<Eigen::Index>(meas.size());
+  // Columns of (any N x N matrix) times H^T, touching only H's non-zero columns.
+  auto timesHt = [&](const Eigen::MatrixXd& A) {
+    Eigen::MatrixXd AHt(N, m2);
+    for (std::size_t i = 0; i < meas.size(); ++i) {
+      const Measurement& m = meas[i];
+      auto cols = AHt.middleCols<2>(2 * static_cast<Eigen::Index>(i));
+      cols.noalias() = A.middleCols<3>(kImuDim + 3 * m.track) * m.H_f.transpose();
+      if (Model::kGlobalAxes) cols.noalias() += A.middleCols<3>(kTheta) * m.H_t.transpose();
+    }
+    return AHt;
+  };
+  const Eigen::MatrixXd U = timesHt(P_);
+  Eigen::MatrixXd S(m2, m2);
+  Eigen::VectorXd r(m2);
+  for (std::size_t i = 0; i < meas.size(); ++i) {
+    const Measurement& m = meas[i];
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    S.middleRows<2>(row).noalias() = m.H_f * U.middleRows<3>(kImuDim + 3 * m.track);
+    if (Model::kGlobalAxes) S.middleRows<2>(row).noalias() += m.H_t * U.middleRows<3>(kTheta);
+    r.segment<2>(row) = m.r;
+  }
+  for (std::size_t i = 0; i < meas.size(); ++i) {
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    S.block<2, 2>(row, row) += meas[i].R;
+  }
+  S = (0.5 * (S + S.transpose())).eval();
+  const Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (llt.info() != Eigen::Success) {  // cannot happen with R > 0; skip rather than corrupt P
+    timers_.update_seconds += secondsSince(t0);
+    return;
+  }
+  const Eigen::MatrixXd K = llt.solve(U.transpose()).transpose();  // N x m2
+  const Eigen::VectorXd dx = K * r;
+
+  // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, using the sparsity of H:
+  // A = (I - K H) P = P - K U^T; then P = A - (A H^T) K^T + K R K^T = A - (A H^T - K R) K^T.
+  Eigen::MatrixXd A = P_;
+  A.noalias() -= K * U.transpose();
+  Eigen::MatrixXd AHt_KR = timesHt(A);
+  for (std::size_t i = 0; i < meas.size(); ++i) {
+    const Eigen::Index c = 2 * static_cast<Eigen::Index>(i);
+    AHt_KR.middleCols<2>(c).noalias() -= K.middleCols<2>(c) * meas[i].R;
+  }
+  P_ = A;
+  P_.noalias() -= AHt_KR * K.transpose();
+  P_ = (0.5 * (P_ + P_.transpose())).eval();
+
+  x_ = x_.boxplus(dx.head<kImuDim>());
+  for (int k = 0; k < numFeatures(); ++k) {
+    tracks_[k].f = tracks_[k].f.boxplus(dx.segment<3>(kImuDim + 3 * k));
+  }
+  timers_.update_seconds += secondsSince(t0);
+  ++timers_.updates;
+}
+
+template <typename Model>
+void Ekf<Model>::removeTracks(const std::vector<char>& keep) {
+  std::vector<int> idx;
+  idx.reserve(P_.rows());
+  for (int i = 0; i < kImuDim; ++i) idx.push_back(i);
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (int k = 0; k < numFeatures(); ++k) {
+    if (!keep[k]) continue;
+    kept.push_back(tracks_[k]);
+    for (int d = 0; d < 3; ++d) idx.push_back(kImuDim + 3 * k + d);
+  }
+  const int removed = numFeatures() - static_cast<int>(kept.size());
+  if (removed == 0) return;
+  // Marginalizing a Gaussian: drop the feature's rows and columns.
+  P_ = P_(idx, idx).eval();
+  tracks_.swap(kept);
+  timers_.features_marginalized += removed;
+}
+
+template <typename Model>
+void Ekf<Model>::addFeatures(const CameraFrame& frame, FrameReport* report) {
+  const int room = config_.max_features - numFeatures();
+  if (room <= 0) return;
+  std::unordered_map<std::int64_t, int> tracked;
+  for (int k = 0; k < numFeatures(); ++k) tracked.emplace(tracks_[k].id, k);
+  // Candidates: new ids seen in front of the camera, nearest the image centre first (they
+  // stay in view longest).
+  std::vector<const FeatureObservation*> candidates;
+  for (const FeatureObservation& obs : frame.observations) {
+    if (tracked.count(obs.id) != 0 || !(obs.bearing(2) > 0.0)) continue;
+    candidates.push_back(&obs);
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const FeatureObservation* a, const FeatureObservation* b) {
+              return a->bearing(2) > b->bearing(2);
+            });
+  const int add = std::min<int>(room, static_cast<int>(candidates.size()));
+  if (add <= 0) return;
+  const Eigen::Index n_old = P_.rows();
+  const Eigen::Index n_new = n_old + 3 * add;
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n_new, n_new);
+  P.topLeftCorner(n_old, n_old) = P_;
+  const Eigen::Matrix3d R_GC = x_.R_BG.transpose() * sensors_.R_CB.transpose();
+  for (int a = 0; a < add; ++a) {
+    const FeatureObservation& obs = *candidates[a];
+    const Eigen::Vector3d u_C = obs.bearing.normalized();
+    const Eigen::Vector3d u = Model::kGlobalAxes ? Eigen::Vector3d(R_GC * u_C) : u_C;
+    Eigen::Matrix3d P_ff;
+    Track t;
+    t.id = obs.id;
+    t.f = Model::initialize(u, sensors_.bearing_sigma, config_.init, &P_ff);
+    tracks_.push_back(t);
+    P.block<3, 3>(n_old + 3 * a, n_old + 3 * a) = P_ff;
+  }
+  P_.swap(P);
+  report->initialized = add;
+  timers_.features_initialized += add;
+}
+
+template <typename Model>
+FrameReport Ekf<Model>::processFrame(const CameraFrame& frame) {
+  FrameReport report;
+  flushPropagation();
+  report.tracked_before = numFeatures();
+  std::vector<char> seen(tracks_.size(), 0);
+  update(frame, &seen, &report);
+  const auto t0 = Clock::now();
+  // Marginalize tracks not seen in this image (left the view) and tracks the gate
+  // rejected too often (the track is probably wrong, its state is not to be trusted).
+  std::vector<char> keep(tracks_.size(), 1);
+  for (int k = 0; k < numFeatures(); ++k) {
+    keep[k] = seen[k] && tracks_[k].rejections < config_.max_gate_rejections;
+  }
+  const int before = numFeatures();
+  removeTracks(keep);
+  report.marginalized = before - numFeatures();
+  addFeatures(frame, &report);
+  report.tracked_after = numFeatures();
+  x_anchor_ = x_;
+  timers_.management_seconds += secondsSince(t0);
+  return report;
+}
+
+template class Ekf<InverseDepthCameraModel>;
+template class Ekf<QuaternionCameraModel>;
+template class Ekf<QuaternionGlobalModel>;
+
+std::vector<std::string> filterNames() {
+  return {InverseDepthCameraModel::name(), QuaternionCameraModel::name(),
+          QuaternionGlobalModel::name()};
+}
+
+std::unique_ptr<VioFilter> makeFilter(const std::string& name, const EkfConfig& config,
+                                      const SensorSetup& sensors) {
+  if (name == InverseDepthCameraModel::name()) return std::make_unique<InverseDepthEkf>(config, sensors);
+  if (name == QuaternionCameraModel::name()) return std::make_unique<QuaternionCameraEkf>(config, sensors);
+  if (name == QuaternionGlobalModel::name()) return std::make_unique<QuaternionGlobalEkf>(config, sensors);
+  std::string known;
+  for (const std::string& n : filterNames()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown VIO filter '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace quatfeat::vio

@@ -1,0 +1,215 @@
+// The VIO filter: an error-state EKF over the IMU state [q, b_g, v, b_a, p] (imu_state.hpp)
+// and robocentric point features (paper IV-C, MATH.md section 10), written once against the
+// feature-model policies of ekf_models.hpp and instantiated for the three variants.
+//
+// Sequence per image (docs/vio.md "How the filter works" has the derivations):
+//  1. propagate(): at IMU rate only the mean of the IMU state moves, and the 15x15 IMU
+//     transition Phi_ij and noise Q_ij of the image interval are accumulated.
+//  2. processFrame(): features move once per image with the composed body motion between
+//     the two image times (exact: a chain of frame changes is one frame change), and P moves
+//     blockwise with Phi_ij, Q_ij and the per-feature J_g_f, J_g_pose.
+//  3. Update with the tracked features seen (projectHomogeneous in normalized coordinates,
+//     chi^2 gate per feature, one batch Joseph update).
+//  4. Marginalize features not seen (out of view) or gated out repeatedly; initialize new
+//     ones undelayed from their first bearing, up to the cap.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quatfeat/camera.hpp"
+#include "vio/ekf_models.hpp"
+#include "vio/imu_state.hpp"
+#include "vio/sim_types.hpp"
+
+namespace quatfeat::vio {
+
+/// Filter settings. validate() throws std::invalid_argument naming the bad field.
+struct EkfConfig {
+  int max_features = 25;             ///< cap on tracked features (paper: about 20 in view)
+  double gate_probability = 0.999;   ///< chi^2 gate (2 dof) per feature measurement
+  int max_gate_rejections = 2;       ///< consecutive rejections before a track is dropped
+  FeatureInitOptions init;           ///< initial feature state and covariance
+  double imu_noise_scale = 1.0;      ///< multiplies the IMU noise densities the filter assumes
+  double bearing_sigma_scale = 1.0;  ///< multiplies the bearing noise the filter assumes
+  /// Initial 1 sigma of attitude (rad), velocity (m/s), position (m); the bias sigmas are
+  /// the IMU's turn-on sigmas.
+  double sigma_attitude0 = 0.1 * 3.14159265358979323846 / 180.0;
+  double sigma_velocity0 = 0.05;
+  double sigma_position0 = 0.01;
+
+  void validate() const;
+};
+
+/// What the filter knows about its sensors.
+struct SensorSetup {
+  ImuModel imu;
+  Eigen::Matrix3d R_CB = Eigen::Matrix3d::Identity();
+  double bearing_sigma = 0.0;  ///< rad, 1 sigma per axis
+  /// From a simulated run (noise figures as simulated), scaled by the config's factors.
+  static SensorSetup FromSimRun(const SimRun& run, const EkfConfig& config);
+};
+
+/// The initial IMU covariance from the config's sigmas and the IMU turn-on sigmas.
+Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise);
+
+/// Wall-clock time the filter spent, by stage (measured with steady_clock in the filter).
+struct FilterTimers {
+  double imu_seconds = 0.0;         ///< IMU-rate mean propagation and Phi/Q accumulation
+  std::int64_t imu_steps = 0;
+  double propagation_seconds = 0.0; ///< image-rate feature and covariance propagation
+  std::int64_t propagations = 0;
+  double update_seconds = 0.0;      ///< gating, batch Joseph update, correction
+  std::int64_t updates = 0;
+  double management_seconds = 0.0;  ///< marginalization and initialization
+  std::int64_t features_initialized = 0;
+  std::int64_t features_marginalized = 0;
+  std::int64_t measurements_used = 0;
+  std::int64_t measurements_gated = 0;
+};
+
+/// What happened in one processFrame().
+struct FrameReport {
+  int tracked_before = 0;
+  int used = 0;
+  int gated = 0;
+  int marginalized = 0;
+  int initialized = 0;
+  int tracked_after = 0;
+};
+
+/// The frame change of the features over one interval i -> j, and its linearization.
+/// R_KJ, p_J_K in the feature's axes (camera frame, or the identity and the body
+/// displacement for global axes); the pose error [theta~; p~] of transform() equals
+/// A dx_i + B dx_j for IMU errors dx_i, dx_j at the two ends.
+struct RelativeMotion {
+  Eigen::Matrix3d R_KJ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_J_K = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 6, kImuDim> A = Eigen::Matrix<double, 6, kImuDim>::Zero();
+  Eigen::Matrix<double, 6, kImuDim> B = Eigen::Matrix<double, 6, kImuDim>::Zero();
+};
+
+/// Relative motion from the IMU states x_i, x_j (docs/vio.md for the derivation):
+/// camera frame: R = R_CB R_BjG R_GBi R_BC, p = R_CB R_BiG (p_j - p_i),
+///   theta~ = R_CB (theta_j - R_BjBi theta_i),
+///   p~ = R_CB (R_BiG (dp_j - dp_i) + [R_BiG (p_j - p_i) x] theta_i);
+/// global axes: R = I, p = p_j - p_i, theta~ = 0, p~ = dp_j - dp_i.
+RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
+                              bool global_axes);
+
+/// The measured normalized coordinates [x/z, y/z] of a feature, with H_f (2x3, its error)
+/// and H_theta (2x3, the attitude error; zero in the camera frame). Uses
+/// quatfeat::projectHomogeneous. Returns false when the point is on the image plane
+/// (|z| ~ 0); points "behind" (negative weight, e.g. rho < 0 or b < 0 after an update) are
+/// accepted because their projection is the same smooth function (paper section II).
+template <typename Model>
+bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
+                        const Eigen::Matrix3d& R_CB, Eigen::Vector2d* y,
+                        Eigen::Matrix<double, 2, 3>* H_f, Eigen::Matrix<double, 2, 3>* H_theta) {
+  const Eigen::Vector4d h = f.homogeneous();
+  Eigen::Matrix<double, 2, 4> J_y_X;
+  if (!Model::kGlobalAxes) {
+    const Projection<double> pr =
+        projectHomogeneous(h, Eigen::Matrix3d::Identity().eval(), Eigen::Vector3d::Zero().eval(), &J_y_X);
+    if (pr.status == ProjectionStatus::kOnImagePlane) return false;
+    *y = pr.y;
+    *H_f = J_y_X * f.homogeneousJacobian();
+    H_theta->setZero();
+    return true;
+  }
+  const Eigen::Matrix3d R_CG = R_CB * x.R_BG;
+  const Projection<double> pr = projectHomogeneous(h, R_CG, Eigen::Vector3d::Zero().eval(), &J_y_X);
+  if (pr.status == ProjectionStatus::kOnImagePlane) return false;
+  *y = pr.y;
+  *H_f = J_y_X * f.homogeneousJacobian();
+  // P = R_CB (I - [theta x]) R^_BG x  =>  dP/dtheta = R_CB [R^_BG x x]; J_y_X's left block
+  // is dproj R_CG, so dproj = J_y_X.left * R_CG^T.
+  *H_theta = J_y_X.leftCols<3>() * R_CG.transpose() * R_CB * skew(Eigen::Vector3d(x.R_BG * h.head<3>()));
+  return true;
+}
+
+/// The common interface of the three filters (for apps choosing a variant by name).
+class VioFilter {
+ public:
+  virtual ~VioFilter() = default;
+  virtual const char* name() const = 0;
+  /// Starts at x0 with IMU covariance P0 and no features.
+  virtual void initialize(const ImuState& x0, const Matrix15& P0) = 0;
+  /// One IMU step of length dt with the sample taken at its start.
+  virtual void propagate(const ImuSample& sample, double dt) = 0;
+  /// An image at the current time (call after the propagate() steps that reach it).
+  virtual FrameReport processFrame(const CameraFrame& frame) = 0;
+  virtual const ImuState& imuState() const = 0;
+  /// The IMU block of P at the current time (applies any pending propagation first).
+  virtual Matrix15 imuCovariance() = 0;
+  virtual int numFeatures() const = 0;
+  virtual const FilterTimers& timers() const = 0;
+};
+
+/// The filter core for a feature model (ekf_models.hpp). Instantiated in ekf.cpp for
+/// InverseDepthCameraModel, QuaternionCameraModel and QuaternionGlobalModel.
+template <typename Model>
+class Ekf final : public VioFilter {
+ public:
+  using Feature = typename Model::Feature;
+  struct Track {
+    std::int64_t id = 0;
+    Feature f;
+    int rejections = 0;
+  };
+
+  /// Throws std::invalid_argument on an invalid config or sensor setup.
+  Ekf(const EkfConfig& config, const SensorSetup& sensors);
+
+  const char* name() const override { return Model::name(); }
+  void initialize(const ImuState& x0, const Matrix15& P0) override;
+  void propagate(const ImuSample& sample, double dt) override;
+  FrameReport processFrame(const CameraFrame& frame) override;
+  const ImuState& imuState() const override { return x_; }
+  Matrix15 imuCovariance() override;
+  int numFeatures() const override { return static_cast<int>(tracks_.size()); }
+  const FilterTimers& timers() const override { return timers_; }
+
+  /// Replaces the whole state (IMU, features, joint covariance of size 15 + 3 n): for tests
+  /// and for restarting. Throws std::invalid_argument on a size mismatch.
+  void resetState(const ImuState& x, const std::vector<Track>& tracks, const Eigen::MatrixXd& P);
+  /// Applies the propagation accumulated since the last image (features and P).
+  void flushPropagation();
+  const std::vector<Track>& tracks() const { return tracks_; }
+  /// The joint covariance (pending propagation not applied: call flushPropagation()).
+  const Eigen::MatrixXd& covariance() const { return P_; }
+
+ private:
+  struct Measurement;
+  void update(const CameraFrame& frame, std::vector<char>* seen, FrameReport* report);
+  void removeTracks(const std::vector<char>& keep);
+  void addFeatures(const CameraFrame& frame, FrameReport* report);
+
+  EkfConfig config_;
+  SensorSetup sensors_;
+  double gate_threshold_ = 0.0;
+  ImuState x_;            // current IMU state
+  ImuState x_anchor_;     // IMU state at the last image (start of the pending interval)
+  Matrix15 Phi_acc_ = Matrix15::Identity();
+  Matrix15 Q_acc_ = Matrix15::Zero();
+  bool pending_ = false;
+  std::vector<Track> tracks_;
+  Eigen::MatrixXd P_;     // (15 + 3 n)^2, IMU block first, then features in track order
+  FilterTimers timers_;
+};
+
+using InverseDepthEkf = Ekf<InverseDepthCameraModel>;
+using QuaternionCameraEkf = Ekf<QuaternionCameraModel>;
+using QuaternionGlobalEkf = Ekf<QuaternionGlobalModel>;
+
+/// "inverse_depth", "quaternion_camera", "quaternion_global".
+std::vector<std::string> filterNames();
+/// Throws std::invalid_argument for an unknown name (listing the known ones).
+std::unique_ptr<VioFilter> makeFilter(const std::string& name, const EkfConfig& config,
+                                      const SensorSetup& sensors);
+
+}  // namespace quatfeat::vio

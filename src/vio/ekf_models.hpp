@@ -1,0 +1,126 @@
+// The three feature parameterizations of the VIO filter (paper IV-C), as policies of the one
+// filter core in ekf.hpp. Each policy says where its features live, how a feature moves
+// when the body moves (MATH.md section 10) and how it is initialized (eq. 29-36).
+//
+// Interface of a policy M:
+//   using Feature;                 a quatfeat parameterization (boxplus, homogeneous, ...)
+//   static constexpr bool kGlobalAxes;   false: camera frame; true: global axes, body origin
+//   static const char* name();
+//   static bool move(f, R_KJ, p_J_K, &g, &J_g_f, &J_g_pose);  frame change J -> K of the
+//       feature, Jacobians in transform()'s convention (pose error R = (I - [theta x]) R^,
+//       p = p^ + p~); returns false when the result cannot be represented.
+//   static Feature initialize(u, bearing_sigma, options, &P_ff);  from the first bearing u
+//       (unit, in the feature's axes), with the covariance of its error.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "quatfeat/feature_quaternion.hpp"
+#include "quatfeat/initialization.hpp"
+#include "quatfeat/parameterizations.hpp"
+#include "quatfeat/transform.hpp"
+
+namespace quatfeat::vio {
+
+/// Initialization settings shared by the models.
+struct FeatureInitOptions {
+  /// Inverse depth: initial rho (1/m) and its 1 sigma. Defaults: 1/100 m with sigma
+  /// 1/100 m, so the 2 sigma interval rho in [-0.01, 0.03] covers every depth beyond 33 m
+  /// (the ground seen from 50-140 m altitude) out to infinity and a bit "beyond" it.
+  double inverse_depth_rho0 = 0.01;
+  double inverse_depth_sigma_rho = 0.01;
+  /// Quaternions: the chart whose covariance is used (MATH.md section 5). The filter updates
+  /// with boxplus, so the Log chart's 0.5317 I is the covariance of its error.
+  InitialErrorChart quaternion_chart = InitialErrorChart::kLogChart;
+};
+
+/// Inverse depth [alpha beta rho] in the camera frame, point [alpha beta 1] / rho.
+struct InverseDepthCameraModel {
+  using Feature = InverseDepthPoint<double>;
+  static constexpr bool kGlobalAxes = false;
+  static const char* name() { return "inverse_depth"; }
+
+  /// Moves the feature through its homogeneous point h = [alpha beta 1 rho]:
+  /// h' = T h = [R (x - rho p); rho] (eq. 15 with x = [alpha beta 1]) and back to
+  /// [r_x/r_z, r_y/r_z, rho/r_z]. Fails when r_z is (near) 0: the point reached the new
+  /// camera's principal plane, where inverse depth is not defined.
+  static bool move(const Feature& f, const Eigen::Matrix3d& R_KJ, const Eigen::Vector3d& p_J_K,
+                   Feature* g, Eigen::Matrix3d* J_g_f, Eigen::Matrix<double, 3, 6>* J_g_pose) {
+    const Eigen::Vector4d h = f.homogeneous();
+    const double rho = h(3);
+    const Eigen::Vector3d r = R_KJ * (h.head<3>() - rho * p_J_K);
+    if (!(r(2) > 1e-9 * r.norm())) return false;
+    const double iz = 1.0 / r(2);
+    if (!Feature::FromHomogeneous(Eigen::Vector4d(r(0), r(1), r(2), rho), g)) return false;
+    // D = d [r_x/r_z, r_y/r_z, rho/r_z] / d [r; rho]  (3x4)
+    Eigen::Matrix<double, 3, 4> D = Eigen::Matrix<double, 3, 4>::Zero();
+    D(0, 0) = iz;
+    D(0, 2) = -r(0) * iz * iz;
+    D(1, 1) = iz;
+    D(1, 2) = -r(1) * iz * iz;
+    D(2, 2) = -rho * iz * iz;
+    D(2, 3) = iz;
+    // d [r; rho] / d [alpha beta rho]: r depends on alpha, beta via R e_x, R e_y and on rho
+    // via -R p.
+    Eigen::Matrix<double, 4, 3> T_h = Eigen::Matrix<double, 4, 3>::Zero();
+    T_h.block<3, 1>(0, 0) = R_KJ.col(0);
+    T_h.block<3, 1>(0, 1) = R_KJ.col(1);
+    T_h.block<3, 1>(0, 2) = -R_KJ * p_J_K;
+    T_h(3, 2) = 1.0;
+    *J_g_f = D * T_h;
+    // Pose: d r / d theta = [r x] (R = (I - [theta x]) R^), d r / d p = -rho R.
+    J_g_pose->leftCols<3>() = D.leftCols<3>() * skew(r);
+    J_g_pose->rightCols<3>() = -rho * D.leftCols<3>() * R_KJ;
+    return true;
+  }
+
+  /// alpha, beta from the bearing (the measured normalized coordinates), with covariance
+  /// sigma^2 D D^T (D = d [x/z, y/z] / d u: the bearing noise mapped to the image plane),
+  /// rho = rho0 with sigma_rho, uncorrelated (the camera-frame feature is independent of the
+  /// body state at initialization).
+  static Feature initialize(const Eigen::Vector3d& u, double bearing_sigma,
+                            const FeatureInitOptions& options, Eigen::Matrix3d* P_ff) {
+    const double iz = 1.0 / u(2);
+    Eigen::Matrix<double, 2, 3> D;
+    D << iz, 0.0, -u(0) * iz * iz, 0.0, iz, -u(1) * iz * iz;
+    P_ff->setZero();
+    P_ff->topLeftCorner<2, 2>() = bearing_sigma * bearing_sigma * D * D.transpose();
+    (*P_ff)(2, 2) = options.inverse_depth_sigma_rho * options.inverse_depth_sigma_rho;
+    return Feature::FromCoeffs(Eigen::Vector3d(u(0) * iz, u(1) * iz, options.inverse_depth_rho0));
+  }
+};
+
+namespace internal {
+/// The two quaternion models share everything but their axes.
+struct QuaternionModelBase {
+  using Feature = FeatureQuaternion<double>;
+  /// quatfeat::transform with its J_g_f and J_g_pose (eq. 15-23, MATH.md section 3).
+  static bool move(const Feature& f, const Eigen::Matrix3d& R_KJ, const Eigen::Vector3d& p_J_K,
+                   Feature* g, Eigen::Matrix3d* J_g_f, Eigen::Matrix<double, 3, 6>* J_g_pose) {
+    *g = transform(f, R_KJ, p_J_K, J_g_f, J_g_pose);
+    return true;  // T is invertible: every unit quaternion maps to a unit quaternion
+  }
+  /// f0 = [u0; 0] (eq. 29) with the library's initial covariance in the chosen chart.
+  static Feature initialize(const Eigen::Vector3d& u, double /*bearing_sigma*/,
+                            const FeatureInitOptions& options, Eigen::Matrix3d* P_ff) {
+    *P_ff = initialCovariance<double>(options.quaternion_chart);
+    return initializeFromBearing(u);
+  }
+};
+}  // namespace internal
+
+/// Feature quaternion in the camera frame, f0 = [^C u0; 0].
+struct QuaternionCameraModel : internal::QuaternionModelBase {
+  static constexpr bool kGlobalAxes = false;
+  static const char* name() { return "quaternion_camera"; }
+};
+
+/// Feature quaternion with global-frame axes and the body as origin (^G p_f/B = v / c),
+/// f0 = [R_GC u0; 0]. It moves with R = I and p = the body displacement in G; the attitude
+/// enters at the measurement.
+struct QuaternionGlobalModel : internal::QuaternionModelBase {
+  static constexpr bool kGlobalAxes = true;
+  static const char* name() { return "quaternion_global"; }
+};
+
+}  // namespace quatfeat::vio

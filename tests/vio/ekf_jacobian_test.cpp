@@ -1,0 +1,187 @@
+// Every Jacobian of the VIO filter against central differences taken through the filter's
+// own error states (ImuState::boxplus and the feature's boxplus/boxminus).
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/numeric_jacobian.hpp"
+#include "vio/ekf.hpp"
+#include "vio/ekf_test_support.hpp"
+
+namespace quatfeat::vio {
+namespace {
+
+using quatfeat::test::jacobianNear;
+using quatfeat::test::numericJacobianWith;
+using test::JointState;
+
+constexpr double kTol = 2e-6;
+
+auto imuPlus = [](const ImuState& x, const Vector15& d) { return x.boxplus(d); };
+auto imuMinus = [](const ImuState& y, const ImuState& y0) { return y.boxminus(y0); };
+
+TEST(VioEkfJacobian, ImuStepTransitionMatchesNumeric) {
+  std::mt19937 rng(11);
+  ImuModel model;
+  model.noise = test::testNoise();
+  for (double dt : {0.005, 0.05}) {
+    for (int trial = 0; trial < 5; ++trial) {
+      const ImuState x = test::randomImuState(rng);
+      const ImuSample s = test::randomSample(rng);
+      Matrix15 Phi;
+      imuStep(x, s, dt, model, &Phi);
+      const auto fn = [&](const ImuState& a) { return imuStep(a, s, dt, model); };
+      const Matrix15 num = numericJacobianWith<kImuDim, kImuDim, double>(fn, x, imuPlus, imuMinus);
+      EXPECT_TRUE(jacobianNear(Phi, num, kTol)) << "dt " << dt << " trial " << trial;
+    }
+  }
+}
+
+TEST(VioEkfJacobian, ImuStepNoiseMatchesNumeric) {
+  // Q = var_g G_g G_g^T + var_a G_a G_a^T + bias walks, with G the derivative of the step
+  // with respect to the measurement noise (omega_m = omega + b_g + n_g).
+  std::mt19937 rng(12);
+  ImuModel model;
+  model.noise = test::testNoise();
+  const double dt = 0.02;
+  for (int trial = 0; trial < 5; ++trial) {
+    const ImuState x = test::randomImuState(rng);
+    const ImuSample s = test::randomSample(rng);
+    Matrix15 Q;
+    imuStep(x, s, dt, model, nullptr, &Q);
+    auto gyroFn = [&](const Eigen::Vector3d& n) {
+      ImuSample t = s;
+      t.gyro -= n;  // true rate omega_m - n: the noise the filter does not see
+      return imuStep(x, t, dt, model);
+    };
+    auto accelFn = [&](const Eigen::Vector3d& n) {
+      ImuSample t = s;
+      t.accel -= n;
+      return imuStep(x, t, dt, model);
+    };
+    auto vecPlus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) { return Eigen::Vector3d(a + d); };
+    const Eigen::Matrix<double, 15, 3> Gg = numericJacobianWith<kImuDim, 3, double>(
+        gyroFn, Eigen::Vector3d::Zero().eval(), vecPlus, imuMinus);
+    const Eigen::Matrix<double, 15, 3> Ga = numericJacobianWith<kImuDim, 3, double>(
+        accelFn, Eigen::Vector3d::Zero().eval(), vecPlus, imuMinus);
+    const double vg = std::pow(model.noise.gyro_noise_density, 2) / dt;
+    const double va = std::pow(model.noise.accel_noise_density, 2) / dt;
+    Matrix15 Qn = vg * Gg * Gg.transpose() + va * Ga * Ga.transpose();
+    Qn.block<3, 3>(kGyroBias, kGyroBias) += std::pow(model.noise.gyro_bias_walk, 2) * dt * Eigen::Matrix3d::Identity();
+    Qn.block<3, 3>(kAccelBias, kAccelBias) += std::pow(model.noise.accel_bias_walk, 2) * dt * Eigen::Matrix3d::Identity();
+    // Q's entries are tiny: compare relative to its own scale.
+    const double scale = Qn.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(jacobianNear(Q / scale, Qn / scale, 1e-5)) << "trial " << trial;
+  }
+}
+
+/// The relative pose in transform()'s error convention: [theta~; p~] with
+/// R = so3Exp(-theta~) R^, p = p^ + p~.
+Eigen::Matrix<double, 6, 1> poseError(const RelativeMotion& m, const RelativeMotion& m0) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = attitudeError(m.R_KJ, m0.R_KJ);
+  e.tail<3>() = m.p_J_K - m0.p_J_K;
+  return e;
+}
+
+TEST(VioEkfJacobian, RelativeMotionMatchesNumeric) {
+  std::mt19937 rng(13);
+  const Eigen::Matrix3d R_CB = test::testR_CB();
+  for (bool global : {false, true}) {
+    for (int trial = 0; trial < 5; ++trial) {
+      const ImuState xi = test::randomImuState(rng);
+      const ImuState xj = test::randomImuState(rng);
+      const RelativeMotion m = relativeMotion(xi, xj, R_CB, global);
+      const auto fi = [&](const ImuState& a) { return relativeMotion(a, xj, R_CB, global); };
+      const auto fj = [&](const ImuState& a) { return relativeMotion(xi, a, R_CB, global); };
+      const auto Ai = numericJacobianWith<6, kImuDim, double>(fi, xi, imuPlus, poseError);
+      const auto Bj = numericJacobianWith<6, kImuDim, double>(fj, xj, imuPlus, poseError);
+      EXPECT_TRUE(jacobianNear(m.A, Ai, kTol)) << "global " << global;
+      EXPECT_TRUE(jacobianNear(m.B, Bj, kTol)) << "global " << global;
+    }
+  }
+}
+
+template <typename Model>
+class VioEkfModelJacobian : public ::testing::Test {};
+using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
+TYPED_TEST_SUITE(VioEkfModelJacobian, Models);
+
+TYPED_TEST(VioEkfModelJacobian, FeatureMoveMatchesNumeric) {
+  using Model = TypeParam;
+  using Feature = typename Model::Feature;
+  std::mt19937 rng(14);
+  const Eigen::Matrix3d R_CB = test::testR_CB();
+  const ImuState x = test::randomImuState(rng);
+  const std::vector<double> depths = {0.5, 20.0, 300.0, 1e5, -1.0};
+  for (double depth : depths) {
+    if (depth < 0.0 && std::is_same_v<Feature, InverseDepthPoint<double>>) continue;
+    for (int trial = 0; trial < 3; ++trial) {
+      const Eigen::Vector3d dir(0.3 * (trial - 1), -0.2, 1.0);
+      const Feature f = test::makeFeature<Model>(dir, depth, x, R_CB);
+      // A small motion between images, as the filter sees it.
+      const Eigen::Matrix3d R = so3Exp(test::randomVector(rng, 0.05));
+      const Eigen::Vector3d p = test::randomVector(rng, 0.3);
+      Feature g;
+      Eigen::Matrix3d J_g_f;
+      Eigen::Matrix<double, 3, 6> J_g_pose;
+      ASSERT_TRUE(Model::move(f, R, p, &g, &J_g_f, &J_g_pose));
+      Feature scratch;
+      Eigen::Matrix3d Jf_unused;
+      Eigen::Matrix<double, 3, 6> Jp_unused;
+      const auto featMinus = [](const Feature& a, const Feature& b) { return a.boxminus(b); };
+      const auto byF = [&](const Feature& a) {
+        Model::move(a, R, p, &scratch, &Jf_unused, &Jp_unused);
+        return scratch;
+      };
+      const auto featPlus = [](const Feature& a, const Eigen::Vector3d& d) { return a.boxplus(d); };
+      const auto numF = numericJacobianWith<3, 3, double>(byF, f, featPlus, featMinus);
+      EXPECT_TRUE(jacobianNear(J_g_f, numF, kTol)) << "depth " << depth;
+      using Pose = Eigen::Matrix<double, 6, 1>;
+      const auto byPose = [&](const Pose& e) {
+        Model::move(f, Eigen::Matrix3d(so3Exp(Eigen::Vector3d(-e.head<3>())) * R),
+                    Eigen::Vector3d(p + e.tail<3>()), &scratch, &Jf_unused, &Jp_unused);
+        return scratch;
+      };
+      const auto posePlus = [](const Pose& a, const Pose& d) { return Pose(a + d); };
+      const auto numP = numericJacobianWith<3, 6, double>(byPose, Pose::Zero().eval(), posePlus, featMinus);
+      EXPECT_TRUE(jacobianNear(J_g_pose, numP, kTol)) << "depth " << depth;
+    }
+  }
+}
+
+TYPED_TEST(VioEkfModelJacobian, MeasurementMatchesNumeric) {
+  using Model = TypeParam;
+  using Feature = typename Model::Feature;
+  using Joint = JointState<Feature>;
+  constexpr int kDim = kImuDim + 3;
+  std::mt19937 rng(15);
+  const Eigen::Matrix3d R_CB = test::testR_CB();
+  for (double depth : {5.0, 150.0, 1e4, -1.0}) {
+    if (depth < 0.0 && std::is_same_v<Feature, InverseDepthPoint<double>>) continue;
+    for (int trial = 0; trial < 3; ++trial) {
+      Joint s;
+      s.x = test::randomImuState(rng);
+      s.f.push_back(test::makeFeature<Model>(Eigen::Vector3d(0.2 * trial - 0.2, 0.15, 1.0), depth, s.x, R_CB));
+      Eigen::Vector2d y;
+      Eigen::Matrix<double, 2, 3> H_f, H_t;
+      ASSERT_TRUE(predictMeasurement<Model>(s.f[0], s.x, R_CB, &y, &H_f, &H_t));
+      Eigen::Matrix<double, 2, kDim> H = Eigen::Matrix<double, 2, kDim>::Zero();
+      H.template block<2, 3>(0, kTheta) = H_t;
+      H.template block<2, 3>(0, kImuDim) = H_f;
+      const auto fn = [&](const Joint& a) {
+        Eigen::Vector2d ya;
+        Eigen::Matrix<double, 2, 3> A, B;
+        predictMeasurement<Model>(a.f[0], a.x, R_CB, &ya, &A, &B);
+        return ya;
+      };
+      const auto plus = [](const Joint& a, const Eigen::Matrix<double, kDim, 1>& d) { return a.boxplus(d); };
+      const auto minus = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return Eigen::Vector2d(a - b); };
+      const auto num = numericJacobianWith<2, kDim, double>(fn, s, plus, minus);
+      EXPECT_TRUE(jacobianNear(H, num, kTol)) << "depth " << depth;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace quatfeat::vio
