@@ -147,8 +147,8 @@ Eigen::Vector3d Quadcopter::drag(const Eigen::Matrix3d& R_GB, const Eigen::Vecto
 }
 
 Quadcopter::Control Quadcopter::control(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
-                                        const Eigen::Matrix3d& R_GB, double t) const {
-  const ReferencePath::Sample ref = path_.evaluate(t);
+                                        const Eigen::Matrix3d& R_GB,
+                                        const ReferencePath::Sample& ref) const {
   // Desired thrust vector per unit mass: feed-forward acceleration, PD on the tracking
   // error, gravity and drag compensation (Lee, Leok, McClamroch 2010, without the rate
   // feed-forward: the inner loop is fast enough for a low-fidelity model).
@@ -170,9 +170,10 @@ Quadcopter::Control Quadcopter::control(const Eigen::Vector3d& p, const Eigen::V
 Quadcopter::Derivative Quadcopter::derivative(const Eigen::Vector3d& p,
                                               const Eigen::Vector3d& v,
                                               const Eigen::Vector4d& q,
-                                              const Eigen::Vector3d& omega, double t) const {
+                                              const Eigen::Vector3d& omega,
+                                              const ReferencePath::Sample& ref) const {
   const Eigen::Matrix3d R_GB = Eigen::Quaterniond(q / q.norm()).toRotationMatrix();
-  const Control c = control(p, v, R_GB, t);
+  const Control c = control(p, v, R_GB, ref);
   Derivative d;
   d.p_dot = v;
   d.v_dot = c.thrust * R_GB.col(2) + drag(R_GB, v) - gravity_ * Eigen::Vector3d::UnitZ();
@@ -191,7 +192,7 @@ QuadState Quadcopter::initialState(double t) const {
   x.p = ref.p;
   x.v = ref.v;
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  for (int i = 0; i < 3; ++i) R = control(x.p, x.v, R, t).R_GB_des;  // drag depends on R
+  for (int i = 0; i < 3; ++i) R = control(x.p, x.v, R, ref).R_GB_des;  // drag depends on R
   x.q = Eigen::Quaterniond(R);
   x.omega.setZero();
   return x;
@@ -199,15 +200,18 @@ QuadState Quadcopter::initialState(double t) const {
 
 QuadState Quadcopter::step(const QuadState& x, double t, double h) const {
   const Eigen::Vector4d q0 = x.q.coeffs();
-  const Derivative k1 = derivative(x.p, x.v, q0, x.omega, t);
+  const ReferencePath::Sample r0 = path_.evaluate(t);
+  const ReferencePath::Sample r_half = path_.evaluate(t + 0.5 * h);
+  const ReferencePath::Sample r1 = path_.evaluate(t + h);
+  const Derivative k1 = derivative(x.p, x.v, q0, x.omega, r0);
   const Derivative k2 = derivative(x.p + 0.5 * h * k1.p_dot, x.v + 0.5 * h * k1.v_dot,
                                    q0 + 0.5 * h * k1.q_dot, x.omega + 0.5 * h * k1.omega_dot,
-                                   t + 0.5 * h);
+                                   r_half);
   const Derivative k3 = derivative(x.p + 0.5 * h * k2.p_dot, x.v + 0.5 * h * k2.v_dot,
                                    q0 + 0.5 * h * k2.q_dot, x.omega + 0.5 * h * k2.omega_dot,
-                                   t + 0.5 * h);
+                                   r_half);
   const Derivative k4 = derivative(x.p + h * k3.p_dot, x.v + h * k3.v_dot, q0 + h * k3.q_dot,
-                                   x.omega + h * k3.omega_dot, t + h);
+                                   x.omega + h * k3.omega_dot, r1);
   const double w = h / 6.0;
   QuadState y;
   y.p = x.p + w * (k1.p_dot + 2.0 * k2.p_dot + 2.0 * k3.p_dot + k4.p_dot);
@@ -221,7 +225,7 @@ QuadState Quadcopter::step(const QuadState& x, double t, double h) const {
 
 Eigen::Vector3d Quadcopter::specificForce(const QuadState& x, double t) const {
   const Eigen::Matrix3d R_GB = x.q.toRotationMatrix();
-  const Control c = control(x.p, x.v, R_GB, t);
+  const Control c = control(x.p, x.v, R_GB, path_.evaluate(t));
   // f = R_BG (v_dot + g e_z) = thrust e_z + R_BG drag: exactly what derivative() integrates.
   return c.thrust * Eigen::Vector3d::UnitZ() + R_GB.transpose() * drag(R_GB, x.v);
 }

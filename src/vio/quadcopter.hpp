@@ -90,10 +90,11 @@ class Quadcopter {
     Eigen::Matrix3d R_GB_des;   // desired attitude
   };
   Control control(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
-                  const Eigen::Matrix3d& R_GB, double t) const;
+                  const Eigen::Matrix3d& R_GB, const ReferencePath::Sample& ref) const;
+  // ref: the path at the time of the derivative (step() evaluates it once per RK4 time).
   Derivative derivative(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
                         const Eigen::Vector4d& q, const Eigen::Vector3d& omega,
-                        double t) const;
+                        const ReferencePath::Sample& ref) const;
   Eigen::Vector3d drag(const Eigen::Matrix3d& R_GB, const Eigen::Vector3d& v) const;
 
   QuadcopterConfig config_;
