@@ -1,0 +1,10 @@
+# quatfeat-bundle-adjust: a thin main over src/bundle_adjustment (needs Ceres).
+if(NOT QUATFEAT_BUILD_APPS OR NOT TARGET quatfeat_bundle_adjustment)
+  return()
+endif()
+add_executable(quatfeat-bundle-adjust main.cpp)
+target_link_libraries(quatfeat-bundle-adjust PRIVATE quatfeat_bundle_adjustment quatfeat_common)
+quatfeat_add_dev_target(quatfeat-bundle-adjust)
+if(QUATFEAT_INSTALL)
+  install(TARGETS quatfeat-bundle-adjust RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

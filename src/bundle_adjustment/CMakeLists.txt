@@ -1,0 +1,15 @@
+# quatfeat_bundle_adjustment: BAL problems (reader, synthetic problem, depth perturbation)
+# and their Ceres bundle adjustment; apps/bundle_adjust is a thin main over it.
+if(NOT QUATFEAT_HAVE_CERES)
+  message(STATUS "quatfeat: bundle adjustment needs Ceres: skipped")
+  return()
+endif()
+# .bz2 BAL files are read with libbz2 (Debian: libbz2-dev).
+find_package(BZip2 REQUIRED)
+
+add_library(quatfeat_bundle_adjustment STATIC bal_problem.cpp bundle_adjuster.cpp)
+target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(quatfeat_bundle_adjustment
+  PUBLIC quatfeat::ceres
+  PRIVATE BZip2::BZip2)
+quatfeat_add_dev_target(quatfeat_bundle_adjustment)

@@ -1,0 +1,305 @@
+#include "bundle_adjustment/bal_problem.hpp"
+
+#include <bzlib.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <random>
+#include <sstream>
+
+#include <ceres/rotation.h>
+
+#include "quatfeat/jpl.hpp"
+
+namespace quatfeat::bundle_adjustment {
+namespace {
+
+bool endsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string readPlain(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw BalParseError(path + ": cannot open the file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw BalParseError(path + ": read error");
+  return ss.str();
+}
+
+std::string readBzip2(const std::string& path) {
+  std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!file) throw BalParseError(path + ": cannot open the file");
+  int error = BZ_OK;
+  BZFILE* bz = BZ2_bzReadOpen(&error, file.get(), 0, 0, nullptr, 0);
+  if (error != BZ_OK) {
+    BZ2_bzReadClose(&error, bz);
+    throw BalParseError(path + ": not a bzip2 file");
+  }
+  std::string text;
+  char buffer[1 << 16];
+  while (error == BZ_OK) {
+    const int n = BZ2_bzRead(&error, bz, buffer, sizeof(buffer));
+    if (error == BZ_OK || error == BZ_STREAM_END) text.append(buffer, static_cast<std::size_t>(n));
+  }
+  const int read_error = error;
+  BZ2_bzReadClose(&error, bz);
+  if (read_error != BZ_STREAM_END) {
+    throw BalParseError(path + ": corrupt or truncated bzip2 data (libbz2 error " +
+                        std::to_string(read_error) + ")");
+  }
+  return text;
+}
+
+// Whitespace-separated tokens with the line each starts on.
+class Tokenizer {
+ public:
+  Tokenizer(const std::string& text, const std::string& name) : text_(text), name_(name) {}
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw BalParseError(name_ + ":" + std::to_string(line_) + ": " + what);
+  }
+
+  // Next token, or fails with "unexpected end of file, expected <what>".
+  std::string next(const char* what) {
+    skipSpace();
+    if (pos_ >= text_.size()) fail(std::string("unexpected end of file, expected ") + what);
+    const std::size_t start = pos_;
+    while (pos_ < text_.size() && !isSpace(text_[pos_])) ++pos_;
+    return text_.substr(start, pos_ - start);
+  }
+
+  long integer(const char* what, long lo, long hi) {
+    const std::string token = next(what);
+    errno = 0;
+    char* end = nullptr;
+    const long v = std::strtol(token.c_str(), &end, 10);
+    if (end == token.c_str() || *end != '\0' || errno == ERANGE) {
+      fail(std::string("expected ") + what + " (an integer), found '" + token + "'");
+    }
+    if (v < lo || v > hi) {
+      fail(std::string(what) + " " + token + " is out of range [" + std::to_string(lo) + ", " +
+           std::to_string(hi) + "]");
+    }
+    return v;
+  }
+
+  double real(const char* what) {
+    const std::string token = next(what);
+    char* end = nullptr;
+    const double v = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0') {
+      fail(std::string("expected ") + what + " (a number), found '" + token + "'");
+    }
+    if (!std::isfinite(v)) fail(std::string(what) + " is not finite: '" + token + "'");
+    return v;
+  }
+
+  bool atEnd() {
+    skipSpace();
+    return pos_ >= text_.size();
+  }
+
+ private:
+  static bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
+  void skipSpace() {
+    while (pos_ < text_.size() && isSpace(text_[pos_])) {
+      if (text_[pos_] == '\n') ++line_;
+      ++pos_;
+    }
+  }
+
+  const std::string& text_;
+  const std::string& name_;
+  std::size_t pos_ = 0;
+  long line_ = 1;
+};
+
+Eigen::Matrix3d rotationOf(const double* camera) {
+  Eigen::Matrix3d R;  // ceres writes column-major by default
+  ceres::AngleAxisToRotationMatrix(camera, R.data());
+  return R;
+}
+
+}  // namespace
+
+BalProblem parseBal(const std::string& text, const std::string& name) {
+  Tokenizer tok(text, name);
+  constexpr long kMaxCount = std::numeric_limits<int>::max() / 16;
+  const long num_cameras = tok.integer("the number of cameras", 1, kMaxCount);
+  const long num_points = tok.integer("the number of points", 1, kMaxCount);
+  const long num_observations = tok.integer("the number of observations", 1, kMaxCount);
+
+  BalProblem problem;
+  problem.observations.resize(static_cast<std::size_t>(num_observations));
+  for (auto& o : problem.observations) {
+    o.camera = static_cast<int>(tok.integer("a camera index", 0, num_cameras - 1));
+    o.point = static_cast<int>(tok.integer("a point index", 0, num_points - 1));
+    o.x = tok.real("an observation x");
+    o.y = tok.real("an observation y");
+  }
+  problem.cameras.resize(static_cast<std::size_t>(num_cameras * kBalCameraSize));
+  for (double& c : problem.cameras) c = tok.real("a camera parameter");
+  problem.points.resize(static_cast<std::size_t>(num_points));
+  for (auto& p : problem.points) {
+    for (int i = 0; i < 3; ++i) p(i) = tok.real("a point coordinate");
+    p(3) = 1.0;
+  }
+  if (!tok.atEnd()) {
+    tok.next("");
+    tok.fail("unexpected data after the last point (are the counts in the header right?)");
+  }
+  return problem;
+}
+
+BalProblem readBalFile(const std::string& path) {
+  const std::string text = endsWith(path, ".bz2") ? readBzip2(path) : readPlain(path);
+  return parseBal(text, path);
+}
+
+Eigen::Vector3d cameraCentre(const double* camera) {
+  const Eigen::Vector3d t(camera[3], camera[4], camera[5]);
+  return -rotationOf(camera).transpose() * t;
+}
+
+bool inFront(const double* camera, const Eigen::Vector4d& X) {
+  const Eigen::Vector3d t(camera[3], camera[4], camera[5]);
+  const double Pz = (rotationOf(camera) * X.head<3>() + X(3) * t)(2);
+  return X(3) == 0.0 ? Pz < 0.0 : -Pz * X(3) > 0.0;
+}
+
+int countBehindCamera(const BalProblem& problem) {
+  int behind = 0;
+  for (const auto& o : problem.observations) {
+    if (!inFront(problem.camera(o.camera), problem.points[static_cast<std::size_t>(o.point)])) {
+      ++behind;
+    }
+  }
+  return behind;
+}
+
+double rmsReprojectionError(const BalProblem& problem, int* skipped) {
+  double sum = 0.0;
+  int used = 0;
+  int failed = 0;
+  for (const auto& o : problem.observations) {
+    const Eigen::Vector4d& X = problem.points[static_cast<std::size_t>(o.point)];
+    double u[2];
+    if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) {
+      ++failed;
+      continue;
+    }
+    sum += (u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y);
+    ++used;
+  }
+  if (skipped != nullptr) *skipped = failed;
+  return used > 0 ? std::sqrt(sum / used) : 0.0;
+}
+
+BalProblem makeSyntheticProblem(int num_cameras, int num_points, double noise_px,
+                                std::uint32_t seed) {
+  if (num_cameras < 2) throw std::invalid_argument("makeSyntheticProblem: num_cameras < 2");
+  if (num_points < 10) throw std::invalid_argument("makeSyntheticProblem: num_points < 10");
+  if (!(std::isfinite(noise_px) && noise_px >= 0.0)) {
+    throw std::invalid_argument("makeSyntheticProblem: noise_px must be finite and >= 0");
+  }
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+
+  BalProblem truth;
+  // Cameras on an arc of radius 10 around the origin, looking at it (down their -z).
+  for (int i = 0; i < num_cameras; ++i) {
+    const double a = -0.5 + static_cast<double>(i) / (num_cameras - 1);
+    const Eigen::Vector3d centre(10.0 * std::sin(a), 0.5 * uniform(rng), 10.0 * std::cos(a));
+    const Eigen::Vector3d back = centre.normalized();  // camera +z points away from the scene
+    const Eigen::Vector3d x_axis = Eigen::Vector3d::UnitY().cross(back).normalized();
+    const Eigen::Vector3d y_axis = back.cross(x_axis);
+    Eigen::Matrix3d R_CW;
+    R_CW.row(0) = x_axis.transpose();
+    R_CW.row(1) = y_axis.transpose();
+    R_CW.row(2) = back.transpose();
+    double camera[kBalCameraSize];
+    ceres::RotationMatrixToAngleAxis(R_CW.data(), camera);
+    const Eigen::Vector3d t = -R_CW * centre;
+    camera[3] = t(0);
+    camera[4] = t(1);
+    camera[5] = t(2);
+    camera[6] = 800.0;
+    camera[7] = 0.0;
+    camera[8] = 0.0;
+    truth.cameras.insert(truth.cameras.end(), camera, camera + kBalCameraSize);
+  }
+  // Points: a cloud within 5 of the origin, a tenth far (1e4) and a tenth at infinity,
+  // the far ones in directions all cameras see (behind the origin, seen from the arc).
+  const int num_special = std::max(1, num_points / 10);
+  for (int j = 0; j < num_points; ++j) {
+    Eigen::Vector4d X;
+    if (j < num_points - 2 * num_special) {
+      X << 5.0 * uniform(rng), 3.0 * uniform(rng), 5.0 * uniform(rng), 1.0;
+    } else {
+      const Eigen::Vector3d dir = Eigen::Vector3d(0.3 * uniform(rng), 0.2 * uniform(rng), -1.0).normalized();
+      if (j < num_points - num_special) {
+        X << 1e4 * dir, 1.0;
+      } else {
+        X << dir, 0.0;
+      }
+    }
+    truth.points.push_back(X);
+  }
+  for (int i = 0; i < num_cameras; ++i) {
+    for (int j = 0; j < num_points; ++j) {
+      const Eigen::Vector4d& X = truth.points[static_cast<std::size_t>(j)];
+      double u[2];
+      if (!inFront(truth.camera(i), X) ||
+          !balProjectHomogeneous(truth.camera(i), X.data(), X(3), u)) {
+        continue;
+      }
+      truth.observations.push_back({i, j, u[0] + noise_px * n(rng), u[1] + noise_px * n(rng)});
+    }
+  }
+  // The initial guess: cameras rotated by ~0.01 rad and moved by ~0.05, finite points moved
+  // by ~5% of their distance from the origin, points at infinity turned by ~0.01 rad.
+  BalProblem initial = truth;
+  for (int i = 1; i < num_cameras; ++i) {  // camera 0 kept: it is the gauge anchor's start
+    double* c = initial.camera(i);
+    for (int k = 0; k < 3; ++k) c[k] += 0.01 * n(rng);
+    for (int k = 3; k < 6; ++k) c[k] += 0.05 * n(rng);
+  }
+  for (auto& X : initial.points) {
+    if (X(3) != 0.0) {
+      X.head<3>() += 0.05 * X.head<3>().norm() * Eigen::Vector3d(n(rng), n(rng), n(rng)) / std::sqrt(3.0);
+    } else {
+      X.head<3>() = (X.head<3>() + 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized();
+    }
+  }
+  return initial;
+}
+
+void perturbDepth(BalProblem* problem, double K, std::uint32_t seed) {
+  if (!(std::isfinite(K) && K > 0.0)) {
+    throw std::invalid_argument("perturbDepth: K must be finite and > 0");
+  }
+  std::vector<int> first_camera(problem->points.size(), -1);
+  for (const auto& o : problem->observations) {
+    int& c = first_camera[static_cast<std::size_t>(o.point)];
+    if (c < 0) c = o.camera;
+  }
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (std::size_t j = 0; j < problem->points.size(); ++j) {
+    const double s = K * std::exp(0.2 * n(rng));  // drawn for every point: seed-stable
+    Eigen::Vector4d& X = problem->points[j];
+    if (first_camera[j] < 0 || X(3) == 0.0) continue;
+    const Eigen::Vector3d c = cameraCentre(problem->camera(first_camera[j]));
+    const Eigen::Vector3d p = X.head<3>() / X(3);
+    X << c + s * (p - c), 1.0;
+  }
+}
+
+}  // namespace quatfeat::bundle_adjustment

@@ -1,0 +1,86 @@
+// A BAL (Bundle Adjustment in the Large) problem: reading it (plain text or .bz2), a
+// synthetic problem with far and at-infinity points, and the depth perturbation of the
+// convergence experiments (MATH.md section 9).
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quatfeat/ceres/bal_reprojection.hpp"
+
+namespace quatfeat::bundle_adjustment {
+
+/// One image measurement: the pixel (origin at the image centre) of a point in a camera.
+struct BalObservation {
+  int camera = 0;
+  int point = 0;
+  double x = 0.0;
+  double y = 0.0;
+};
+
+/// Cameras are BAL blocks [angle-axis, t, f, k1, k2] (P = R X + t, looking down -z).
+/// Points are homogeneous [x y z w]: w = 1 for the points of a file, w = 0 for the
+/// points at infinity of the synthetic problem.
+struct BalProblem {
+  std::vector<double> cameras;  // kBalCameraSize per camera
+  std::vector<Eigen::Vector4d> points;
+  std::vector<BalObservation> observations;
+
+  int numCameras() const { return static_cast<int>(cameras.size()) / kBalCameraSize; }
+  int numPoints() const { return static_cast<int>(points.size()); }
+  int numObservations() const { return static_cast<int>(observations.size()); }
+  double* camera(int i) { return cameras.data() + kBalCameraSize * i; }
+  const double* camera(int i) const { return cameras.data() + kBalCameraSize * i; }
+};
+
+/// A malformed, truncated or unreadable BAL file. what() is "<file>:<line>: <problem>"
+/// (or "<file>: <problem>" when no line applies).
+class BalParseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Reads a BAL file; names ending in .bz2 are decompressed with libbz2. Checks the
+/// counts, that every number is finite, that every index is in range and that nothing
+/// follows the last point. Throws BalParseError naming the file and line.
+BalProblem readBalFile(const std::string& path);
+
+/// Parses BAL text already in memory; `name` is used in error messages.
+BalProblem parseBal(const std::string& text, const std::string& name);
+
+/// The camera centre -R^T t in world coordinates.
+Eigen::Vector3d cameraCentre(const double* camera);
+
+/// True when the observation's point lies in front of its camera: BAL cameras look down
+/// -z, so -P_z w > 0 with P = R x + t w (for w = 0, P_z < 0). Scale-invariant up to the
+/// sign of X, the homogeneous convention of MATH.md section 4.
+bool inFront(const double* camera, const Eigen::Vector4d& X);
+
+/// The number of observations whose point is behind (or on the plane of) its camera.
+int countBehindCamera(const BalProblem& problem);
+
+/// Root-mean-square reprojection error sqrt(sum |r|^2 / N) in pixels over all
+/// observations (no robust loss). Observations on a camera plane are skipped; their
+/// number goes to *skipped when given.
+double rmsReprojectionError(const BalProblem& problem, int* skipped = nullptr);
+
+/// A synthetic problem: `num_cameras` cameras on an arc looking at a cloud of points at
+/// 5-15 units, plus a tenth of the points far away (1e4 units) and a tenth at infinity
+/// (w = 0), every point seen by every camera, pixel noise `noise_px`. The returned
+/// problem is the initial guess: cameras and finite points perturbed with `seed`.
+/// Throws std::invalid_argument unless num_cameras >= 2, num_points >= 10 and noise_px is
+/// finite and >= 0.
+BalProblem makeSyntheticProblem(int num_cameras, int num_points, double noise_px,
+                                std::uint32_t seed);
+
+/// Moves every finite point along the ray from its first observing camera's centre c to
+/// about K times its distance: X' = c + s (X - c), s = K exp(0.2 n), n ~ N(0, 1) seeded.
+/// Points at infinity and points with no observation stay. Throws std::invalid_argument
+/// unless K is finite and > 0.
+void perturbDepth(BalProblem* problem, double K, std::uint32_t seed);
+
+}  // namespace quatfeat::bundle_adjustment

@@ -1,0 +1,84 @@
+// Bundle adjustment of a BalProblem with Ceres, the points parameterized as Cartesian
+// (3 parameters), feature quaternions (FeatureQuaternionManifold) or homogeneous points on
+// ceres::SphereManifold<4>.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bundle_adjustment/bal_problem.hpp"
+
+namespace quatfeat::bundle_adjustment {
+
+enum class PointModel { kCartesian, kQuaternion, kSphere };
+enum class JacobianMode { kAnalytic, kAutodiff };
+
+/// "cartesian", "quaternion", "sphere"; parsePointModel throws std::invalid_argument.
+const char* toString(PointModel model);
+PointModel parsePointModel(const std::string& name);
+/// "analytic", "autodiff".
+const char* toString(JacobianMode mode);
+JacobianMode parseJacobianMode(const std::string& name);
+
+/// The linear solvers and robust losses the app accepts (lower case Ceres names).
+const std::vector<std::string>& linearSolverNames();
+const std::vector<std::string>& lossNames();
+
+struct SolveOptions {
+  PointModel points = PointModel::kQuaternion;
+  JacobianMode jacobians = JacobianMode::kAnalytic;
+  bool fix_cameras = false;
+  int max_iterations = 50;
+  int threads = 1;
+  std::string linear_solver = "sparse_schur";
+  std::string loss = "none";  // none, huber, cauchy, soft_l1
+  double loss_scale = 1.0;    // pixels
+  bool verbose = false;       // Ceres' per-iteration log on stdout
+  /// Called after every iteration with (iteration, cost); may be empty.
+  std::function<void(int, double)> on_iteration;
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  double cost = 0.0;
+  double gradient_max_norm = 0.0;
+  double step_norm = 0.0;
+  double cumulative_seconds = 0.0;
+  bool step_accepted = false;
+};
+
+struct SolveReport {
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double initial_rms = 0.0;  // pixels, no robust loss
+  double final_rms = 0.0;
+  int iterations = 0;  // minimizer iterations (Ceres' iteration 0 excluded)
+  double solve_seconds = 0.0;           // Ceres' total time
+  double seconds_per_iteration = 0.0;   // minimizer time / iterations
+  std::string termination;              // CONVERGENCE, NO_CONVERGENCE, ...
+  std::string message;                  // Ceres' termination message
+  int behind_camera_initial = 0;        // observations behind their camera
+  int behind_camera_final = 0;
+  int failed_projections_final = 0;     // observations on a camera plane at the end
+  int num_cameras = 0;
+  int num_points = 0;
+  int num_observations = 0;
+  std::vector<IterationRecord> trace;
+};
+
+/// Solves in place: problem->cameras and problem->points hold the result (points as
+/// homogeneous [x y z w]; unit norm for quaternion and sphere, w = 1 for cartesian).
+/// Throws std::invalid_argument on a bad option (unknown solver or loss, threads < 1,
+/// max_iterations < 0, non-positive loss_scale) and std::runtime_error when the
+/// cartesian model is asked for a point at infinity.
+SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& options);
+
+/// The fraction of the points of `solution` that are at those of `reference` (the same
+/// problem solved from another start): |p - p_ref| <= tolerance |p_ref - c|, c the centre
+/// of the point's first observing camera in the reference. A reference point at infinity
+/// counts as reached when the solution's direction is within `tolerance` rad of it.
+double fractionOfPointsAt(const BalProblem& solution, const BalProblem& reference,
+                          double tolerance);
+
+}  // namespace quatfeat::bundle_adjustment
