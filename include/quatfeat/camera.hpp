@@ -19,8 +19,8 @@ template <typename Scalar, typename Derived>
 Projection<Scalar> projectHomogeneous(const Eigen::MatrixBase<Derived>& X,
                                       const Eigen::Matrix<Scalar, 3, 3>& R_CW,
                                       const Eigen::Matrix<Scalar, 3, 1>& p_W_C,
-                                      Eigen::Matrix<Scalar, 2, 4>* J_y_X = nullptr,
-                                      const Scalar& tolerance = Scalar(1e-12)) {
+                                      internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 4>>* J_y_X = nullptr,
+                                      const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
   Projection<Scalar> out;
   const Eigen::Matrix<Scalar, 3, 1> P = R_CW * (X.template head<3>() - X(3) * p_W_C);
   out.status = internal::cheirality(P(2), Scalar(X(3)), Scalar(tolerance * X.norm()));

@@ -57,6 +57,17 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> quaternionInverse(
 }
 
 namespace internal {
+/// T itself, in a context where template arguments are not deduced (std::type_identity
+/// of C++20). Optional Jacobian outputs and tolerances use it, so that nullptr and
+/// double literals can be passed for any Scalar: transform-like calls deduce Scalar from
+/// the feature and the pose only.
+template <typename T>
+struct NonDeduced {
+  using type = T;
+};
+template <typename T>
+using NonDeducedT = typename NonDeduced<T>::type;
+
 /// Below this squared angle the Taylor series replace sin(x)/x and atan(x)/x: there the
 /// truncated terms are far below one ulp. Eigen::NumTraits covers float, double and
 /// ceres::Jet (which specializes it).

@@ -57,8 +57,8 @@ ProjectionStatus cheirality(const Scalar& wz, const Scalar& c, const Scalar& tol
 /// boxplus error of g (eq. 24 without the focal length).
 template <typename Scalar>
 Projection<Scalar> projectNormalized(const FeatureQuaternion<Scalar>& g,
-                                     Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
-                                     const Scalar& tolerance = Scalar(1e-12)) {
+                                     internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_g = nullptr,
+                                     const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
   Projection<Scalar> out;
   const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
   out.status = internal::cheirality(w(2), g.w(), tolerance);
@@ -122,15 +122,16 @@ class PinholeCamera {
 
 /// Unit-vector (cross-product) residual of eq. 25-27: y = u^ x w for the measured unit
 /// bearing u^ and the feature g = [w; c] in the camera frame; 0 when the bearing is exact.
-/// Defined everywhere (also at infinity and for omnidirectional cameras). Rank 2.
+/// Defined for every g (also at infinity and for omnidirectional cameras). Rank 2.
+/// u^ is expected to be unit: the residual and its Jacobians scale with |u^|.
 /// - J_y_g (3x3) = [u^ x] (c I + [w x])                      (eq. 26)
 /// - J_y_alpha (3x3) = -[w x][u^ x], for u = (I - [alpha x]) u^ (MATH.md section 4; the
 ///   paper's eq. 27 prints -[u^ x][w x], equal only where w is parallel to u^).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 1> unitVectorResidual(const FeatureQuaternion<Scalar>& g,
-                                               const Eigen::Matrix<Scalar, 3, 1>& u_meas,
-                                               Eigen::Matrix<Scalar, 3, 3>* J_y_g = nullptr,
-                                               Eigen::Matrix<Scalar, 3, 3>* J_y_alpha = nullptr) {
+Eigen::Matrix<Scalar, 3, 1> unitVectorResidual(
+    const FeatureQuaternion<Scalar>& g, const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& u_meas,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 3>>* J_y_g = nullptr,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 3>>* J_y_alpha = nullptr) {
   const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
   const Eigen::Matrix<Scalar, 3, 3> Su = skew(u_meas);
   if (J_y_g != nullptr) *J_y_g = Su * g.plusJacobian().template topRows<3>();
@@ -138,9 +139,10 @@ Eigen::Matrix<Scalar, 3, 1> unitVectorResidual(const FeatureQuaternion<Scalar>& 
   return u_meas.cross(w);
 }
 
-/// An orthonormal basis (as the rows of a 2x3 matrix) of the plane perpendicular to the
-/// unit vector u (eq. 28 accepts any such basis). It is built from the coordinate axis
-/// least aligned with u, so it is well conditioned for every u.
+/// An orthonormal basis (as the rows of a 2x3 matrix) of the plane perpendicular to u
+/// (eq. 28 accepts any such basis). It is built from the coordinate axis least aligned
+/// with u, so it is well conditioned for every u. Domain: u != 0 (any length; both rows
+/// are normalized); u = 0 has no such plane.
 template <typename Scalar>
 Eigen::Matrix<Scalar, 2, 3> tangentBasis(const Eigen::Matrix<Scalar, 3, 1>& u) {
   using std::abs;
@@ -151,7 +153,8 @@ Eigen::Matrix<Scalar, 2, 3> tangentBasis(const Eigen::Matrix<Scalar, 3, 1>& u) {
   a(k) = Scalar(1);
   Eigen::Matrix<Scalar, 3, 1> e1 = u.cross(a);
   e1 /= e1.norm();
-  const Eigen::Matrix<Scalar, 3, 1> e2 = u.cross(e1);
+  Eigen::Matrix<Scalar, 3, 1> e2 = u.cross(e1);
+  e2 /= e2.norm();  // |u x e1| = |u|: normalize so that a non-unit u still gives B B^T = I
   Eigen::Matrix<Scalar, 2, 3> B;
   B.row(0) = e1.transpose();
   B.row(1) = e2.transpose();
@@ -159,14 +162,19 @@ Eigen::Matrix<Scalar, 2, 3> tangentBasis(const Eigen::Matrix<Scalar, 3, 1>& u) {
 }
 
 /// The rank-2 reduction of the unit-vector residual (eq. 28): y' = B (u^ x w), B the 2x3
-/// orthonormal basis of the plane perpendicular to u^ (tangentBasis). The residual lies in
-/// that plane, so B loses no information and plays the role of the QR step's M_{1:2}^T.
-/// J_y_g, J_y_alpha (2x3, optional) are B times the 3-row Jacobians.
+/// orthonormal basis of the plane perpendicular to u^ (tangentBasis). The residual and
+/// the columns of J_y_g lie in that plane, so B loses no information about g
+/// (J'^T J' == J^T J) and plays the role of the QR step's M_{1:2}^T.
+/// J_y_g, J_y_alpha (2x3, optional) are B times the 3-row Jacobians, B built from u^ and
+/// held fixed. J_y_alpha = -[w x][u^ x] has a component along u^, u^T J_y_alpha =
+/// -(w - (w.u^) u^)^T, which B drops: it vanishes where w is parallel to u^ (zero
+/// residual), so the reduction is exact there and first-order accurate near it.
+/// Domain: |u^| = 1.
 template <typename Scalar>
 Eigen::Matrix<Scalar, 2, 1> unitVectorResidualReduced(
-    const FeatureQuaternion<Scalar>& g, const Eigen::Matrix<Scalar, 3, 1>& u_meas,
-    Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
-    Eigen::Matrix<Scalar, 2, 3>* J_y_alpha = nullptr) {
+    const FeatureQuaternion<Scalar>& g, const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& u_meas,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_g = nullptr,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_alpha = nullptr) {
   const Eigen::Matrix<Scalar, 2, 3> B = tangentBasis(u_meas);
   Eigen::Matrix<Scalar, 3, 3> Jg, Ja;
   const Eigen::Matrix<Scalar, 3, 1> y = unitVectorResidual(

@@ -1,6 +1,8 @@
 // quatfeat: moving a feature quaternion between frames (paper eq. 14-23, MATH.md section 3).
 #pragma once
 
+#include <cstddef>
+
 #include <Eigen/Core>
 
 #include "quatfeat/feature_quaternion.hpp"
@@ -67,6 +69,31 @@ FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
     }
   }
   return FeatureQuaternion<Scalar>::FromUnitCoeffsUnchecked(gc);
+}
+
+// The overloads below only let callers pass a literal nullptr for either Jacobian, e.g.
+// transform(f, R, p, nullptr, &J_g_pose): nullptr alone cannot deduce Scalar in the
+// signature above, which is kept exactly as issue 2 spells it.
+template <typename Scalar>
+FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
+                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
+                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K, std::nullptr_t,
+                                    Eigen::Matrix<Scalar, 3, 6>* J_g_pose) {
+  return transform(f, R_KJ, p_J_K, static_cast<Eigen::Matrix<Scalar, 3, 3>*>(nullptr), J_g_pose);
+}
+template <typename Scalar>
+FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
+                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
+                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K,
+                                    Eigen::Matrix<Scalar, 3, 3>* J_g_f, std::nullptr_t) {
+  return transform(f, R_KJ, p_J_K, J_g_f, static_cast<Eigen::Matrix<Scalar, 3, 6>*>(nullptr));
+}
+template <typename Scalar>
+FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
+                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
+                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K, std::nullptr_t,
+                                    std::nullptr_t = nullptr) {
+  return transform(f, R_KJ, p_J_K);
 }
 
 }  // namespace quatfeat
