@@ -33,6 +33,7 @@ struct Flags {
   std::string json;
   std::string csv;
   bool compare_unperturbed = false;
+  std::string structure_solver = "per-point";
   int synthetic_cameras = 8;
   int synthetic_points = 300;
   double noise = 0.5;
@@ -51,6 +52,8 @@ ba::SolveOptions solveOptions(const Flags& f) {
   o.loss = f.loss;
   o.loss_scale = f.loss_scale;
   o.verbose = f.verbose;
+  o.structure_solver =
+      f.structure_solver == "joint" ? ba::StructureSolver::kJoint : ba::StructureSolver::kPerPoint;
   return o;
 }
 
@@ -96,6 +99,11 @@ int main(int argc, char** argv) {
                  "distance (K > 0, factor K exp(0.2 N(0,1)) seeded by --seed)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--fix-cameras", f.fix_cameras, "hold the cameras constant (structure only)");
+  app.add_option("--structure-solver", f.structure_solver,
+                 "with --fix-cameras: an independent Levenberg-Marquardt run per point, or one "
+                 "joint run over all points")
+      ->check(CLI::IsMember({"per-point", "joint"}))
+      ->capture_default_str();
   app.add_option("--seed", f.seed, "random seed (perturbation, synthetic problem)")
       ->capture_default_str();
   app.add_option("--max-iterations", f.max_iterations, "iteration budget")
@@ -165,10 +173,9 @@ int main(int argc, char** argv) {
     }
     ba::SolveOptions run = options;
     auto progress = std::make_unique<quatfeat::apps::Progress>(
-        "bundle adjustment", static_cast<std::size_t>(f.max_iterations), !f.quiet && !f.verbose);
-    run.on_iteration = [&progress](int iteration, double) {
-      if (iteration > 0) progress->advance();
-    };
+        "bundle adjustment", static_cast<std::size_t>(ba::progressUnits(problem, run)),
+        !f.quiet && !f.verbose);
+    run.on_progress = [&progress](int, double) { progress->advance(); };
     const ba::SolveReport r = ba::solveBundleAdjustment(&problem, run);
     progress->finish();
 
@@ -185,7 +192,11 @@ int main(int argc, char** argv) {
     printRow("final cost", num(r.final_cost));
     printRow("initial RMS reprojection error [px]", num(r.initial_rms, "%.6f"));
     printRow("final RMS reprojection error [px]", num(r.final_rms, "%.6f"));
-    printRow("iterations", std::to_string(r.iterations));
+    printRow(r.mean_point_iterations > 0.0 ? "iterations (most of any point)" : "iterations",
+             std::to_string(r.iterations));
+    if (r.mean_point_iterations > 0.0) {
+      printRow("iterations (mean per point)", num(r.mean_point_iterations, "%.2f"));
+    }
     printRow("solve time [s]", num(r.solve_seconds, "%.4f"));
     printRow("time per iteration [s]", num(r.seconds_per_iteration, "%.5f"));
     printRow("termination", r.termination);
@@ -223,6 +234,8 @@ int main(int argc, char** argv) {
       j["initial_rms_reprojection_error"] = r.initial_rms;
       j["rms_reprojection_error"] = r.final_rms;
       j["iterations"] = r.iterations;
+      j["structure_solver"] = f.fix_cameras ? nlohmann::json(f.structure_solver) : nlohmann::json();
+      if (r.mean_point_iterations > 0.0) j["mean_point_iterations"] = r.mean_point_iterations;
       j["solve_seconds"] = r.solve_seconds;
       j["seconds_per_iteration"] = r.seconds_per_iteration;
       j["termination"] = r.termination;

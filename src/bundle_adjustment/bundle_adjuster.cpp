@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
+#include <thread>
+#include <atomic>
 #include <memory>
 #include <stdexcept>
 
@@ -24,7 +27,7 @@ class TraceCallback final : public ceres::IterationCallback {
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     trace_->push_back({s.iteration, s.cost, s.gradient_max_norm, s.step_norm,
                        s.cumulative_time_in_seconds, s.step_is_successful});
-    if (*hook_) (*hook_)(s.iteration, s.cost);
+    if (*hook_ && s.iteration > 0) (*hook_)(s.iteration, s.cost);
     return ceres::SOLVER_CONTINUE;
   }
 
@@ -99,72 +102,91 @@ const std::vector<std::string>& lossNames() {
   return names;
 }
 
-SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& options) {
-  if (options.threads < 1) throw std::invalid_argument("threads must be >= 1");
-  if (options.max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
-  if (!(options.loss_scale > 0.0 && std::isfinite(options.loss_scale))) {
-    throw std::invalid_argument("loss_scale must be finite and > 0");
-  }
-  std::string upper = options.linear_solver;
-  std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-  ceres::LinearSolverType linear_solver;
-  if (std::find(linearSolverNames().begin(), linearSolverNames().end(), options.linear_solver) ==
-          linearSolverNames().end() ||
-      !ceres::StringToLinearSolverType(upper, &linear_solver)) {
-    throw std::invalid_argument("unknown linear solver '" + options.linear_solver + "'");
-  }
-  std::unique_ptr<ceres::LossFunction> loss = makeLoss(options.loss, options.loss_scale);
+namespace {
 
-  SolveReport report;
-  report.num_cameras = problem->numCameras();
-  report.num_points = problem->numPoints();
-  report.num_observations = problem->numObservations();
+// The points as parameter blocks of the chosen model: 3 numbers (cartesian) or a unit
+// homogeneous 4-vector (quaternion, sphere).
+struct PointBlocks {
+  int size = 4;
+  std::vector<double> data;
+  double* point(int j) { return data.data() + static_cast<std::ptrdiff_t>(size) * j; }
+};
 
-  // Parameter storage for the chosen model.
-  const bool cartesian = options.points == PointModel::kCartesian;
-  const int point_size = cartesian ? 3 : 4;
-  std::vector<double> points(static_cast<std::size_t>(point_size) * problem->points.size());
+PointBlocks toPointBlocks(BalProblem* problem, PointModel model) {
+  PointBlocks blocks;
+  blocks.size = model == PointModel::kCartesian ? 3 : 4;
+  blocks.data.resize(static_cast<std::size_t>(blocks.size) * problem->points.size());
   const std::vector<int> first_camera = firstObservingCamera(*problem);
-  for (std::size_t j = 0; j < problem->points.size(); ++j) {
-    Eigen::Vector4d& X = problem->points[j];
-    double* p = points.data() + point_size * j;
-    if (cartesian) {
+  for (int j = 0; j < problem->numPoints(); ++j) {
+    Eigen::Vector4d& X = problem->points[static_cast<std::size_t>(j)];
+    if (blocks.size == 3) {
       if (X(3) == 0.0) {
-        const Eigen::Vector3d c =
-            first_camera[j] >= 0 ? cameraCentre(problem->camera(first_camera[j])) : Eigen::Vector3d::Zero();
-        X << c + kInfinitySurrogateDistance * X.head<3>().normalized(), 1.0;
+        const int c = first_camera[static_cast<std::size_t>(j)];
+        const Eigen::Vector3d centre =
+            c >= 0 ? cameraCentre(problem->camera(c)) : Eigen::Vector3d::Zero();
+        X << centre + kInfinitySurrogateDistance * X.head<3>().normalized(), 1.0;
       }
-      Eigen::Map<Eigen::Vector3d> P(p);
+      Eigen::Map<Eigen::Vector3d> P(blocks.point(j));
       P = X.head<3>() / X(3);
     } else {
-      Eigen::Map<Eigen::Vector4d> P(p);
+      Eigen::Map<Eigen::Vector4d> P(blocks.point(j));
       P = X / X.norm();
     }
   }
-  report.initial_rms = rmsReprojectionError(*problem);
-  report.behind_camera_initial = countBehindCamera(*problem);
+  return blocks;
+}
 
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem ceres_problem(problem_options);
-  const FeatureQuaternionManifold quaternion_manifold;
-  const ceres::SphereManifold<4> sphere_manifold;
-  for (const auto& o : problem->observations) {
-    ceres_problem.AddResidualBlock(makeCost(options.points, options.jacobians, o), loss.get(),
-                                   problem->camera(o.camera),
-                                   points.data() + point_size * o.point);
+void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
+  for (int j = 0; j < problem->numPoints(); ++j) {
+    const double* p = blocks.point(j);
+    problem->points[static_cast<std::size_t>(j)] << p[0], p[1], p[2], blocks.size == 3 ? 1.0 : p[3];
   }
-  auto* ordering = new ceres::ParameterBlockOrdering;
-  for (std::size_t j = 0; j < problem->points.size(); ++j) {
-    double* p = points.data() + point_size * j;
+}
+
+// One manifold object per model, shared by all blocks (the problems do not own them).
+ceres::Manifold* sharedManifold(PointModel model) {
+  static FeatureQuaternionManifold quaternion;
+  static ceres::SphereManifold<4> sphere;
+  if (model == PointModel::kQuaternion) return &quaternion;
+  if (model == PointModel::kSphere) return &sphere;
+  return nullptr;
+}
+
+ceres::Problem::Options problemOptions() {
+  ceres::Problem::Options o;
+  o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return o;
+}
+
+ceres::LinearSolverType parseLinearSolver(const std::string& name) {
+  std::string upper = name;
+  std::transform(upper.begin(), upper.end(), upper.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  ceres::LinearSolverType type;
+  const auto& names = linearSolverNames();
+  if (std::find(names.begin(), names.end(), name) == names.end() ||
+      !ceres::StringToLinearSolverType(upper, &type)) {
+    throw std::invalid_argument("unknown linear solver '" + name + "'");
+  }
+  return type;
+}
+
+// Joint Levenberg-Marquardt over all cameras and points (one trust region).
+void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& options,
+                ceres::LossFunction* loss, SolveReport* report) {
+  const ceres::LinearSolverType linear_solver = parseLinearSolver(options.linear_solver);
+  ceres::Problem ceres_problem(problemOptions());
+  for (const auto& o : problem->observations) {
+    ceres_problem.AddResidualBlock(makeCost(options.points, options.jacobians, o), loss,
+                                   problem->camera(o.camera), points->point(o.point));
+  }
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (int j = 0; j < problem->numPoints(); ++j) {
+    double* p = points->point(j);
     if (!ceres_problem.HasParameterBlock(p)) continue;  // a point without observations
     ordering->AddElementToGroup(p, 0);
-    if (options.points == PointModel::kQuaternion) {
-      ceres_problem.SetManifold(p, const_cast<FeatureQuaternionManifold*>(&quaternion_manifold));
-    } else if (options.points == PointModel::kSphere) {
-      ceres_problem.SetManifold(p, const_cast<ceres::SphereManifold<4>*>(&sphere_manifold));
-    }
+    if (ceres::Manifold* m = sharedManifold(options.points)) ceres_problem.SetManifold(p, m);
   }
   for (int i = 0; i < problem->numCameras(); ++i) {
     double* c = problem->camera(i);
@@ -181,36 +203,137 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
     solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   }
   if (ceres::IsSchurType(solver_options.linear_solver_type)) {
-    solver_options.linear_solver_ordering.reset(ordering);
-  } else {
-    delete ordering;
+    solver_options.linear_solver_ordering = ordering;
   }
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.num_threads = options.threads;
   solver_options.minimizer_progress_to_stdout = options.verbose;
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
-  TraceCallback callback(&report.trace, &options.on_iteration);
+  TraceCallback callback(&report->trace, &options.on_progress);
   solver_options.callbacks.push_back(&callback);
 
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &ceres_problem, &summary);
+  report->initial_cost = summary.initial_cost;
+  report->final_cost = summary.final_cost;
+  report->iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  report->solve_seconds = summary.total_time_in_seconds;
+  report->seconds_per_iteration =
+      report->iterations > 0 ? summary.minimizer_time_in_seconds / report->iterations : 0.0;
+  report->termination = ceres::TerminationTypeToString(summary.termination_type);
+  report->message = summary.message;
+}
 
-  for (std::size_t j = 0; j < problem->points.size(); ++j) {
-    const double* p = points.data() + point_size * j;
-    if (cartesian) {
-      problem->points[j] << p[0], p[1], p[2], 1.0;
-    } else {
-      problem->points[j] << p[0], p[1], p[2], p[3];
-    }
+// Structure only: with the cameras constant every point is its own 3-dof problem, so
+// each gets its own Levenberg-Marquardt run and trust region (threads share the points).
+void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions& options,
+                   ceres::LossFunction* loss, SolveReport* report) {
+  std::vector<std::vector<int>> observations_of(problem->points.size());
+  for (int k = 0; k < problem->numObservations(); ++k) {
+    observations_of[static_cast<std::size_t>(problem->observations[static_cast<std::size_t>(k)].point)]
+        .push_back(k);
   }
-  report.initial_cost = summary.initial_cost;
-  report.final_cost = summary.final_cost;
-  report.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-  report.solve_seconds = summary.total_time_in_seconds;
-  report.seconds_per_iteration =
-      report.iterations > 0 ? summary.minimizer_time_in_seconds / report.iterations : 0.0;
-  report.termination = ceres::TerminationTypeToString(summary.termination_type);
-  report.message = summary.message;
+  struct Totals {
+    double initial_cost = 0.0, final_cost = 0.0;
+    long iterations = 0;
+    int max_iterations = 0, not_converged = 0, failed = 0;
+  };
+  std::vector<Totals> totals(static_cast<std::size_t>(options.threads));
+  std::atomic<int> next{0};
+  const auto worker = [&](Totals* t) {
+    std::vector<double> cameras;
+    for (int j = next++; j < problem->numPoints(); j = next++) {
+      const std::vector<int>& obs = observations_of[static_cast<std::size_t>(j)];
+      if (obs.empty()) continue;
+      // Private copies of the (constant) cameras: Ceres writes blocks back after solving.
+      cameras.resize(obs.size() * kBalCameraSize);
+      ceres::Problem local(problemOptions());
+      for (std::size_t k = 0; k < obs.size(); ++k) {
+        const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
+        double* c = cameras.data() + k * kBalCameraSize;
+        std::copy_n(problem->camera(o.camera), kBalCameraSize, c);
+        local.AddResidualBlock(makeCost(options.points, options.jacobians, o), loss, c,
+                               points->point(j));
+        local.SetParameterBlockConstant(c);
+      }
+      if (ceres::Manifold* m = sharedManifold(options.points)) local.SetManifold(points->point(j), m);
+      ceres::Solver::Options so;
+      so.linear_solver_type = ceres::DENSE_QR;
+      so.max_num_iterations = options.max_iterations;
+      so.logging_type = ceres::SILENT;
+      ceres::Solver::Summary summary;
+      ceres::Solve(so, &local, &summary);
+      const int iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+      t->initial_cost += summary.initial_cost;
+      t->final_cost += summary.final_cost;
+      t->iterations += iterations;
+      t->max_iterations = std::max(t->max_iterations, iterations);
+      if (summary.termination_type == ceres::NO_CONVERGENCE) ++t->not_converged;
+      if (summary.termination_type == ceres::FAILURE) ++t->failed;
+      if (options.on_progress) options.on_progress(j, summary.final_cost);
+    }
+  };
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::thread> pool;
+  for (int i = 1; i < options.threads; ++i) pool.emplace_back(worker, &totals[static_cast<std::size_t>(i)]);
+  worker(&totals[0]);
+  for (auto& th : pool) th.join();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  Totals all;
+  for (const Totals& t : totals) {
+    all.initial_cost += t.initial_cost;
+    all.final_cost += t.final_cost;
+    all.iterations += t.iterations;
+    all.max_iterations = std::max(all.max_iterations, t.max_iterations);
+    all.not_converged += t.not_converged;
+    all.failed += t.failed;
+  }
+  report->initial_cost = all.initial_cost;
+  report->final_cost = all.final_cost;
+  report->iterations = all.max_iterations;
+  report->mean_point_iterations =
+      problem->numPoints() > 0 ? static_cast<double>(all.iterations) / problem->numPoints() : 0.0;
+  report->solve_seconds = seconds;
+  report->seconds_per_iteration = all.max_iterations > 0 ? seconds / all.max_iterations : 0.0;
+  report->termination = all.failed > 0 ? "FAILURE" : all.not_converged > 0 ? "NO_CONVERGENCE" : "CONVERGENCE";
+  report->message = "per-point structure-only solves: " + std::to_string(all.not_converged) +
+                    " points hit the iteration limit, " + std::to_string(all.failed) + " failed";
+}
+
+}  // namespace
+
+int progressUnits(const BalProblem& problem, const SolveOptions& options) {
+  return options.fix_cameras && options.structure_solver == StructureSolver::kPerPoint
+             ? problem.numPoints()
+             : options.max_iterations;
+}
+
+SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& options) {
+  if (options.threads < 1) throw std::invalid_argument("threads must be >= 1");
+  if (options.max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
+  if (!(options.loss_scale > 0.0 && std::isfinite(options.loss_scale))) {
+    throw std::invalid_argument("loss_scale must be finite and > 0");
+  }
+  parseLinearSolver(options.linear_solver);  // validates before any work
+  std::unique_ptr<ceres::LossFunction> loss = makeLoss(options.loss, options.loss_scale);
+
+  SolveReport report;
+  report.num_cameras = problem->numCameras();
+  report.num_points = problem->numPoints();
+  report.num_observations = problem->numObservations();
+  PointBlocks points = toPointBlocks(problem, options.points);
+  report.initial_rms = rmsReprojectionError(*problem);
+  report.behind_camera_initial = countBehindCamera(*problem);
+
+  if (options.fix_cameras && options.structure_solver == StructureSolver::kPerPoint) {
+    solvePerPoint(problem, &points, options, loss.get(), &report);
+  } else {
+    solveJoint(problem, &points, options, loss.get(), &report);
+  }
+
+  fromPointBlocks(points, problem);
   report.final_rms = rmsReprojectionError(*problem, &report.failed_projections_final);
   report.behind_camera_final = countBehindCamera(*problem);
   return report;

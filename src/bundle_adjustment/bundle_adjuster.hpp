@@ -13,6 +13,10 @@ namespace quatfeat::bundle_adjustment {
 
 enum class PointModel { kCartesian, kQuaternion, kSphere };
 enum class JacobianMode { kAnalytic, kAutodiff };
+/// Structure-only (fix_cameras): one joint Levenberg-Marquardt run over all points, or an
+/// independent run per point (the points decouple when the cameras are constant, and a
+/// shared trust region lets the slowest points hold back the rest).
+enum class StructureSolver { kPerPoint, kJoint };
 
 /// "cartesian", "quaternion", "sphere"; parsePointModel throws std::invalid_argument.
 const char* toString(PointModel model);
@@ -34,9 +38,12 @@ struct SolveOptions {
   std::string linear_solver = "sparse_schur";
   std::string loss = "none";  // none, huber, cauchy, soft_l1
   double loss_scale = 1.0;    // pixels
+  StructureSolver structure_solver = StructureSolver::kPerPoint;
   bool verbose = false;       // Ceres' per-iteration log on stdout
-  /// Called after every iteration with (iteration, cost); may be empty.
-  std::function<void(int, double)> on_iteration;
+  /// Progress: called with (iteration, cost) after every joint iteration, or with
+  /// (point, its final cost) after every per-point solve (from worker threads); may be
+  /// empty. progressUnits() says how many calls to expect at most.
+  std::function<void(int, double)> on_progress;
 };
 
 struct IterationRecord {
@@ -53,9 +60,12 @@ struct SolveReport {
   double final_cost = 0.0;
   double initial_rms = 0.0;  // pixels, no robust loss
   double final_rms = 0.0;
-  int iterations = 0;  // minimizer iterations (Ceres' iteration 0 excluded)
-  double solve_seconds = 0.0;           // Ceres' total time
-  double seconds_per_iteration = 0.0;   // minimizer time / iterations
+  /// Minimizer iterations (Ceres' iteration 0 excluded); per-point: the largest count.
+  int iterations = 0;
+  double mean_point_iterations = 0.0;   // per-point structure-only runs only
+  double solve_seconds = 0.0;           // Ceres' total time (per-point: wall time)
+  /// Minimizer time / iterations (per-point: wall time / the largest count).
+  double seconds_per_iteration = 0.0;
   std::string termination;              // CONVERGENCE, NO_CONVERGENCE, ...
   std::string message;                  // Ceres' termination message
   int behind_camera_initial = 0;        // observations behind their camera
@@ -64,8 +74,11 @@ struct SolveReport {
   int num_cameras = 0;
   int num_points = 0;
   int num_observations = 0;
-  std::vector<IterationRecord> trace;
+  std::vector<IterationRecord> trace;  // joint runs only
 };
+
+/// The number of on_progress calls a solve makes at most.
+int progressUnits(const BalProblem& problem, const SolveOptions& options);
 
 /// Solves in place: problem->cameras and problem->points hold the result (points as
 /// homogeneous [x y z w]; unit norm for quaternion and sphere, w = 1 for cartesian).
