@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     tri::printTable(std::cout, result);
     quatfeat::apps::writeJson(tri::toJson(result), json_path);
     tri::writeCsv(csv_path, result);
-    std::cout << "wrote " << json_path << ", " << csv_path << "\n";
+    std::cout << "wrote " << json_path << ", " << csv_path << std::endl;
     if (plot && !quatfeat::apps::runPlotScript("init_bound_plots.py", {csv_path, plot_path})) return 1;
     return 0;
   } catch (const std::invalid_argument& e) {

@@ -130,6 +130,7 @@ int main(int argc, char** argv) {
     std::cout << "wrote " << json_path << ", " << csv_dir << "/trials.csv, " << csv_dir << "/summary.csv\n";
 
     bool plots_ok = true;
+    std::cout.flush();  // the plot script shares stdout
     if (plot) {
       plots_ok = quatfeat::apps::runPlotScript("triangulation_plots.py", {"fig4", csv_dir + "/trials.csv", csv_dir});
     }
@@ -141,7 +142,7 @@ int main(int argc, char** argv) {
       quatfeat::apps::writeJson(tri::toJson(sr), sweep_json);
       tri::writeCsv(csv_dir, sr);
       std::cout << "wrote " << sweep_json << ", " << csv_dir << "/sweep_cells.csv, " << csv_dir
-                << "/sweep_boundaries.csv\n";
+                << "/sweep_boundaries.csv" << std::endl;
       if (plot) {
         plots_ok = quatfeat::apps::runPlotScript("triangulation_plots.py",
                                                  {"sweep", csv_dir + "/sweep_cells.csv", csv_dir}) &&

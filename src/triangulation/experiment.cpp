@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -52,6 +53,23 @@ Eigen::Vector3d nativeErrorOf(const P& truth, const P& estimate) {
   return nativeError(truth, estimate).template cast<double>();
 }
 
+// NEES of the Cartesian point error under the linearly transformed covariance (see
+// TrialRecord::nees_cartesian). Domain: X_w != 0.
+template <typename P>
+double cartesianNees(const P& estimate, const Eigen::Matrix3d& P_native, const TrialSetup& s) {
+  const Eigen::Vector4d X = estimate.homogeneous().template cast<double>();
+  Eigen::Matrix<double, 3, 4> J_p_X;
+  J_p_X.leftCols<3>() = Eigen::Matrix3d::Identity() / X(3);
+  J_p_X.col(3) = -X.head<3>() / (X(3) * X(3));
+  const Eigen::Matrix3d J = J_p_X * estimate.homogeneousJacobian().template cast<double>();
+  const Eigen::Matrix3d P_cart = J * P_native * J.transpose();
+  const Eigen::Vector3d e = X.head<3>() / X(3) - s.p_true;
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(P_cart);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return kNaN;
+  const double nees = e.dot(ldlt.solve(e));
+  return std::isfinite(nees) ? nees : kNaN;
+}
+
 template <typename P>
 TrialRecord runTrial(long trial, const TrialSetup& s, const LmOptions& options, double sigma) {
   TrialRecord rec;
@@ -72,6 +90,7 @@ TrialRecord runTrial(long trial, const TrialSetup& s, const LmOptions& options, 
   if (lm.ok) {
     rec.nees = rec.native_error.dot(lm.final.JtJ * rec.native_error) / (sigma * sigma);
     rec.covariance_valid = covarianceFromInformation(lm.final.JtJ, sigma, &rec.covariance);
+    if (rec.covariance_valid && X(3) != 0.0) rec.nees_cartesian = cartesianNees(lm.estimate, rec.covariance, s);
   }
   return rec;
 }
@@ -133,6 +152,7 @@ void summarize(CellResult* cell, double confidence) {
   Eigen::Vector3d sq = Eigen::Vector3d::Zero();
   double nees_sum = 0.0;
   double nees_conv_sum = 0.0;
+  double nees_cart_sum = 0.0;
   std::vector<double> rel, iters;
   rel.reserve(recs.size());
   for (const TrialRecord& r : recs) {
@@ -145,6 +165,10 @@ void summarize(CellResult* cell, double confidence) {
     if (std::isfinite(r.nees)) {
       nees_sum += r.nees;
       ++cell->anees_trials;
+    }
+    if (std::isfinite(r.nees_cartesian)) {
+      nees_cart_sum += r.nees_cartesian;
+      ++cell->anees_cartesian_trials;
     }
     sq += r.native_error.cwiseAbs2();
     rel.push_back(r.rel_depth_error);
@@ -159,6 +183,11 @@ void summarize(CellResult* cell, double confidence) {
     cell->anees = nees_sum / cell->anees_trials;
     cell->anees_band = aneesBand(3.0, cell->anees_trials, confidence);
     cell->anees_inside = cell->anees_band.contains(cell->anees);
+  }
+  if (cell->anees_cartesian_trials > 0) {
+    cell->anees_cartesian = nees_cart_sum / cell->anees_cartesian_trials;
+    cell->anees_cartesian_band = aneesBand(3.0, cell->anees_cartesian_trials, confidence);
+    cell->anees_cartesian_inside = cell->anees_cartesian_band.contains(cell->anees_cartesian);
   }
 }
 
@@ -238,6 +267,7 @@ Test1Result runTest1(const Test1Config& config) {
                           config.progress);
 
   const auto t_all = std::chrono::steady_clock::now();
+  const std::clock_t cpu_all = std::clock();
   for (std::size_t di = 0; di < config.depths.size(); ++di) {
     for (Parameterization p : config.parameterizations) {
       CellResult cell;
@@ -270,6 +300,7 @@ Test1Result runTest1(const Test1Config& config) {
     }
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
+  result.cpu_seconds = static_cast<double>(std::clock() - cpu_all) / CLOCKS_PER_SEC;
   progress.finish();
   return result;
 }

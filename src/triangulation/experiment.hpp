@@ -66,6 +66,11 @@ struct TrialRecord {
   bool covariance_valid = false;
   /// NEES = e^T P^-1 e, computed as e^T (J^T J) e / sigma^2 (no inverse needed).
   double nees = std::nan("");
+  /// The paper's "transformed back into Cartesian coordinates" check (end of IV-A): NEES of
+  /// the point error p^ - p with the covariance moved to Cartesian coordinates linearly,
+  /// J P J^T, J = d point / d delta = [I / w, -h / w^2] homogeneousJacobian(). NaN when the
+  /// estimate is at infinity or the covariance is invalid.
+  double nees_cartesian = std::nan("");
   /// The convergence test statistic: (q^ - q)^T I_q (q^ - q), with q = [x/z, y/z, 1/z]
   /// the inverse-depth coordinates of camera 1 of the final and the true point and I_q the
   /// Fisher information of the two measurements at the TRUE point. It judges the point
@@ -90,6 +95,11 @@ struct CellResult {
   AneesBand anees_band;
   bool anees_inside = false;
   double anees_converged = std::nan("");  ///< mean NEES over the converged trials only
+  /// Mean of TrialRecord::nees_cartesian, its band and whether it lies inside.
+  double anees_cartesian = std::nan("");
+  long anees_cartesian_trials = 0;
+  AneesBand anees_cartesian_band;
+  bool anees_cartesian_inside = false;
   Eigen::Vector3d rms_native_error = Eigen::Vector3d::Constant(std::nan(""));
   double median_rel_depth_error = std::nan("");
   double median_iterations = std::nan("");  ///< over converged trials; NaN if none
@@ -102,6 +112,7 @@ struct Test1Result {
   double converge_threshold = 0;  ///< chi2inv(converge_probability, 3)
   std::vector<CellResult> cells;  ///< depth-major, parameterizations in config order
   double seconds = 0;             ///< wall time of all LM runs
+  double cpu_seconds = 0;         ///< process CPU time of the same (all threads)
 };
 
 /// Runs Test 1. Trial t at depth index i draws its noise from RandomStream(seed, i, t),

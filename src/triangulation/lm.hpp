@@ -32,26 +32,40 @@ struct NormalEquations {
   bool valid = false;  ///< false when a view cannot project the estimate (on its image plane)
 };
 
-/// Linearizes the stacked measurements at x: per view, y^ and J_y_X from
-/// projectHomogeneous (camera.hpp), chained with J_X_delta = x.homogeneousJacobian(), so J
-/// is the derivative with respect to the parameterization's native error state (boxplus).
-/// A point behind a camera still has a well defined projection and residual; only a point
-/// on a camera's image plane (no projection) makes the result invalid.
+/// The stacked residuals r = y - y^(x) (2N) and their Jacobian J = d y^ / d delta (2N x 3)
+/// at x: per view, y^ and J_y_X from projectHomogeneous (camera.hpp), chained with
+/// J_X_delta = x.homogeneousJacobian(), so J is the derivative with respect to the
+/// parameterization's native error state (boxplus). A point behind a camera still has a
+/// well defined projection and residual; only a point on a camera's image plane (no
+/// projection) makes it fail (returns false).
+template <typename P, std::size_t N>
+bool stackedResiduals(const P& x, const std::array<View, N>& views,
+                      Eigen::Matrix<double, 2 * static_cast<int>(N), 1>* r,
+                      Eigen::Matrix<double, 2 * static_cast<int>(N), 3>* J) {
+  const Eigen::Vector4d X = x.homogeneous().template cast<double>();
+  const Eigen::Matrix<double, 4, 3> J_X_d = x.homogeneousJacobian().template cast<double>();
+  for (std::size_t i = 0; i < N; ++i) {
+    const View& view = views[i];
+    Eigen::Matrix<double, 2, 4> J_y_X;
+    const Projection<double> proj = projectHomogeneous(X, view.R_CW, view.p_W_C, &J_y_X);
+    if (proj.status == ProjectionStatus::kOnImagePlane) return false;
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    r->template segment<2>(row) = view.y - proj.y;
+    J->template middleRows<2>(row).noalias() = J_y_X * J_X_d;
+  }
+  return true;
+}
+
+/// The normal equations of eq. 38 at x (see stackedResiduals).
 template <typename P, std::size_t N>
 NormalEquations linearize(const P& x, const std::array<View, N>& views) {
   NormalEquations ne;
-  const Eigen::Vector4d X = x.homogeneous().template cast<double>();
-  const Eigen::Matrix<double, 4, 3> J_X_d = x.homogeneousJacobian().template cast<double>();
-  for (const View& view : views) {
-    Eigen::Matrix<double, 2, 4> J_y_X;
-    const Projection<double> proj = projectHomogeneous(X, view.R_CW, view.p_W_C, &J_y_X);
-    if (proj.status == ProjectionStatus::kOnImagePlane) return ne;
-    const Eigen::Matrix<double, 2, 3> J = J_y_X * J_X_d;
-    const Eigen::Vector2d r = view.y - proj.y;
-    ne.JtJ.noalias() += J.transpose() * J;
-    ne.Jtr.noalias() += J.transpose() * r;
-    ne.cost += r.squaredNorm();
-  }
+  Eigen::Matrix<double, 2 * static_cast<int>(N), 1> r;
+  Eigen::Matrix<double, 2 * static_cast<int>(N), 3> J;
+  if (!stackedResiduals(x, views, &r, &J)) return ne;
+  ne.JtJ.noalias() = J.transpose() * J;
+  ne.Jtr.noalias() = J.transpose() * r;
+  ne.cost = r.squaredNorm();
   ne.valid = true;
   return ne;
 }

@@ -46,21 +46,23 @@ void printTable(std::ostream& os, const Test1Result& r) {
   os << format("converged: squared Mahalanobis distance to the truth (inverse-depth coordinates, "
                "Fisher information at the truth) <= %.2f = chi2inv(%g, 3)\n",
                r.converge_threshold, c.converge_probability);
-  os << format("ANEES: mean NEES of the native error (3 dof), two-sided %g%% chi2 band\n\n",
+  os << format("ANEES: mean NEES of the native error (3 dof), two-sided %g%% chi2 band\n",
                100.0 * c.confidence);
-  os << format("%8s %-14s %6s %10s %17s %4s %11s %11s %11s %10s %6s %8s\n", "depth", "param", "conv",
-               "ANEES", "band", "in", "rms e0", "rms e1", "rms e2", "med|dz|/z", "iters", "ms");
+  os << format("ANEES xyz: the same for the estimate and covariance moved to Cartesian coordinates (linearized)\n\n");
+  os << format("%8s %-14s %6s %10s %17s %4s %10s %11s %11s %11s %10s %6s %8s\n", "depth", "param", "conv",
+               "ANEES", "band", "in", "ANEES xyz", "rms e0", "rms e1", "rms e2", "med|dz|/z", "iters", "ms");
   for (const CellResult& cell : r.cells) {
     const std::string band = format("[%.3f, %.3f]", cell.anees_band.lo, cell.anees_band.hi);
     const std::string iters =
         std::isfinite(cell.median_iterations) ? format("%.1f", cell.median_iterations) : "-";
-    os << format("%8g %-14s %5.1f%% %10.4g %17s %4s %11.3e %11.3e %11.3e %10.3e %6s %8.2f\n", cell.depth,
+    os << format("%8g %-14s %5.1f%% %10.4g %17s %4s %10.4g %11.3e %11.3e %11.3e %10.3e %6s %8.2f\n", cell.depth,
                  parameterizationName(cell.parameterization), 100.0 * cell.converged_fraction, cell.anees,
-                 band.c_str(), cell.anees_inside ? "yes" : "NO", cell.rms_native_error(0),
+                 band.c_str(), cell.anees_inside ? "yes" : "NO", cell.anees_cartesian, cell.rms_native_error(0),
                  cell.rms_native_error(1), cell.rms_native_error(2), cell.median_rel_depth_error,
                  iters.c_str(), 1e3 * cell.seconds);
   }
-  os << format("\nLM time, all %zu cells: %.3f s on %d thread(s)\n", r.cells.size(), r.seconds, c.threads);
+  os << format("\nLM time, all %zu cells: %.3f s wall on %d thread(s), %.3f s CPU\n", r.cells.size(), r.seconds,
+               c.threads, r.cpu_seconds);
 }
 
 nlohmann::json toJson(const Test1Result& r) {
@@ -75,6 +77,10 @@ nlohmann::json toJson(const Test1Result& r) {
                        {"anees_inside", cell.anees_inside},
                        {"anees_trials", cell.anees_trials},
                        {"anees_converged", number(cell.anees_converged)},
+                       {"anees_cartesian", number(cell.anees_cartesian)},
+                       {"anees_cartesian_bounds",
+                        {number(cell.anees_cartesian_band.lo), number(cell.anees_cartesian_band.hi)}},
+                       {"anees_cartesian_inside", cell.anees_cartesian_inside},
                        {"median_rel_depth_error", number(cell.median_rel_depth_error)},
                        {"rms_native_error", vector3(cell.rms_native_error)},
                        {"median_iterations", number(cell.median_iterations)},
@@ -85,6 +91,7 @@ nlohmann::json toJson(const Test1Result& r) {
   return {{"config", configJson(r.config)},
           {"converge_threshold", r.converge_threshold},
           {"seconds", r.seconds},
+          {"cpu_seconds", r.cpu_seconds},
           {"results", results}};
 }
 
@@ -112,12 +119,14 @@ void writeCsv(const std::string& dir, const Test1Result& r) {
   const std::string summary_path = dir + "/summary.csv";
   std::ofstream s = openCsv(summary_path);
   s << "depth,parameterization,trials,converged_fraction,anees,anees_lo,anees_hi,anees_inside,"
-       "anees_converged,rms_e0,rms_e1,rms_e2,median_rel_depth_error,median_iterations,failed,seconds\n";
+       "anees_converged,anees_cartesian,anees_cartesian_inside,rms_e0,rms_e1,rms_e2,median_rel_depth_error,"
+       "median_iterations,failed,seconds\n";
   for (const CellResult& cell : r.cells) {
     s << csvNumber(cell.depth) << ',' << parameterizationName(cell.parameterization) << ',' << cell.trials
       << ',' << csvNumber(cell.converged_fraction) << ',' << csvNumber(cell.anees) << ','
       << csvNumber(cell.anees_band.lo) << ',' << csvNumber(cell.anees_band.hi) << ',' << cell.anees_inside
-      << ',' << csvNumber(cell.anees_converged);
+      << ',' << csvNumber(cell.anees_converged) << ',' << csvNumber(cell.anees_cartesian) << ','
+      << cell.anees_cartesian_inside;
     for (int k = 0; k < 3; ++k) s << ',' << csvNumber(cell.rms_native_error(k));
     s << ',' << csvNumber(cell.median_rel_depth_error) << ',' << csvNumber(cell.median_iterations) << ','
       << cell.failed << ',' << csvNumber(cell.seconds) << '\n';
@@ -127,18 +136,24 @@ void writeCsv(const std::string& dir, const Test1Result& r) {
 
 void printTable(std::ostream& os, const SweepResult& r) {
   os << format("\nSweep: %zu ratios d/b in [%g, %g] x %zu noise levels, %ld trials a cell; a cell "
-               "converges when >= %g%% of its trials do, is consistent when its ANEES is in the band\n",
+               "converges when >= %g%% of its trials do, is consistent when its ANEES is in the band\n"
+               "(native: in the parameterization's own error state; cartesian: the estimate and its "
+               "covariance moved to Cartesian coordinates linearly, as at the end of the paper's IV-A)\n",
                r.config.ratios.size(), r.config.ratios.front(), r.config.ratios.back(), r.config.noises.size(),
                r.config.base.trials, 100.0 * r.config.min_converged_fraction);
-  os << format("%-14s %8s %22s %6s %22s %6s\n", "param", "sigma", "stops converging at", "#fail",
-               "stops consistent at", "#fail");
+  os << format("%-14s %8s %20s %5s %20s %5s %20s %5s\n", "param", "sigma", "stops converging at", "#fail",
+               "native inconsistent", "#fail", "cartesian inconsist.", "#fail");
   for (const SweepBoundary& b : r.boundaries) {
     const std::string conv =
         std::isfinite(b.first_nonconverging_ratio) ? format("d/b = %g", b.first_nonconverging_ratio) : "never";
     const std::string cons =
         std::isfinite(b.first_inconsistent_ratio) ? format("d/b = %g", b.first_inconsistent_ratio) : "never";
-    os << format("%-14s %8g %22s %6d %22s %6d\n", parameterizationName(b.parameterization), b.noise,
-                 conv.c_str(), b.nonconverging_count, cons.c_str(), b.inconsistent_count);
+    const std::string cart = std::isfinite(b.first_cartesian_inconsistent_ratio)
+                                 ? format("d/b = %g", b.first_cartesian_inconsistent_ratio)
+                                 : "never";
+    os << format("%-14s %8g %20s %5d %20s %5d %20s %5d\n", parameterizationName(b.parameterization), b.noise,
+                 conv.c_str(), b.nonconverging_count, cons.c_str(), b.inconsistent_count, cart.c_str(),
+                 b.cartesian_inconsistent_count);
   }
   os << format("sweep LM time: %.3f s on %d thread(s)\n", r.seconds, r.config.base.threads);
 }
@@ -155,6 +170,8 @@ nlohmann::json toJson(const SweepResult& r) {
                      {"anees_bounds", {number(c.anees_band.lo), number(c.anees_band.hi)}},
                      {"converges", c.converges},
                      {"consistent", c.consistent},
+                     {"anees_cartesian", number(c.anees_cartesian)},
+                     {"consistent_cartesian", c.consistent_cartesian},
                      {"median_rel_depth_error", number(c.median_rel_depth_error)}});
   }
   nlohmann::json bounds = nlohmann::json::array();
@@ -164,7 +181,9 @@ nlohmann::json toJson(const SweepResult& r) {
                       {"first_nonconverging_ratio", number(b.first_nonconverging_ratio)},
                       {"nonconverging_count", b.nonconverging_count},
                       {"first_inconsistent_ratio", number(b.first_inconsistent_ratio)},
-                      {"inconsistent_count", b.inconsistent_count}});
+                      {"inconsistent_count", b.inconsistent_count},
+                      {"first_cartesian_inconsistent_ratio", number(b.first_cartesian_inconsistent_ratio)},
+                      {"cartesian_inconsistent_count", b.cartesian_inconsistent_count}});
   }
   nlohmann::json config = configJson(r.config.base);
   config.erase("depths");
@@ -180,22 +199,24 @@ void writeCsv(const std::string& dir, const SweepResult& r) {
   const std::string cells_path = dir + "/sweep_cells.csv";
   std::ofstream c = openCsv(cells_path);
   c << "noise,ratio,parameterization,trials,converged_fraction,anees,anees_lo,anees_hi,converges,consistent,"
-       "median_rel_depth_error\n";
+       "anees_cartesian,consistent_cartesian,median_rel_depth_error\n";
   for (const SweepCell& s : r.cells) {
     c << csvNumber(s.noise) << ',' << csvNumber(s.ratio) << ',' << parameterizationName(s.parameterization) << ','
       << s.trials << ',' << csvNumber(s.converged_fraction) << ',' << csvNumber(s.anees) << ','
       << csvNumber(s.anees_band.lo) << ',' << csvNumber(s.anees_band.hi) << ',' << s.converges << ','
-      << s.consistent << ',' << csvNumber(s.median_rel_depth_error) << '\n';
+      << s.consistent << ',' << csvNumber(s.anees_cartesian) << ',' << s.consistent_cartesian << ','
+      << csvNumber(s.median_rel_depth_error) << '\n';
   }
   closeCsv(c, cells_path);
   const std::string bounds_path = dir + "/sweep_boundaries.csv";
   std::ofstream b = openCsv(bounds_path);
   b << "parameterization,noise,first_nonconverging_ratio,nonconverging_count,first_inconsistent_ratio,"
-       "inconsistent_count\n";
+       "inconsistent_count,first_cartesian_inconsistent_ratio,cartesian_inconsistent_count\n";
   for (const SweepBoundary& s : r.boundaries) {
     b << parameterizationName(s.parameterization) << ',' << csvNumber(s.noise) << ','
       << csvNumber(s.first_nonconverging_ratio) << ',' << s.nonconverging_count << ','
-      << csvNumber(s.first_inconsistent_ratio) << ',' << s.inconsistent_count << '\n';
+      << csvNumber(s.first_inconsistent_ratio) << ',' << s.inconsistent_count << ','
+      << csvNumber(s.first_cartesian_inconsistent_ratio) << ',' << s.cartesian_inconsistent_count << '\n';
   }
   closeCsv(b, bounds_path);
 }

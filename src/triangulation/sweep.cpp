@@ -49,6 +49,8 @@ SweepResult runSweep(const SweepConfig& config) {
       out.anees_band = in.anees_band;
       out.converges = in.converged_fraction >= config.min_converged_fraction;
       out.consistent = in.anees_inside;
+      out.anees_cartesian = in.anees_cartesian;
+      out.consistent_cartesian = in.anees_cartesian_inside;
       out.median_rel_depth_error = in.median_rel_depth_error;
       result.cells.push_back(out);
     }
@@ -58,6 +60,7 @@ SweepResult runSweep(const SweepConfig& config) {
       b.noise = noise;
       b.first_nonconverging_ratio = kNaN;
       b.first_inconsistent_ratio = kNaN;
+      b.first_cartesian_inconsistent_ratio = kNaN;
       for (std::size_t ri = 0; ri < config.ratios.size(); ++ri) {
         const SweepCell& cell = result.cells[first_cell + ri * c.parameterizations.size() + pi];
         if (!cell.converges) {
@@ -65,6 +68,9 @@ SweepResult runSweep(const SweepConfig& config) {
         }
         if (!cell.consistent) {
           if (b.inconsistent_count++ == 0) b.first_inconsistent_ratio = cell.ratio;
+        }
+        if (!cell.consistent_cartesian) {
+          if (b.cartesian_inconsistent_count++ == 0) b.first_cartesian_inconsistent_ratio = cell.ratio;
         }
       }
       result.boundaries.push_back(b);
