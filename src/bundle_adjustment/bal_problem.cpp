@@ -67,8 +67,12 @@ class Tokenizer {
 
   // Next token, or fails with "unexpected end of file, expected <what>".
   std::string next(const char* what) {
+    const long previous_line = line_;
     skipSpace();
-    if (pos_ >= text_.size()) fail(std::string("unexpected end of file, expected ") + what);
+    if (pos_ >= text_.size()) {
+      line_ = previous_line;  // name the line the data stops on, not the one after it
+      fail(std::string("unexpected end of file, expected ") + what);
+    }
     const std::size_t start = pos_;
     while (pos_ < text_.size() && !isSpace(text_[pos_])) ++pos_;
     return text_.substr(start, pos_ - start);

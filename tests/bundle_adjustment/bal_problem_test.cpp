@@ -1,0 +1,172 @@
+// The BAL reader, its error messages, the synthetic problem and the depth perturbation.
+#include "bundle_adjustment/bal_problem.hpp"
+
+#include <bzlib.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "bal_test_data.hpp"
+
+namespace quatfeat::bundle_adjustment {
+namespace {
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The error message of parsing `text`, or "" when it parses.
+std::string parseError(const std::string& text) {
+  try {
+    parseBal(text, "in.txt");
+  } catch (const BalParseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(BundleAdjustmentBalReader, ReadsDubrovnik) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
+  const BalProblem p = readBalFile(path);
+  EXPECT_EQ(p.numCameras(), 3);
+  EXPECT_EQ(p.numPoints(), 7);
+  EXPECT_EQ(p.numObservations(), 19);
+  for (const auto& X : p.points) EXPECT_EQ(X(3), 1.0);
+  EXPECT_GT(p.camera(0)[6], 0.0);  // focal length
+}
+
+TEST(BundleAdjustmentBalReader, ReadsTheShrinkAndCountsBehindCamera) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "bal-ladybug-problem-49-7776-pre-shrink-1800.txt");
+  const BalProblem p = readBalFile(path);
+  EXPECT_EQ(p.numCameras(), 49);
+  EXPECT_EQ(p.numPoints(), 1800);
+  EXPECT_EQ(p.numObservations(), 10863);
+  const int behind = countBehindCamera(p);
+  EXPECT_GE(behind, 0);
+  EXPECT_LT(behind, p.numObservations() / 100);
+}
+
+TEST(BundleAdjustmentBalReader, ReadsBzip2LikePlainText) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
+  std::string text = readText(path);
+  std::vector<char> compressed(text.size() * 2 + 600);
+  unsigned int size = static_cast<unsigned int>(compressed.size());
+  ASSERT_EQ(BZ2_bzBuffToBuffCompress(compressed.data(), &size, text.data(),
+                                     static_cast<unsigned int>(text.size()), 9, 0, 0),
+            BZ_OK);
+  const auto dir = std::filesystem::temp_directory_path() / "quatfeat_bal_bz2_test";
+  std::filesystem::create_directories(dir);
+  const std::string bz2 = (dir / "dubrovnik.txt.bz2").string();
+  std::ofstream(bz2, std::ios::binary).write(compressed.data(), size);
+  const BalProblem a = readBalFile(path);
+  const BalProblem b = readBalFile(bz2);
+  EXPECT_EQ(a.cameras, b.cameras);
+  ASSERT_EQ(a.numPoints(), b.numPoints());
+  for (int j = 0; j < a.numPoints(); ++j) EXPECT_EQ(a.points[j], b.points[j]);
+
+  // A truncated .bz2 names the file.
+  std::ofstream(bz2, std::ios::binary).write(compressed.data(), size / 2);
+  try {
+    readBalFile(bz2);
+    FAIL() << "a truncated bz2 file was accepted";
+  } catch (const BalParseError& e) {
+    EXPECT_NE(std::string(e.what()).find(bz2), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BundleAdjustmentBalReader, MalformedInputNamesFileAndLine) {
+  const std::string cameras = "0 0 0 0 0 0 500 0 0\n";
+  // Truncated: the observation on line 2 ends early.
+  EXPECT_NE(parseError("1 1 1\n0 0 1.0\n").find("in.txt:2: unexpected end of file"),
+            std::string::npos);
+  // Out-of-range point index on line 2.
+  EXPECT_NE(parseError("1 1 1\n0 3 1 2\n" + cameras + "1 2 3\n").find("in.txt:2: a point index 3 is out of range"),
+            std::string::npos);
+  // Out-of-range camera index.
+  EXPECT_NE(parseError("1 1 1\n1 0 1 2\n" + cameras + "1 2 3\n").find("in.txt:2: a camera index"),
+            std::string::npos);
+  // Non-finite number on line 4.
+  EXPECT_NE(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 inf 3\n").find("in.txt:4: a point coordinate is not finite"),
+            std::string::npos);
+  // Not a number.
+  EXPECT_NE(parseError("1 1 1\n0 0 x 2\n").find("in.txt:2: expected an observation x"),
+            std::string::npos);
+  // Wrong counts: more data than the header says.
+  EXPECT_NE(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 2 3\n4 5 6\n").find("in.txt:5: unexpected data"),
+            std::string::npos);
+  // Zero or negative counts.
+  EXPECT_NE(parseError("0 1 1\n").find("in.txt:1: the number of cameras"), std::string::npos);
+  EXPECT_NE(parseError("").find("in.txt:1: unexpected end of file"), std::string::npos);
+  // A well-formed file parses.
+  EXPECT_EQ(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 2 3\n"), "");
+}
+
+TEST(BundleAdjustmentBalReader, MissingFileIsNamed) {
+  try {
+    readBalFile("/nonexistent/problem.txt");
+    FAIL();
+  } catch (const BalParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/problem.txt: cannot open"),
+              std::string::npos);
+  }
+}
+
+TEST(BundleAdjustmentSynthetic, HasFarAndInfinitePointsAllInFront) {
+  const BalProblem p = makeSyntheticProblem(6, 100, 0.5, 3);
+  int at_infinity = 0;
+  int far = 0;
+  for (const auto& X : p.points) {
+    if (X(3) == 0.0) ++at_infinity;
+    else if (X.head<3>().norm() > 1e3) ++far;
+  }
+  EXPECT_EQ(at_infinity, 10);
+  EXPECT_EQ(far, 10);
+  EXPECT_EQ(p.numObservations(), 600);
+  EXPECT_EQ(countBehindCamera(p), 0);
+  EXPECT_THROW(makeSyntheticProblem(1, 100, 0.5, 3), std::invalid_argument);
+  EXPECT_THROW(makeSyntheticProblem(3, 100, NAN, 3), std::invalid_argument);
+}
+
+TEST(BundleAdjustmentPerturbDepth, MovesPointsAlongTheRayOfTheirFirstCamera) {
+  const BalProblem original = makeSyntheticProblem(5, 50, 0.0, 4);
+  BalProblem moved = original;
+  const double K = 10.0;
+  perturbDepth(&moved, K, 17);
+  std::vector<int> first(original.points.size(), -1);
+  for (const auto& o : original.observations) {
+    if (first[o.point] < 0) first[o.point] = o.camera;
+  }
+  for (int j = 0; j < original.numPoints(); ++j) {
+    const Eigen::Vector4d& X0 = original.points[j];
+    const Eigen::Vector4d& X1 = moved.points[j];
+    if (X0(3) == 0.0) {
+      EXPECT_EQ(X0, X1);  // at infinity: left alone
+      continue;
+    }
+    const Eigen::Vector3d c = cameraCentre(original.camera(first[j]));
+    const Eigen::Vector3d d0 = X0.head<3>() / X0(3) - c;
+    const Eigen::Vector3d d1 = X1.head<3>() / X1(3) - c;
+    EXPECT_GT(d0.normalized().dot(d1.normalized()), 1.0 - 1e-12);  // same ray, same side
+    const double ratio = d1.norm() / d0.norm();
+    EXPECT_GT(ratio, K * std::exp(-1.2));  // 6 sigma of the 0.2 log-normal factor
+    EXPECT_LT(ratio, K * std::exp(1.2));
+  }
+  BalProblem again = original;
+  perturbDepth(&again, K, 17);
+  for (int j = 0; j < original.numPoints(); ++j) EXPECT_EQ(again.points[j], moved.points[j]);
+  EXPECT_THROW(perturbDepth(&again, 0.0, 1), std::invalid_argument);
+  EXPECT_THROW(perturbDepth(&again, INFINITY, 1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace quatfeat::bundle_adjustment

@@ -1,0 +1,115 @@
+// Bundle adjustment of the BAL samples and the synthetic problem with all three point
+// models; few iterations, so the tests stay fast.
+#include "bundle_adjustment/bundle_adjuster.hpp"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "bal_test_data.hpp"
+
+namespace quatfeat::bundle_adjustment {
+namespace {
+
+constexpr PointModel kModels[] = {PointModel::kCartesian, PointModel::kQuaternion,
+                                  PointModel::kSphere};
+
+TEST(BundleAdjustmentSolve, DubrovnikDecreasesCostWithEveryModelAndJacobian) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
+  const BalProblem original = readBalFile(path);
+  double final_cost[3][2];
+  for (const PointModel model : kModels) {
+    for (const JacobianMode mode : {JacobianMode::kAnalytic, JacobianMode::kAutodiff}) {
+      BalProblem p = original;
+      SolveOptions o;
+      o.points = model;
+      o.jacobians = mode;
+      o.max_iterations = 10;
+      const SolveReport r = solveBundleAdjustment(&p, o);
+      SCOPED_TRACE(std::string(toString(model)) + " " + toString(mode));
+      EXPECT_LT(r.final_cost, r.initial_cost);
+      EXPECT_GT(r.iterations, 0);
+      EXPECT_LE(r.iterations, 10);
+      EXPECT_TRUE(std::isfinite(r.final_rms));
+      EXPECT_NEAR(r.final_rms, std::sqrt(2.0 * r.final_cost / p.numObservations()), 1e-9);
+      final_cost[static_cast<int>(model)][static_cast<int>(mode)] = r.final_cost;
+    }
+  }
+  // Analytic and autodiff Jacobians take the same path.
+  for (auto& m : final_cost) EXPECT_NEAR(m[0], m[1], 1e-6 * m[1]);
+}
+
+TEST(BundleAdjustmentSolve, SyntheticProblemWithPointsAtInfinitySolves) {
+  const BalProblem original = makeSyntheticProblem(6, 80, 0.5, 5);
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kSphere}) {
+    BalProblem p = original;
+    SolveOptions o;
+    o.points = model;
+    o.max_iterations = 30;
+    const SolveReport r = solveBundleAdjustment(&p, o);
+    SCOPED_TRACE(toString(model));
+    EXPECT_EQ(r.termination, "CONVERGENCE");
+    // The residual of a well-posed problem at its optimum: about the pixel noise
+    // (sqrt(2) * 0.5 per observation, less the fitted degrees of freedom).
+    EXPECT_LT(r.final_rms, 0.75);
+    EXPECT_GT(r.final_rms, 0.4);
+    EXPECT_EQ(r.behind_camera_final, 0);
+    // The points at infinity stay (near) infinity: |w| small against |x|.
+    for (int j = 72; j < 80; ++j) {
+      EXPECT_LT(std::abs(p.points[j](3)), 1e-2 * p.points[j].head<3>().norm()) << j;
+    }
+  }
+}
+
+TEST(BundleAdjustmentSolve, StructureOnlyQuaternionReturnsFromDepthTimesTen) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "bal-ladybug-problem-49-7776-pre-shrink-1800.txt");
+  const BalProblem original = readBalFile(path);
+  SolveOptions o;
+  o.points = PointModel::kQuaternion;
+  o.fix_cameras = true;
+  o.max_iterations = 30;
+  o.threads = 2;
+  BalProblem reference = original;
+  const SolveReport ref = solveBundleAdjustment(&reference, o);
+  BalProblem perturbed = original;
+  perturbDepth(&perturbed, 10.0, 1);
+  const SolveReport r = solveBundleAdjustment(&perturbed, o);
+  EXPECT_GT(r.initial_cost, 100.0 * ref.final_cost);
+  EXPECT_NEAR(r.final_cost, ref.final_cost, 1e-6 * ref.final_cost);
+  EXPECT_GT(fractionOfPointsAt(perturbed, reference, 1e-3), 0.99);
+  // The cameras were held.
+  EXPECT_EQ(perturbed.cameras, original.cameras);
+}
+
+TEST(BundleAdjustmentSolve, JointStructureOnlyAgreesWithPerPoint) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
+  const BalProblem original = readBalFile(path);
+  SolveOptions o;
+  o.fix_cameras = true;
+  o.max_iterations = 50;
+  BalProblem a = original;
+  BalProblem b = original;
+  const SolveReport per_point = solveBundleAdjustment(&a, o);
+  o.structure_solver = StructureSolver::kJoint;
+  const SolveReport joint = solveBundleAdjustment(&b, o);
+  EXPECT_NEAR(per_point.final_cost, joint.final_cost, 1e-6 * joint.final_cost);
+  EXPECT_GT(fractionOfPointsAt(a, b, 1e-4), 0.99);
+}
+
+TEST(BundleAdjustmentSolve, RejectsBadOptions) {
+  BalProblem p = makeSyntheticProblem(3, 20, 0.5, 1);
+  SolveOptions o;
+  o.threads = 0;
+  EXPECT_THROW(solveBundleAdjustment(&p, o), std::invalid_argument);
+  o = SolveOptions();
+  o.linear_solver = "cholesky_of_my_own";
+  EXPECT_THROW(solveBundleAdjustment(&p, o), std::invalid_argument);
+  o = SolveOptions();
+  o.loss = "huber";
+  o.loss_scale = 0.0;
+  EXPECT_THROW(solveBundleAdjustment(&p, o), std::invalid_argument);
+  EXPECT_THROW(parsePointModel("polar"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace quatfeat::bundle_adjustment
