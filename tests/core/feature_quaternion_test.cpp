@@ -15,12 +15,14 @@ namespace {
 using test::Random;
 
 template <typename Scalar>
-class CoreFeatureQuaternionTest : public ::testing::Test {
+class CoreFeatureQuaternionTest : public test::TypedFixture<Scalar> {
  protected:
-  using FQ = FeatureQuaternion<Scalar>;
-  using V3 = Eigen::Matrix<Scalar, 3, 1>;
-  using V4 = Eigen::Matrix<Scalar, 4, 1>;
-  static double tol() { return test::valueTolerance<Scalar>(); }
+  using Base = test::TypedFixture<Scalar>;
+  using typename Base::FQ;
+  using typename Base::V3;
+  using typename Base::V4;
+  using typename Base::M3;
+  using Base::tol;
   static Scalar inf() { return std::numeric_limits<Scalar>::infinity(); }
   static Scalar nan() { return std::numeric_limits<Scalar>::quiet_NaN(); }
   /// f = [u sin(phi); cos(phi)], the form of eq. 6.

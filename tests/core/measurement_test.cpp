@@ -17,16 +17,14 @@ namespace {
 using test::Random;
 
 template <typename Scalar>
-class CoreMeasurementTest : public ::testing::Test {
+class CoreMeasurementTest : public test::TypedFixture<Scalar> {
  protected:
-  using FQ = FeatureQuaternion<Scalar>;
-  using V2 = Eigen::Matrix<Scalar, 2, 1>;
-  using V3 = Eigen::Matrix<Scalar, 3, 1>;
-  using V4 = Eigen::Matrix<Scalar, 4, 1>;
-  using M3 = Eigen::Matrix<Scalar, 3, 3>;
-  using M23 = Eigen::Matrix<Scalar, 2, 3>;
-  static double tol() { return test::valueTolerance<Scalar>(); }
-  static double jtol() { return test::jacobianTolerance<Scalar>(); }
+  using Base = test::TypedFixture<Scalar>;
+  using typename Base::FQ;
+  using typename Base::V3;
+  using typename Base::V4;
+  using typename Base::M3;
+  using Base::tol;
 
   /// Features in front of the camera: random directions with z > 0.3 |w| at the given
   /// depth (infinity included), with either sign of the stored quaternion.

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
+#include "core/numeric_jacobian.hpp"
 #include "quatfeat/quatfeat.hpp"
 
 namespace quatfeat {
@@ -21,6 +22,22 @@ template <typename Scalar>
 double valueTolerance() {
   return std::is_same<Scalar, float>::value ? 2e-6 : 1e-14;
 }
+
+/// Base fixture of the typed core tests: the types and tolerances for one Scalar.
+template <typename ScalarT>
+class TypedFixture : public ::testing::Test {
+ public:
+  using Scalar = ScalarT;
+  using FQ = FeatureQuaternion<Scalar>;
+  using V2 = Eigen::Matrix<Scalar, 2, 1>;
+  using V3 = Eigen::Matrix<Scalar, 3, 1>;
+  using V4 = Eigen::Matrix<Scalar, 4, 1>;
+  using V6 = Eigen::Matrix<Scalar, 6, 1>;
+  using M3 = Eigen::Matrix<Scalar, 3, 3>;
+  using M23 = Eigen::Matrix<Scalar, 2, 3>;
+  static double tol() { return valueTolerance<Scalar>(); }
+  static double jtol() { return jacobianTolerance<Scalar>(); }
+};
 
 /// A seeded generator; every draw is made in double and cast, so float and double tests
 /// see the same geometry.

@@ -15,14 +15,15 @@ namespace {
 using test::Random;
 
 template <typename Scalar>
-class CoreTransformTest : public ::testing::Test {
+class CoreTransformTest : public test::TypedFixture<Scalar> {
  protected:
-  using FQ = FeatureQuaternion<Scalar>;
-  using V3 = Eigen::Matrix<Scalar, 3, 1>;
-  using V4 = Eigen::Matrix<Scalar, 4, 1>;
-  using V6 = Eigen::Matrix<Scalar, 6, 1>;
-  using M3 = Eigen::Matrix<Scalar, 3, 3>;
-  static double tol() { return test::valueTolerance<Scalar>(); }
+  using Base = test::TypedFixture<Scalar>;
+  using typename Base::FQ;
+  using typename Base::V3;
+  using typename Base::V4;
+  using typename Base::M3;
+  using typename Base::V6;
+  using Base::tol;
 
   /// Checks G's identities and both Jacobians of transform(f, R, p) against central
   /// differences; the pose error is R = so3Exp(-theta) R^, p = p^ + p~ (MATH.md section 3).
