@@ -251,15 +251,17 @@ void Ekf<Model>::flushPropagation() {
       P_FF.middleCols(3 * k, 3) = (P_FF.middleCols(3 * k, 3) * J_f[k].transpose()).eval();
     }
     const Eigen::MatrixXd NQ = N * Q_acc_;
-    P_FF.noalias() += X * M.transpose();
-    P_FF.noalias() += M * Y.transpose();
-    P_FF.noalias() += NQ * N.transpose();
+    // P_FF += X M^T + M Y^T + N Q N^T (symmetric as a whole): only the lower triangle, as
+    // one triangular product [X M NQ] [M Y N]^T, then mirrored.
+    Eigen::MatrixXd left(nf, 3 * kImuDim), right(nf, 3 * kImuDim);
+    left << X, M, NQ;
+    right << M, Y, N;
+    P_FF.template triangularView<Eigen::Lower>() += left * right.transpose();
+    P_FF.template triangularView<Eigen::StrictlyUpper>() = P_FF.transpose();
     // Feature-IMU block.
     Eigen::MatrixXd P_FI = X * Phi_acc_.transpose() + NQ;
     P_.bottomLeftCorner(nf, kImuDim) = P_FI;
     P_.topRightCorner(kImuDim, nf) = P_FI.transpose();
-    // Keep P exactly symmetric (the two products above are rounded differently).
-    P_FF = (0.5 * (P_FF + P_FF.transpose())).eval();
   }
   Matrix15 P_II_new = Phi_acc_ * P_II * Phi_acc_.transpose() + Q_acc_;
   P_.topLeftCorner<kImuDim, kImuDim>() = 0.5 * (P_II_new + P_II_new.transpose());
@@ -367,21 +369,28 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     timers_.update_seconds += secondsSince(t0);
     return;
   }
-  const Eigen::MatrixXd K = llt.solve(U.transpose()).transpose();  // N x m2
-  const Eigen::VectorXd dx = K * r;
+  // With S = L L^T: V = L^-1 U^T, K^T = L^-T V, and K S = (K L) L^T = V^T L^T.
+  const auto L = llt.matrixL();
+  Eigen::MatrixXd V = U.transpose();
+  L.solveInPlace(V);
+  Eigen::MatrixXd Kt = V;
+  L.transpose().solveInPlace(Kt);
+  const Eigen::VectorXd dx = Kt.transpose() * r;
 
-  // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, using the sparsity of H:
-  // A = (I - K H) P = P - K U^T; then P = A - (A H^T) K^T + K R K^T = A - (A H^T - K R) K^T.
-  Eigen::MatrixXd A = P_;
-  A.noalias() -= K * U.transpose();
-  Eigen::MatrixXd AHt_KR = timesHt(A);
-  for (std::size_t i = 0; i < meas.size(); ++i) {
-    const Eigen::Index c = 2 * static_cast<Eigen::Index>(i);
-    AHt_KR.middleCols<2>(c).noalias() -= K.middleCols<2>(c) * meas[i].R;
-  }
-  P_ = A;
-  P_.noalias() -= AHt_KR * K.transpose();
-  P_ = (0.5 * (P_ + P_.transpose())).eval();
+  // Joseph form, expanded without forming I - K H (exact for any gain K):
+  //   (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
+  //                                     = P - K U^T - W K^T,   W = U - K S,
+  // W being the gain's departure from optimality (rounding level here) that the Joseph form
+  // keeps. The result is symmetric, so only its lower triangle is computed (one triangular
+  // product with inner dimension 2 m) and mirrored.
+  Eigen::MatrixXd left(N, 2 * m2), right(N, 2 * m2);
+  left.leftCols(m2) = Kt.transpose();
+  left.rightCols(m2) = U;
+  left.rightCols(m2).noalias() -= V.transpose() * L.transpose();  // W = U - K S
+  right.leftCols(m2) = U;
+  right.rightCols(m2) = Kt.transpose();
+  P_.triangularView<Eigen::Lower>() -= left * right.transpose();
+  P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose();
 
   x_ = x_.boxplus(dx.head<kImuDim>());
   for (int k = 0; k < numFeatures(); ++k) {

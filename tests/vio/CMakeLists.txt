@@ -7,4 +7,13 @@ quatfeat_add_test(vio_ekf_test
   SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_jacobian_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_propagation_test.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/ekf_evaluation_test.cpp
   LIBS quatfeat_vio)
+# The command line, run as a subprocess.
+if(TARGET quatfeat-vio)
+  quatfeat_add_test(vio_app_test
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ekf_app_test.cpp
+    LIBS quatfeat_common)
+  add_dependencies(vio_app_test quatfeat-vio)
+  target_compile_definitions(vio_app_test PRIVATE QUATFEAT_VIO_APP="$<TARGET_FILE:quatfeat-vio>")
+endif()

@@ -1,0 +1,10 @@
+# quatfeat-vio: a thin main over src/vio (simulator, EKF, evaluation).
+if(NOT QUATFEAT_BUILD_APPS OR NOT TARGET quatfeat_vio)
+  return()
+endif()
+add_executable(quatfeat-vio main.cpp)
+target_link_libraries(quatfeat-vio PRIVATE quatfeat_vio quatfeat_common)
+quatfeat_add_dev_target(quatfeat-vio)
+if(QUATFEAT_INSTALL)
+  install(TARGETS quatfeat-vio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

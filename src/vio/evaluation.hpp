@@ -1,0 +1,131 @@
+// Scoring the VIO filters against the simulator's truth: the run loop, errors, NEES and
+// their chi^2 bands, summaries, CSV and TUM output (issue 5, section 3).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vio/ekf.hpp"
+#include "vio/sim_types.hpp"
+
+namespace quatfeat::vio {
+
+// ---- chi-square distribution (no Boost) ----
+
+/// The regularized lower incomplete gamma function P(a, x), a > 0, x >= 0: by its power
+/// series for x < a + 1 and by the Lentz continued fraction of Q = 1 - P otherwise (both
+/// converge fast there), to about 1e-14.
+double regularizedGammaP(double a, double x);
+/// CDF of the chi-square distribution with k > 0 degrees of freedom: P(k/2, x/2).
+double chiSquareCdf(double x, double k);
+/// The p-quantile (0 < p < 1) of chi-square with k dof: Wilson-Hilferty as the first guess,
+/// then bisection-safeguarded Newton on the exact CDF to 1e-12 relative.
+/// Throws std::invalid_argument for p outside (0, 1) or k <= 0.
+double chiSquareQuantile(double p, double k);
+/// The standard normal quantile: safeguarded Newton on std::erfc to 1e-14, used for the
+/// Wilson-Hilferty start.
+double normalQuantile(double p);
+
+/// The two-sided `confidence` band of the ANEES of `runs` runs of a dof-dimensional error:
+/// [chi2_{runs dof}((1 - c)/2), chi2_{runs dof}((1 + c)/2)] / runs.
+Eigen::Vector2d aneesBounds(int runs, int dof, double confidence = 0.95);
+
+// ---- one run of one filter ----
+
+/// The filter's error at one image time (truth minus estimate, in the filter's error
+/// state: theta with R_BG_true = so3Exp(-theta) R_BG_est, p in G).
+struct EvalSample {
+  double t = 0.0;
+  Eigen::Vector3d p_err = Eigen::Vector3d::Zero();
+  Eigen::Vector3d theta_err = Eigen::Vector3d::Zero();  // rad
+  Eigen::Vector3d sigma_p = Eigen::Vector3d::Zero();    // 1 sigma per axis (m)
+  Eigen::Vector3d sigma_theta = Eigen::Vector3d::Zero();  // rad
+  double nees_p = 0.0;      // p_err^T P_pp^-1 p_err, 3 dof
+  double nees_theta = 0.0;  // 3 dof
+  Eigen::Matrix3d R_GB_est = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_est = Eigen::Vector3d::Zero();
+  int features = 0;         // tracked after the update
+};
+
+struct RunResult {
+  std::string filter;
+  std::vector<EvalSample> samples;  // one per camera frame
+  double duration = 0.0;            // s of data
+  double distance = 0.0;            // m flown (truth)
+  double wall_seconds = 0.0;        // filter loop, steady_clock
+  double cpu_seconds = 0.0;         // filter loop, process CPU time (std::clock)
+  FilterTimers timers;
+};
+
+/// Options of the run loop.
+struct RunOptions {
+  /// IMU samples are instantaneous (simulator.hpp); the step k -> k+1 uses their mean
+  /// (trapezoid) when true, the sample at k (zero-order hold) when false.
+  bool trapezoid = true;
+  /// Seed of the initial-state error (drawn from the initial covariance; the same for
+  /// every filter given the same seed).
+  std::uint64_t init_seed = 1;
+};
+
+/// The initial estimate: truth[0] with attitude, velocity and position errors drawn from
+/// the config's sigmas and zero biases (their error is the simulated turn-on bias).
+ImuState initialEstimate(const SimRun& run, const EkfConfig& config, std::uint64_t seed);
+
+/// Runs the named filter over the run and scores it at every image time.
+/// Throws std::invalid_argument for an unknown filter or a bad config.
+RunResult runFilter(const SimRun& run, const std::string& filter, const EkfConfig& config,
+                    const RunOptions& options);
+
+// ---- summaries over runs ----
+
+struct FilterSummary {
+  std::string name;
+  int runs = 0;
+  double position_rmse = 0.0;         // m, over all runs and image times
+  double orientation_rmse_deg = 0.0;  // deg
+  double anees_position = 0.0;        // time average of the per-time ANEES over runs
+  double anees_orientation = 0.0;
+  Eigen::Vector2d anees_bounds = Eigen::Vector2d::Zero();  // 95% band for `runs` runs, 3 dof
+  double fraction_in_band_position = 0.0;     // of image times whose ANEES is in the band
+  double fraction_in_band_orientation = 0.0;
+  double final_drift_percent = 0.0;   // mean over runs of |p_err(end)| / distance * 100
+  double wall_seconds = 0.0;          // sum over runs
+  double data_seconds = 0.0;          // sum over runs
+  double real_time_factor = 0.0;      // data_seconds / wall_seconds
+  double cpu_seconds = 0.0;           // sum over runs
+  double real_time_factor_cpu = 0.0;  // data_seconds / cpu_seconds (insensitive to other load)
+  double us_per_imu_step = 0.0;       // microseconds, filter's own timers
+  double us_per_propagation = 0.0;    // image-rate feature + covariance propagation
+  double us_per_update = 0.0;         // batch update
+  double us_per_frame_management = 0.0;
+  double mean_features = 0.0;
+};
+
+/// Per-time aggregate over runs (runs must have the same image times).
+struct TimeSeries {
+  std::vector<double> t, rmse_p, rmse_theta_deg, anees_p, anees_theta;
+};
+
+/// Summarizes runs of one filter. Throws std::invalid_argument if runs is empty or the
+/// runs have different image times.
+FilterSummary summarize(const std::vector<RunResult>& runs, TimeSeries* series = nullptr);
+
+// ---- files ----
+
+/// TUM trajectory: "timestamp tx ty tz qx qy qz qw", the Hamilton quaternion of R_GB
+/// (body to world). Throws std::runtime_error naming the path on failure.
+void writeTum(const std::string& path, const std::vector<double>& t,
+              const std::vector<Eigen::Matrix3d>& R_GB, const std::vector<Eigen::Vector3d>& p_G);
+/// The estimate of a run as TUM.
+void writeTumEstimate(const std::string& path, const RunResult& run);
+/// The truth at the run's image times as TUM.
+void writeTumTruth(const std::string& path, const SimRun& sim, const RunResult& run);
+/// Per-time errors, 3 sigma bounds and NEES of a run.
+void writeRunCsv(const std::string& path, const RunResult& run);
+/// Per-time RMSE and ANEES over runs, with the band.
+void writeSeriesCsv(const std::string& path, const TimeSeries& series, const Eigen::Vector2d& bounds);
+
+}  // namespace quatfeat::vio
