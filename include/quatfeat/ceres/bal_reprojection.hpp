@@ -76,12 +76,40 @@ using BalHomogeneousReprojection = BalReprojection<4>;
 
 namespace internal {
 
-/// Residual of the BAL model and, when J_r_camera is given, its analytic Jacobians:
-/// J_r_camera (row-major 2x9) and J_r_P (2x3, with respect to P = R x + t w) and R.
+/// The Rodrigues coefficients of R = Exp(omega) = I + a [omega]x + b [omega]x^2 and of the
+/// SO(3) left Jacobian J_l = I + b_l [omega]x + c_l [omega]x^2, with a = sin t / t,
+/// b = b_l = (1 - cos t)/t^2, c_l = (t - sin t)/t^3. Below t^2 = eps: R = I + [omega]x
+/// (first order, as ceres::AngleAxisRotatePoint) and J_l = I + [omega]x / 2 + [omega]x^2 / 6.
+struct BalRotation {
+  double a, b, b_l, c_l;
+  explicit BalRotation(const Eigen::Vector3d& omega) {
+    const double theta2 = omega.squaredNorm();
+    if (theta2 > std::numeric_limits<double>::epsilon()) {
+      const double theta = std::sqrt(theta2);
+      const double s = std::sin(theta);
+      a = s / theta;
+      b = (1.0 - std::cos(theta)) / theta2;
+      b_l = b;
+      c_l = (theta - s) / (theta2 * theta);
+    } else {
+      a = 1.0;
+      b = 0.0;
+      b_l = 0.5;
+      c_l = 1.0 / 6.0;
+    }
+  }
+  /// R x without forming R: x + a (omega x x) + b omega x (omega x x).
+  Eigen::Vector3d rotate(const Eigen::Vector3d& omega, const Eigen::Vector3d& x) const {
+    const Eigen::Vector3d wx = omega.cross(x);
+    return x + a * wx + b * omega.cross(wx);
+  }
+};
+
+/// Residual of the BAL model; when J_r_camera is given also its analytic Jacobians
+/// J_r_camera (row-major 2x9), J_r_P (2x3, with respect to P = R x + t w) and R. The
+/// residual is bit-identical with and without Jacobians.
 ///
-/// Rotation: R = Exp(omega) (Rodrigues). d(R x)/d omega = -[R x]x J_l(omega), with the SO(3)
-/// left Jacobian J_l = I + (1 - cos t)/t^2 [omega]x + (t - sin t)/t^3 [omega]x^2 (from
-/// Exp(omega + d) = Exp(J_l d) Exp(omega)); below t^2 = eps the series I + [omega]x / 2.
+/// Rotation: d(R x)/d omega = -[R x]x J_l(omega), from Exp(omega + d) = Exp(J_l d) Exp(omega).
 /// Projection: with p = -P/P_z, r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2,
 ///   du/dp = f (d I + 2 (k1 + 2 k2 r2) p p^T),  dp/dP = [-1/P_z, 0, P_x/P_z^2; 0, -1/P_z, P_y/P_z^2],
 ///   du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p, du/dt = (du/dP) w.
@@ -90,31 +118,12 @@ inline bool balEvaluate(const double* camera, const double* x, double w,
                         Eigen::Matrix<double, 2, 3>* J_r_P, Eigen::Matrix3d* R_out) {
   const Eigen::Map<const Eigen::Vector3d> omega(camera);
   const Eigen::Map<const Eigen::Vector3d> t(camera + 3);
-  const Eigen::Map<const Eigen::Vector3d> xm(x);
-  const double theta2 = omega.squaredNorm();
-  const Eigen::Matrix3d K = skew(omega);
-  double a, b, c;  // sin t / t, (1 - cos t)/t^2, (t - sin t)/t^3
-  if (theta2 > std::numeric_limits<double>::epsilon()) {
-    const double theta = std::sqrt(theta2);
-    const double s = std::sin(theta);
-    const double co = std::cos(theta);
-    a = s / theta;
-    b = (1.0 - co) / theta2;
-    c = (theta - s) / (theta2 * theta);
-  } else {
-    // First order, as ceres::AngleAxisRotatePoint uses there.
-    a = 1.0;
-    b = 0.5;
-    c = 1.0 / 6.0;
-  }
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity() + a * K;
-  if (theta2 > std::numeric_limits<double>::epsilon()) R.noalias() += b * K * K;
-  const Eigen::Vector3d Rx = R * xm;
+  const BalRotation rotation{Eigen::Vector3d(omega)};
+  const Eigen::Vector3d Rx = rotation.rotate(omega, Eigen::Map<const Eigen::Vector3d>(x));
   const Eigen::Vector3d P = Rx + w * t;
   if (P(2) == 0.0) return false;
-  const double iz = 1.0 / P(2);
-  const double px = -P(0) * iz;
-  const double py = -P(1) * iz;
+  const double px = -P(0) / P(2);
+  const double py = -P(1) / P(2);
   const double r2 = px * px + py * py;
   const double f = camera[6];
   const double k1 = camera[7];
@@ -125,6 +134,7 @@ inline bool balEvaluate(const double* camera, const double* x, double w,
   if (J_r_camera == nullptr) return true;
 
   // du/dp (2x2, symmetric) and dp/dP (2x3).
+  const double iz = 1.0 / P(2);
   const double g = 2.0 * f * (k1 + 2.0 * k2 * r2);
   Eigen::Matrix2d M;
   M << f * d + g * px * px, g * px * py,  //
@@ -134,10 +144,11 @@ inline bool balEvaluate(const double* camera, const double* x, double w,
       0.0, -iz, -py * iz;
   const Eigen::Matrix<double, 2, 3> A = M * D;  // du/dP
   *J_r_P = A;
-  *R_out = R;
 
-  Eigen::Matrix3d J_l = Eigen::Matrix3d::Identity() + b * K;
-  J_l.noalias() += c * K * K;
+  const Eigen::Matrix3d K = skew(omega);
+  const Eigen::Matrix3d K2 = K * K;
+  *R_out = Eigen::Matrix3d::Identity() + rotation.a * K + rotation.b * K2;
+  const Eigen::Matrix3d J_l = Eigen::Matrix3d::Identity() + rotation.b_l * K + rotation.c_l * K2;
   const Eigen::Matrix<double, 2, 3> J_r_omega = -(A * skew(Rx)) * J_l;
 
   Eigen::Map<Eigen::Matrix<double, 2, kBalCameraSize, Eigen::RowMajor>> J(J_r_camera);
