@@ -38,11 +38,15 @@ def main(argv):
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     a, b = np.mgrid[0:2 * np.pi:40j, 0:np.pi:20j]
     ax.plot_wireframe(np.cos(a) * np.sin(b), np.sin(a) * np.sin(b), np.cos(b), color="0.75", lw=0.4)
-    ax.scatter(v[:, 0], v[:, 1], v[:, 2], s=10, c=np.linalg.norm(v, axis=1), cmap="viridis", depthshade=False)
+    sc = ax.scatter(v[:, 0], v[:, 1], v[:, 2], s=10, c=np.linalg.norm(v, axis=1), cmap="viridis", vmin=0, vmax=1,
+                    depthshade=False)
+    fig.colorbar(sc, ax=ax, shrink=0.6, pad=0.12, label="$|\\tilde v|$")
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)
     ax.set_zlim(-1, 1)
     ax.set_box_aspect((1, 1, 1))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_ticks([-1, 0, 1])
     ax.set_xlabel("$\\tilde v_x$")
     ax.set_ylabel("$\\tilde v_y$")
     ax.set_zlabel("$\\tilde v_z$")

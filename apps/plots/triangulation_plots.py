@@ -66,6 +66,7 @@ def fig4(trials_csv, out_dir):
             mean_cov = np.mean(covs, axis=0) if covs else None
             finite = np.all(np.isfinite(e), axis=1)
             sample_cov = np.cov(e[finite].T) if finite.sum() > 3 else None
+            sample_mean = e[finite].mean(axis=0) if finite.any() else None
             for k, (a, b) in enumerate(pairs):
                 ax = axes[pi][2 * di + k]
                 ax.scatter(e[conv, a], e[conv, b], s=3, c="tab:blue", alpha=0.5, linewidths=0,
@@ -78,8 +79,8 @@ def fig4(trials_csv, out_dir):
                     xy = ellipse_xy(mean_cov[np.ix_(idx, idx)])
                     ax.plot(xy[0], xy[1], "k-", lw=1.0, label="3$\\sigma$ predicted (eq. 39)")
                 if sample_cov is not None:
-                    xy = ellipse_xy(sample_cov[np.ix_(idx, idx)])
-                    ax.plot(xy[0], xy[1], "--", color="tab:orange", lw=1.0, label="3$\\sigma$ sample")
+                    xy = ellipse_xy(sample_cov[np.ix_(idx, idx)]) + sample_mean[idx][:, None]
+                    ax.plot(xy[0], xy[1], "--", color="tab:orange", lw=1.0, label="3$\\sigma$ sample (about its mean)")
                 n_conv = int(conv.sum())
                 ax.set_title(f"{param}, d={depth:g} ({n_conv}/{len(cell)} conv.)", fontsize=8)
                 ax.set_xlabel(f"native error e{a}", fontsize=7)
@@ -97,9 +98,10 @@ def fig4(trials_csv, out_dir):
                 if ll not in labels:
                     handles.append(hh)
                     labels.append(ll)
-    fig.legend(handles, labels, loc="upper center", ncol=4, fontsize=8, markerscale=3)
     fig.suptitle("Test 1: native errors and 3$\\sigma$ bounds (2D cross sections)", y=0.995, fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.965))
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.975), ncol=4, fontsize=8,
+               markerscale=3)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     out = os.path.join(out_dir, "fig4_native_errors.png")
     fig.savefig(out, dpi=110)
     print(f"wrote {out}")

@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1L, 100000000L))->capture_default_str();
   app.add_option("--sweep-min-converged", sweep_config.min_converged_fraction,
                  "sweep: a cell converges when at least this fraction of its trials does")
-      ->check(CLI::Range(0.0, 1.0) & kOpenUnitInterval)->capture_default_str();
+      ->check(CLI::PositiveNumber & CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--sweep-json", sweep_json, "sweep: where to write its JSON")->capture_default_str();
 
   int exit_code = 0;

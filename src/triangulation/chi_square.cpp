@@ -6,10 +6,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "triangulation/rng.hpp"  // kPi
+
 namespace quatfeat::triangulation {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // P(a, x) by its power series, good for x < a + 1:
 // P = x^a e^-x / Gamma(a + 1) * sum_n x^n / ((a + 1) ... (a + n)).

@@ -36,7 +36,7 @@ InitBoundResult runInitBound(const InitBoundConfig& config) {
     InitBoundSample s;
     // Test 2, step 1: f = [u sin(phi); cos(phi)] (eq. 6), u uniform, phi ~ U[-2 pi, 2 pi].
     s.u = rng.unitVector();
-    s.phi = rng.uniform(-2.0 * EIGEN_PI, 2.0 * EIGEN_PI);
+    s.phi = rng.uniform(-2.0 * kPi, 2.0 * kPi);
     Eigen::Vector4d fc;
     fc << s.u * std::sin(s.phi), std::cos(s.phi);
     const FeatureQuaterniond f = FeatureQuaterniond::FromUnitCoeffsUnchecked(fc);
@@ -82,7 +82,7 @@ void printTable(std::ostream& os, const InitBoundResult& r) {
   os << format("analytic 5/18 = %.6f; diagonal minus 5/18: % .2e % .2e % .2e\n", r.analytic,
                r.covariance(0, 0) - r.analytic, r.covariance(1, 1) - r.analytic, r.covariance(2, 2) - r.analytic);
   os << format("sample mean E[v]: [% .2e % .2e % .2e]\n", r.mean(0), r.mean(1), r.mean(2));
-  os << format("max |v| = %.9f (eq. 36 bound: <= 1)\n", r.max_norm);
+  os << format("max |v| = %.15f (eq. 36 bound: <= 1)\n", r.max_norm);
   os << format("max | |v|^2 - (1 - sin^2(phi) cos^2(theta)) | = %.2e (eq. 36)\n\n", r.max_eq36_residual);
   os << "covariance E[d d^T] in quatfeat's Log chart (d = f.shortestBoxminus(f^0)):\n";
   for (int i = 0; i < 3; ++i) {
@@ -93,7 +93,7 @@ void printTable(std::ostream& os, const InitBoundResult& r) {
                r.log_chart_analytic, r.log_chart_covariance(0, 0) - r.log_chart_analytic,
                r.log_chart_covariance(1, 1) - r.log_chart_analytic,
                r.log_chart_covariance(2, 2) - r.log_chart_analytic);
-  os << format("max |d| = %.6f (<= pi/2 = %.6f)\n", r.max_log_chart_norm, 0.5 * EIGEN_PI);
+  os << format("max |d| = %.6f (<= pi/2 = %.6f)\n", r.max_log_chart_norm, 0.5 * kPi);
   os << format("time: %.3f s\n", r.seconds);
 }
 

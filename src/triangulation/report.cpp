@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <utility>
 
 #include "common/cli.hpp"
 #include "triangulation/output_util.hpp"
@@ -33,6 +34,10 @@ nlohmann::json configJson(const Test1Config& c) {
           {"converge_probability", c.converge_probability},
           {"confidence", c.confidence},
           {"parameterizations", params}};
+}
+
+nlohmann::json failuresJson(const SweepFailures& f) {
+  return {{"first_ratio", number(f.first_ratio)}, {"tail_from_ratio", number(f.tail_from_ratio)}, {"count", f.count}};
 }
 
 }  // namespace
@@ -141,19 +146,19 @@ void printTable(std::ostream& os, const SweepResult& r) {
                "covariance moved to Cartesian coordinates linearly, as at the end of the paper's IV-A)\n",
                r.config.ratios.size(), r.config.ratios.front(), r.config.ratios.back(), r.config.noises.size(),
                r.config.base.trials, 100.0 * r.config.min_converged_fraction);
-  os << format("%-14s %8s %20s %5s %20s %5s %20s %5s\n", "param", "sigma", "stops converging at", "#fail",
-               "native inconsistent", "#fail", "cartesian inconsist.", "#fail");
+  os << "Each test: the first failing d/b, the d/b from which every larger one fails (the boundary), "
+        "and the number of failing ratios\n";
+  os << format("%-14s %8s | %-26s | %-26s | %-26s\n", "", "", "stops converging", "native ANEES outside band",
+               "Cartesian ANEES outside");
+  os << format("%-14s %8s | %8s %11s %5s | %8s %11s %5s | %8s %11s %5s\n", "param", "sigma", "first", "all from",
+               "#", "first", "all from", "#", "first", "all from", "#");
+  const auto ratio = [](double r) { return std::isfinite(r) ? format("%g", r) : std::string("-"); };
   for (const SweepBoundary& b : r.boundaries) {
-    const std::string conv =
-        std::isfinite(b.first_nonconverging_ratio) ? format("d/b = %g", b.first_nonconverging_ratio) : "never";
-    const std::string cons =
-        std::isfinite(b.first_inconsistent_ratio) ? format("d/b = %g", b.first_inconsistent_ratio) : "never";
-    const std::string cart = std::isfinite(b.first_cartesian_inconsistent_ratio)
-                                 ? format("d/b = %g", b.first_cartesian_inconsistent_ratio)
-                                 : "never";
-    os << format("%-14s %8g %20s %5d %20s %5d %20s %5d\n", parameterizationName(b.parameterization), b.noise,
-                 conv.c_str(), b.nonconverging_count, cons.c_str(), b.inconsistent_count, cart.c_str(),
-                 b.cartesian_inconsistent_count);
+    std::string row = format("%-14s %8g", parameterizationName(b.parameterization), b.noise);
+    for (const SweepFailures* f : {&b.nonconverging, &b.inconsistent, &b.cartesian_inconsistent}) {
+      row += format(" | %8s %11s %5d", ratio(f->first_ratio).c_str(), ratio(f->tail_from_ratio).c_str(), f->count);
+    }
+    os << row << "\n";
   }
   os << format("sweep LM time: %.3f s on %d thread(s)\n", r.seconds, r.config.base.threads);
 }
@@ -178,12 +183,9 @@ nlohmann::json toJson(const SweepResult& r) {
   for (const SweepBoundary& b : r.boundaries) {
     bounds.push_back({{"parameterization", parameterizationName(b.parameterization)},
                       {"noise", b.noise},
-                      {"first_nonconverging_ratio", number(b.first_nonconverging_ratio)},
-                      {"nonconverging_count", b.nonconverging_count},
-                      {"first_inconsistent_ratio", number(b.first_inconsistent_ratio)},
-                      {"inconsistent_count", b.inconsistent_count},
-                      {"first_cartesian_inconsistent_ratio", number(b.first_cartesian_inconsistent_ratio)},
-                      {"cartesian_inconsistent_count", b.cartesian_inconsistent_count}});
+                      {"nonconverging", failuresJson(b.nonconverging)},
+                      {"inconsistent", failuresJson(b.inconsistent)},
+                      {"cartesian_inconsistent", failuresJson(b.cartesian_inconsistent)}});
   }
   nlohmann::json config = configJson(r.config.base);
   config.erase("depths");
@@ -210,13 +212,15 @@ void writeCsv(const std::string& dir, const SweepResult& r) {
   closeCsv(c, cells_path);
   const std::string bounds_path = dir + "/sweep_boundaries.csv";
   std::ofstream b = openCsv(bounds_path);
-  b << "parameterization,noise,first_nonconverging_ratio,nonconverging_count,first_inconsistent_ratio,"
-       "inconsistent_count,first_cartesian_inconsistent_ratio,cartesian_inconsistent_count\n";
+  b << "parameterization,noise,test,first_ratio,tail_from_ratio,count\n";
   for (const SweepBoundary& s : r.boundaries) {
-    b << parameterizationName(s.parameterization) << ',' << csvNumber(s.noise) << ','
-      << csvNumber(s.first_nonconverging_ratio) << ',' << s.nonconverging_count << ','
-      << csvNumber(s.first_inconsistent_ratio) << ',' << s.inconsistent_count << ','
-      << csvNumber(s.first_cartesian_inconsistent_ratio) << ',' << s.cartesian_inconsistent_count << '\n';
+    const std::pair<const char*, const SweepFailures*> tests[] = {
+        {"converges", &s.nonconverging}, {"native_consistent", &s.inconsistent},
+        {"cartesian_consistent", &s.cartesian_inconsistent}};
+    for (const auto& [name, f] : tests) {
+      b << parameterizationName(s.parameterization) << ',' << csvNumber(s.noise) << ',' << name << ','
+        << csvNumber(f->first_ratio) << ',' << csvNumber(f->tail_from_ratio) << ',' << f->count << '\n';
+    }
   }
   closeCsv(b, bounds_path);
 }

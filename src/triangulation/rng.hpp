@@ -14,6 +14,9 @@
 
 namespace quatfeat::triangulation {
 
+/// pi as a double (EIGEN_PI is a long double literal).
+inline constexpr double kPi = 3.14159265358979323846;
+
 /// The SplitMix64 output function: a bijection of 64-bit words with good avalanche.
 inline std::uint64_t mix64(std::uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -48,7 +51,7 @@ class RandomStream {
       return spare_;
     }
     const double r = std::sqrt(-2.0 * std::log(uniform()));
-    const double t = 2.0 * EIGEN_PI * uniform();
+    const double t = 2.0 * kPi * uniform();
     spare_ = r * std::sin(t);
     has_spare_ = true;
     return r * std::cos(t);

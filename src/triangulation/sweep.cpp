@@ -8,6 +8,24 @@
 #include "common/progress.hpp"
 
 namespace quatfeat::triangulation {
+namespace {
+
+// Scans the grid ratios upward for one test (passes(ri) true when cell ri passes it).
+template <typename Passes>
+SweepFailures failures(std::size_t n, Passes passes, const std::vector<double>& ratios) {
+  const double kNaN = std::numeric_limits<double>::quiet_NaN();
+  SweepFailures f;
+  f.first_ratio = kNaN;
+  f.tail_from_ratio = kNaN;
+  for (std::size_t ri = 0; ri < n; ++ri) {
+    if (passes(ri)) continue;
+    if (f.count++ == 0) f.first_ratio = ratios[ri];
+  }
+  for (std::size_t ri = n; ri > 0 && !passes(ri - 1); --ri) f.tail_from_ratio = ratios[ri - 1];
+  return f;
+}
+
+}  // namespace
 
 void validate(const SweepConfig& c) {
   auto require = [](bool ok, const char* what) {
@@ -26,7 +44,6 @@ SweepResult runSweep(const SweepConfig& config) {
   validate(config);
   SweepResult result;
   result.config = config;
-  const double kNaN = std::numeric_limits<double>::quiet_NaN();
   apps::Progress progress("sweep", config.noises.size(), config.base.progress);
   for (double noise : config.noises) {
     Test1Config c = config.base;
@@ -55,24 +72,17 @@ SweepResult runSweep(const SweepConfig& config) {
       result.cells.push_back(out);
     }
     for (std::size_t pi = 0; pi < c.parameterizations.size(); ++pi) {
+      const auto at = [&](std::size_t ri) -> const SweepCell& {
+        return result.cells[first_cell + ri * c.parameterizations.size() + pi];
+      };
+      const std::size_t n = config.ratios.size();
       SweepBoundary b;
       b.parameterization = c.parameterizations[pi];
       b.noise = noise;
-      b.first_nonconverging_ratio = kNaN;
-      b.first_inconsistent_ratio = kNaN;
-      b.first_cartesian_inconsistent_ratio = kNaN;
-      for (std::size_t ri = 0; ri < config.ratios.size(); ++ri) {
-        const SweepCell& cell = result.cells[first_cell + ri * c.parameterizations.size() + pi];
-        if (!cell.converges) {
-          if (b.nonconverging_count++ == 0) b.first_nonconverging_ratio = cell.ratio;
-        }
-        if (!cell.consistent) {
-          if (b.inconsistent_count++ == 0) b.first_inconsistent_ratio = cell.ratio;
-        }
-        if (!cell.consistent_cartesian) {
-          if (b.cartesian_inconsistent_count++ == 0) b.first_cartesian_inconsistent_ratio = cell.ratio;
-        }
-      }
+      b.nonconverging = failures(n, [&](std::size_t ri) { return at(ri).converges; }, config.ratios);
+      b.inconsistent = failures(n, [&](std::size_t ri) { return at(ri).consistent; }, config.ratios);
+      b.cartesian_inconsistent =
+          failures(n, [&](std::size_t ri) { return at(ri).consistent_cartesian; }, config.ratios);
       result.boundaries.push_back(b);
     }
     progress.advance();

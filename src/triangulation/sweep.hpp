@@ -39,18 +39,23 @@ struct SweepCell {
   double median_rel_depth_error = 0;
 };
 
-/// Per (parameterization, noise): scanning the ratios upward, the first ratio at which the
-/// cell stops converging / stops being consistent (NaN: never within the grid), and how
-/// many grid ratios fail each test in all (failures need not be one contiguous tail).
+/// Where along the ratio grid one test fails, for one (parameterization, noise).
+struct SweepFailures {
+  double first_ratio = 0;  ///< the smallest failing ratio (NaN: none fails)
+  /// The smallest ratio from which on every larger grid ratio fails too (NaN: the largest
+  /// ratio passes). With 95% bands about 1 cell in 20 fails the consistency test by chance,
+  /// so this "failing tail" is the robust boundary and first_ratio can be a fluke.
+  double tail_from_ratio = 0;
+  int count = 0;  ///< failing ratios in all
+};
+
+/// The boundaries of one (parameterization, noise) row of the grid.
 struct SweepBoundary {
   Parameterization parameterization = Parameterization::kQuaternion;
   double noise = 0;
-  double first_nonconverging_ratio = 0;
-  double first_inconsistent_ratio = 0;
-  double first_cartesian_inconsistent_ratio = 0;
-  int nonconverging_count = 0;
-  int inconsistent_count = 0;
-  int cartesian_inconsistent_count = 0;
+  SweepFailures nonconverging;           ///< SweepCell::converges is false
+  SweepFailures inconsistent;            ///< native ANEES outside its band
+  SweepFailures cartesian_inconsistent;  ///< Cartesian-converted ANEES outside its band
 };
 
 struct SweepResult {

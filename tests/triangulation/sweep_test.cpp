@@ -32,21 +32,44 @@ TEST(TriangulationSweep, CartesianConvergesOnlyNearTenBaselines) {
   // cameras at d/b = 1 (z1 = 2 z0 - z0^2 / z), and at d/b >= 100 lambda swamps J^T J and it
   // stalls: it converges only near d/b = 10 ...
   const std::size_t np = c.base.parameterizations.size();
-  EXPECT_EQ(cart.first_nonconverging_ratio, 1.0);
-  EXPECT_EQ(cart.nonconverging_count, 3);
+  EXPECT_EQ(cart.nonconverging.first_ratio, 1.0);
+  EXPECT_EQ(cart.nonconverging.count, 3);
+  EXPECT_TRUE(std::isnan(cart.nonconverging.tail_from_ratio));  // the largest ratio passes
   EXPECT_TRUE(r.cells[1 * np].converges);  // ratio 10, cartesian
   // ... and again at d/b = 1e4, where the start is within the noise: |rho0 - rho| = 0.9e-4
   // is below sigma_rho = sqrt(2) sigma / b, so the truth test (rightly) cannot reject it.
   EXPECT_TRUE(r.cells[4 * np].converges);
   EXPECT_GT(r.cells[4 * np].median_rel_depth_error, 5.0);  // still near 10 d
   for (Parameterization p : {Parameterization::kInverseDepth, Parameterization::kQuaternion}) {
-    EXPECT_TRUE(std::isnan(boundary(r, p).first_nonconverging_ratio)) << parameterizationName(p);
-    EXPECT_EQ(boundary(r, p).nonconverging_count, 0);
+    EXPECT_TRUE(std::isnan(boundary(r, p).nonconverging.first_ratio)) << parameterizationName(p);
+    EXPECT_EQ(boundary(r, p).nonconverging.count, 0);
   }
   const nlohmann::json j = toJson(r);
   EXPECT_EQ(j["cells"].size(), r.cells.size());
   EXPECT_EQ(j["boundaries"].size(), r.boundaries.size());
-  EXPECT_TRUE(j["boundaries"][0].contains("first_inconsistent_ratio"));
+  EXPECT_TRUE(j["boundaries"][0]["inconsistent"].contains("tail_from_ratio"));
+}
+
+TEST(TriangulationSweep, CartesianConversionBreaksAtLargeNoiseTimesRatio) {
+  // The paper's closing remark of IV-A: the linearized move to Cartesian coordinates breaks
+  // when the noise is large relative to d/b (sigma_z / z = sqrt(2) sigma d / b near 1),
+  // while the native estimate stays consistent.
+  SweepConfig c;
+  c.base.trials = 100;
+  c.base.seed = 5;
+  c.base.parameterizations = {Parameterization::kInverseDepth, Parameterization::kQuaternion};
+  c.ratios = {10, 1e4, 1e5};
+  c.noises = {1e-4};
+  const SweepResult r = runSweep(c);
+  for (const SweepBoundary& b : r.boundaries) {
+    EXPECT_EQ(b.nonconverging.count, 0);
+    EXPECT_EQ(b.cartesian_inconsistent.tail_from_ratio, 1e4) << parameterizationName(b.parameterization);
+  }
+  for (const SweepCell& cell : r.cells) {
+    if (cell.ratio >= 1e4) {
+      EXPECT_GT(cell.anees_cartesian, 2.0 * cell.anees_band.hi);
+    }
+  }
 }
 
 TEST(TriangulationSweep, RejectsBadGrids) {
