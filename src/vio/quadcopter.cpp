@@ -1,6 +1,7 @@
 #include "vio/quadcopter.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <string>
@@ -20,18 +21,34 @@ double reflect(double x, double lo, double hi) {
   return std::clamp(x, lo, hi);
 }
 
-// de Boor's algorithm on a uniform knot vector: the degree-k B-spline on the segment whose
-// window of control points ends at index j, at local parameter u in [0, 1).
-Eigen::Vector3d deBoor(const std::vector<Eigen::Vector3d>& ctrl, int j, int k, double u) {
-  Eigen::Vector3d d[8];
-  for (int i = 0; i <= k; ++i) d[i] = ctrl[static_cast<std::size_t>(j - k + i)];
-  for (int r = 1; r <= k; ++r) {
-    for (int i = k; i >= r; --i) {
-      const double alpha = (u + static_cast<double>(k - i)) / static_cast<double>(k + 1 - r);
-      d[i] = (1.0 - alpha) * d[i - 1] + alpha * d[i];
+// The uniform B-spline basis of degree K on one segment in the power basis:
+// basis[m][i] is the coefficient of u^i in the weight of the segment's m-th control point.
+// It is de Boor's algorithm run on polynomials in u instead of points: at level r the
+// weight alpha = (u + K - i) / (K + 1 - r) is linear in u (uniform knots).
+template <int K>
+std::array<std::array<double, K + 1>, K + 1> uniformBasis() {
+  using Poly = std::array<double, K + 1>;
+  std::array<std::array<Poly, K + 1>, K + 1> d{};  // d[i][m]: polynomial weight of point m
+  for (int i = 0; i <= K; ++i) d[i][i][0] = 1.0;
+  auto mulLinear = [](const Poly& p, double c0, double c1) {
+    Poly out{};
+    for (int n = 0; n <= K; ++n) {
+      out[n] = c0 * p[n] + (n > 0 ? c1 * p[n - 1] : 0.0);
+    }
+    return out;
+  };
+  for (int r = 1; r <= K; ++r) {
+    for (int i = K; i >= r; --i) {
+      const double a1 = 1.0 / static_cast<double>(K + 1 - r);
+      const double a0 = static_cast<double>(K - i) * a1;
+      for (int m = 0; m <= K; ++m) {
+        const Poly left = mulLinear(d[i - 1][m], 1.0 - a0, -a1);
+        const Poly right = mulLinear(d[i][m], a0, a1);
+        for (int n = 0; n <= K; ++n) d[i][m][n] = left[n] + right[n];
+      }
     }
   }
-  return d[k];
+  return d[K];
 }
 
 // vee(R_des^T R - R^T R_des) / 2: the attitude error of the geometric controller, about
@@ -112,12 +129,17 @@ ReferencePath::ReferencePath(const QuadcopterConfig& config, double t_begin, dou
     P_[i] = P_[i - 1] + dt_ * Eigen::Vector3d(speed * std::cos(heading),
                                               speed * std::sin(heading), climb);
   }
-  // Derivative of a uniform B-spline: a B-spline of one degree less whose control points
-  // are the scaled differences (index i pairs with P_i; the unused leading entries are 0).
-  Q_.assign(P_.size(), Eigen::Vector3d::Zero());
-  S_.assign(P_.size(), Eigen::Vector3d::Zero());
-  for (std::size_t i = 1; i < P_.size(); ++i) Q_[i] = (P_[i] - P_[i - 1]) / dt_;
-  for (std::size_t i = 2; i < P_.size(); ++i) S_[i] = (Q_[i] - Q_[i - 1]) / dt_;
+  // Each segment as a polynomial: evaluation is then three Horner schemes (the path is
+  // evaluated twice per RK4 step, so this is on the simulator's hot path).
+  const auto basis = uniformBasis<kDegree>();
+  for (std::size_t j = kDegree; j < P_.size(); ++j) {
+    std::array<Eigen::Vector3d, kDegree + 1> c;
+    for (int n = 0; n <= kDegree; ++n) {
+      c[n].setZero();
+      for (int m = 0; m <= kDegree; ++m) c[n] += basis[m][n] * P_[j - kDegree + m];
+    }
+    segments_.push_back(c);
+  }
 }
 
 ReferencePath::Sample ReferencePath::evaluate(double t) const {
@@ -125,10 +147,18 @@ ReferencePath::Sample ReferencePath::evaluate(double t) const {
   const int last = static_cast<int>(P_.size()) - 1;
   const int j = std::clamp(static_cast<int>(std::floor(s)), kDegree, last);
   const double u = s - j;
+  const auto& c = segments_[static_cast<std::size_t>(j - kDegree)];
   Sample out;
-  out.p = deBoor(P_, j, kDegree, u);
-  out.v = deBoor(Q_, j, kDegree - 1, u);
-  out.a = deBoor(S_, j, kDegree - 2, u);
+  out.p = c[kDegree];
+  out.v = kDegree * c[kDegree];
+  out.a = kDegree * (kDegree - 1) * c[kDegree];
+  for (int n = kDegree - 1; n >= 0; --n) {
+    out.p = out.p * u + c[n];
+    if (n >= 1) out.v = out.v * u + n * c[n];
+    if (n >= 2) out.a = out.a * u + n * (n - 1) * c[n];
+  }
+  out.v /= dt_;
+  out.a /= dt_ * dt_;
   return out;
 }
 
@@ -199,10 +229,15 @@ QuadState Quadcopter::initialState(double t) const {
 }
 
 QuadState Quadcopter::step(const QuadState& x, double t, double h) const {
+  ReferencePath::Sample unused;
+  return step(x, t, h, path_.evaluate(t), &unused);
+}
+
+QuadState Quadcopter::step(const QuadState& x, double t, double h,
+                           const ReferencePath::Sample& r0, ReferencePath::Sample* ref_end) const {
   const Eigen::Vector4d q0 = x.q.coeffs();
-  const ReferencePath::Sample r0 = path_.evaluate(t);
   const ReferencePath::Sample r_half = path_.evaluate(t + 0.5 * h);
-  const ReferencePath::Sample r1 = path_.evaluate(t + h);
+  const ReferencePath::Sample& r1 = *ref_end = path_.evaluate(t + h);
   const Derivative k1 = derivative(x.p, x.v, q0, x.omega, r0);
   const Derivative k2 = derivative(x.p + 0.5 * h * k1.p_dot, x.v + 0.5 * h * k1.v_dot,
                                    q0 + 0.5 * h * k1.q_dot, x.omega + 0.5 * h * k1.omega_dot,

@@ -7,6 +7,7 @@
 // Frames: G global (x, y horizontal, z up), B body (x forward, y left, z up = thrust).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -56,7 +57,9 @@ class ReferencePath {
   static constexpr int kDegree = 5;
   double t0_;      // time of knot 0
   double dt_;      // knot spacing
-  std::vector<Eigen::Vector3d> P_, Q_, S_;  // control points of p, v = p', a = p''
+  std::vector<Eigen::Vector3d> P_;  // control points (the waypoints)
+  // Power-basis coefficients of segment j - kDegree: p(u) = sum_i c[i] u^i, u in [0, 1).
+  std::vector<std::array<Eigen::Vector3d, kDegree + 1>> segments_;
 };
 
 /// The true state of the quadcopter.
@@ -76,6 +79,11 @@ class Quadcopter {
   QuadState initialState(double t) const;
   /// One RK4 step of length h from (x, t). The quaternion is renormalized.
   QuadState step(const QuadState& x, double t, double h) const;
+  /// The same step with the path at t given (path().evaluate(t)); *ref_end receives the path
+  /// at t + h for the next step, saving one of the three evaluations per step.
+  QuadState step(const QuadState& x, double t, double h, const ReferencePath::Sample& ref_begin,
+                 ReferencePath::Sample* ref_end) const;
+  const ReferencePath& path() const { return path_; }
   /// The specific force f_B = R_BG (a - g) the accelerometer senses at (x, t).
   Eigen::Vector3d specificForce(const QuadState& x, double t) const;
 

@@ -96,9 +96,12 @@ SimRun simulate(const SimConfig& config, std::uint64_t seed) {
 
   // Steps are counted in integers and times computed from them, so t_k is exactly k dt.
   QuadState x = quad.initialState(t_begin);
+  ReferencePath::Sample ref = path.evaluate(t_begin);  // the path at the current step's start
   auto integrateSample = [&](long k) {  // from sample k to k + 1
     for (int s = 0; s < substeps; ++s) {
-      x = quad.step(x, static_cast<double>(k) * dt_imu + s * h, h);
+      ReferencePath::Sample ref_end;
+      x = quad.step(x, static_cast<double>(k) * dt_imu + s * h, h, ref, &ref_end);
+      ref = ref_end;
     }
   };
   for (long k = -warmup_samples; k < 0; ++k) integrateSample(k);

@@ -139,7 +139,7 @@ AllanResult staticAllan(const ImuNoise& noise, double rate, double seconds,
 
 // Four hours at 200 Hz. Short clusters (5 ms, 50 ms) are white-noise dominated and pin the
 // noise densities to a fraction of a percent; 50 s clusters are bias-walk dominated (gyro:
-// white part 4 % of the total, accel 0.03 %) and pin the walk variances to about 30 %
+// white part 4 % of the total, accel 0.02 %) and pin the walk variances to about 30 %
 // (287 differences: the price of a test that runs in a second).
 // Tolerances are 5 standard deviations of the estimator (see relativeSd).
 TEST(VioSimImu, AllanVarianceOfStaticRecordMatchesDensities) {

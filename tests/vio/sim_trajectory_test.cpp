@@ -2,6 +2,7 @@
 // of the IMU with the truth, determinism and the bookkeeping of SimRun.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -176,17 +177,28 @@ TEST(VioSimTrajectory, ImuErrorsAreTheTruthBiasesPlusWhiteNoise) {
 // The paper's envelope over the ten default runs of 180 s: altitude 50-140 m, speeds from
 // a few m/s to about 15 m/s. Measured figures are in docs/vio_simulator.md.
 TEST(VioSimTrajectory, DefaultRunsStayInTheEnvelope) {
+  // The flight depends only on the path stream of the seed, not on the sensors: a 1 Hz
+  // nadir camera keeps this test fast (also under the sanitizers).
   SimConfig config = SimConfig().noiseFree();
-  config.camera.pitch_below_horizon_deg = 90.0;  // fewer features: the flight is the same
+  config.camera.pitch_below_horizon_deg = 90.0;
+  config.camera.rate = 1.0;
   double lowest = 1e9, highest = -1e9, slowest = 1e9, fastest = 0.0;
+  std::printf("run  altitude [m]     speed [m/s]        flown [m]\n");
   for (int r = 0; r < config.runs; ++r) {
     const SimRun run = simulate(config, runSeed(config, r));
+    double lo = 1e9, hi = -1e9, slow = 1e9, fast = 0.0;
     for (const TruthState& t : run.truth) {
-      lowest = std::min(lowest, t.p_G_B.z());
-      highest = std::max(highest, t.p_G_B.z());
-      slowest = std::min(slowest, t.v_G_B.norm());
-      fastest = std::max(fastest, t.v_G_B.norm());
+      lo = std::min(lo, t.p_G_B.z());
+      hi = std::max(hi, t.p_G_B.z());
+      slow = std::min(slow, t.v_G_B.norm());
+      fast = std::max(fast, t.v_G_B.norm());
     }
+    std::printf("%3d  %5.1f - %5.1f    %5.2f - %5.2f    %6.0f\n", r, lo, hi, slow, fast,
+                run.distance_flown);
+    lowest = std::min(lowest, lo);
+    highest = std::max(highest, hi);
+    slowest = std::min(slowest, slow);
+    fastest = std::max(fastest, fast);
   }
   EXPECT_GE(lowest, config.quad.min_altitude);
   EXPECT_LE(highest, config.quad.max_altitude);
