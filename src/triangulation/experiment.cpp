@@ -179,6 +179,7 @@ void summarize(CellResult* cell, double confidence) {
   cell->median_rel_depth_error = median(rel);
   cell->median_iterations = median(iters);
   if (cell->converged > 0) cell->anees_converged = nees_conv_sum / cell->converged;
+  cell->anees_band = cell->anees_cartesian_band = AneesBand{kNaN, kNaN};  // no trials: no band
   if (cell->anees_trials > 0) {
     cell->anees = nees_sum / cell->anees_trials;
     cell->anees_band = aneesBand(3.0, cell->anees_trials, confidence);

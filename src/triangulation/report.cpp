@@ -66,6 +66,13 @@ void printTable(std::ostream& os, const Test1Result& r) {
                  cell.rms_native_error(1), cell.rms_native_error(2), cell.median_rel_depth_error,
                  iters.c_str(), 1e3 * cell.seconds);
   }
+  for (const CellResult& cell : r.cells) {
+    if (cell.failed > 0) {
+      os << format("note: d=%g %s: %ld trial(s) stopped early (estimate on a camera's principal plane or a "
+                   "singular step); they have no NEES\n",
+                   cell.depth, parameterizationName(cell.parameterization), cell.failed);
+    }
+  }
   os << format("\nLM time, all %zu cells: %.3f s wall on %d thread(s), %.3f s CPU\n", r.cells.size(), r.seconds,
                c.threads, r.cpu_seconds);
 }
