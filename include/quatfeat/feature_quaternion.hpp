@@ -163,7 +163,8 @@ class FeatureQuaternion {
   /// f^-1 = [-v; b] as coefficients (a quaternion, not a point: the JPL inverse).
   Vector4 inverseCoeffs() const { return quaternionInverse(coeffs_); }
 
-  /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, MATH.md section 2). Defined for every d.
+  /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, MATH.md section 2). Defined for every finite d
+  /// (a non-finite d gives non-finite coefficients: estimators must not pass one).
   FeatureQuaternion boxplus(const Vector3& delta) const {
     Vector4 r = jplProduct(expMap(delta), coeffs_);
     return FeatureQuaternion(r / r.norm());  // removes rounding drift only

@@ -108,7 +108,7 @@ Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> scaledNor
 }  // namespace internal
 
 /// Exponential chart (MATH.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
-/// Defined for every d; |d| is the half-angle of the equivalent rotation.
+/// Defined for every finite d; |d| is the half-angle of the equivalent rotation.
 template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 4, 1> expMap(const Eigen::MatrixBase<Derived>& d) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
