@@ -60,81 +60,43 @@ struct EigenQuaternion {
   }
 };
 
-template <typename M>
-void BM_ManifoldPlus(benchmark::State& state) {
+enum ManifoldOp { kPlus, kPlusJacobian, kMinus, kMinusJacobian };
+
+// One manifold operation over the pool, through ceres::Manifold& (virtual, as Ceres calls
+// it). Minus gets y = Plus(x, d) with |d| ~ 0.17, as in an optimizer.
+template <typename M, ManifoldOp Op>
+void BM_Manifold(benchmark::State& state) {
   const std::unique_ptr<ceres::Manifold> owned = M::make();
   const ceres::Manifold& m = *owned;
   const auto x = unitPool<double>(1);
   const auto d = tangentPool<double>(2, 0.1);
-  Eigen::Vector4d out;
-  int i = 0;
-  for (auto _ : state) {
-    m.Plus(x[i].data(), d[i].data(), out.data());
-    benchmark::DoNotOptimize(out);
-    i = (i + 1) & (kPool - 1);
-  }
-}
-
-template <typename M>
-void BM_ManifoldPlusJacobian(benchmark::State& state) {
-  const std::unique_ptr<ceres::Manifold> owned = M::make();
-  const ceres::Manifold& m = *owned;
-  const auto x = unitPool<double>(1);
-  double J[12];
-  int i = 0;
-  for (auto _ : state) {
-    m.PlusJacobian(x[i].data(), J);
-    benchmark::DoNotOptimize(J);
-    benchmark::ClobberMemory();
-    i = (i + 1) & (kPool - 1);
-  }
-}
-
-template <typename M>
-void BM_ManifoldMinus(benchmark::State& state) {
-  const std::unique_ptr<ceres::Manifold> owned = M::make();
-  const ceres::Manifold& m = *owned;
-  const auto x = unitPool<double>(1);
-  const auto d = tangentPool<double>(2, 0.1);
-  // y near x, as in an optimizer: y = Plus(x, d).
   std::vector<Eigen::Vector4d> y(kPool);
   for (int k = 0; k < kPool; ++k) m.Plus(x[k].data(), d[k].data(), y[k].data());
-  Eigen::Vector3d out;
+  double out[12];
   int i = 0;
   for (auto _ : state) {
-    m.Minus(y[i].data(), x[i].data(), out.data());
+    if constexpr (Op == kPlus) m.Plus(x[i].data(), d[i].data(), out);
+    if constexpr (Op == kPlusJacobian) m.PlusJacobian(x[i].data(), out);
+    if constexpr (Op == kMinus) m.Minus(y[i].data(), x[i].data(), out);
+    if constexpr (Op == kMinusJacobian) m.MinusJacobian(x[i].data(), out);
     benchmark::DoNotOptimize(out);
-    i = (i + 1) & (kPool - 1);
-  }
-}
-
-template <typename M>
-void BM_ManifoldMinusJacobian(benchmark::State& state) {
-  const std::unique_ptr<ceres::Manifold> owned = M::make();
-  const ceres::Manifold& m = *owned;
-  const auto x = unitPool<double>(1);
-  double J[12];
-  int i = 0;
-  for (auto _ : state) {
-    m.MinusJacobian(x[i].data(), J);
-    benchmark::DoNotOptimize(J);
     benchmark::ClobberMemory();
     i = (i + 1) & (kPool - 1);
   }
 }
 
-BENCHMARK_TEMPLATE(BM_ManifoldPlus, Quaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldPlus, Sphere);
-BENCHMARK_TEMPLATE(BM_ManifoldPlus, EigenQuaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldPlusJacobian, Quaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldPlusJacobian, Sphere);
-BENCHMARK_TEMPLATE(BM_ManifoldPlusJacobian, EigenQuaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldMinus, Quaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldMinus, Sphere);
-BENCHMARK_TEMPLATE(BM_ManifoldMinus, EigenQuaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldMinusJacobian, Quaternion);
-BENCHMARK_TEMPLATE(BM_ManifoldMinusJacobian, Sphere);
-BENCHMARK_TEMPLATE(BM_ManifoldMinusJacobian, EigenQuaternion);
+BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kPlus);
+BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kPlus);
+BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kPlus);
+BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kPlusJacobian);
+BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kPlusJacobian);
+BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kPlusJacobian);
+BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kMinus);
+BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kMinus);
+BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kMinus);
+BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kMinusJacobian);
+BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kMinusJacobian);
+BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kMinusJacobian);
 
 // ---------------------------------------------------------------- BAL costs ---------
 

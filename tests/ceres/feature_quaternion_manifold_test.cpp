@@ -171,8 +171,8 @@ TEST(CeresFeatureQuaternionManifold, InvariantsHoldAtSpecialPoints) {
   expectInvariants(x, Eigen::Vector3d(0.0, 0.0, 0.5), x);
 }
 
-// Plus and Minus are the library's boxplus and boxminus, bit for bit; the Jacobians are F
-// and F^T.
+// Plus is the library's boxplus up to its final renormalization (a few ulp), Minus is
+// boxminus bit for bit, the Jacobians are F and F^T.
 TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
@@ -188,7 +188,12 @@ TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
     Eigen::Vector4d plus;
     ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), plus.data()));
     const Eigen::Vector4d expected_plus = fx.boxplus(delta).coeffs();
-    for (int i = 0; i < 4; ++i) EXPECT_EQ(plus(i), expected_plus(i));
+    EXPECT_LE((plus - expected_plus).lpNorm<Eigen::Infinity>(),
+              4.0 * std::numeric_limits<double>::epsilon());
+    // In place (x_plus_delta aliasing x) gives the same.
+    Eigen::Vector4d in_place = x;
+    ASSERT_TRUE(manifold.Plus(in_place.data(), delta.data(), in_place.data()));
+    EXPECT_EQ(in_place, plus);
 
     Eigen::Vector3d minus;
     ASSERT_TRUE(manifold.Minus(y.data(), x.data(), minus.data()));
@@ -203,6 +208,23 @@ TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
     ASSERT_TRUE(manifold.MinusJacobian(x.data(), minus_jacobian.data()));
     EXPECT_EQ(minus_jacobian, fx.minusJacobian());
   }
+}
+
+// Plus skips boxplus' renormalization; the norm still only random-walks at rounding level.
+TEST(CeresFeatureQuaternionManifold, RepeatedPlusStaysUnit) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> angle(0.0, 3.0);
+  const FeatureQuaternionManifold manifold;
+  Eigen::Vector4d x = randomUnit4(rng);
+  double worst = 0.0;
+  for (int step = 0; step < 100000; ++step) {
+    const Eigen::Vector3d delta = angle(rng) * randomDirection(rng);
+    Eigen::Vector4d next;
+    ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), next.data()));
+    x = next;
+    worst = std::max(worst, std::abs(x.norm() - 1.0));
+  }
+  EXPECT_LT(worst, 1e-12);
 }
 
 TEST(CeresFeatureQuaternionManifold, RightMultiplyByPlusJacobianHandlesAnyRowCount) {

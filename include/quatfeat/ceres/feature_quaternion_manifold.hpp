@@ -18,15 +18,16 @@ namespace quatfeat {
 /// A point feature f = [v; b] (ambient [x y z w], unit norm) with the 3-dof error state of
 /// the paper (eq. 8, 13), as a Ceres manifold.
 ///
-///   Plus(x, d)  = Exp(d) (x)JPL x            == FeatureQuaternion::boxplus   (bit for bit)
+///   Plus(x, d)  = Exp(d) (x)JPL x            == FeatureQuaternion::boxplus   (to 4 ulp)
 ///   Minus(y, x) = Log(y (x)JPL x^-1)         == FeatureQuaternion::boxminus  (bit for bit)
 ///   PlusJacobian(x)  = F  = [b I + [v x]; -v^T]  (4x3, row-major, eq. 16)
 ///   MinusJacobian(x) = F^T                        (3x4, row-major, MATH.md section 2)
 ///
 /// Invariants (checked with Ceres' own matchers): Plus(x, 0) = x, Minus(x, x) = 0,
 /// Minus(Plus(x, d), x) = d for |d| < pi, Plus(x, Minus(y, x)) = y for every unit y,
-/// F^T F = I. Points at infinity (b = 0) are ordinary points of the manifold, which is
-/// the reason to use it: a homogeneous point can move through infinity in one step.
+/// F^T F = I. x must be unit, as on any manifold of S^3. Points at infinity (b = 0) are
+/// ordinary points of the manifold, which is the reason to use it: a homogeneous point can
+/// move through infinity in one step.
 /// Everything is fixed-size and analytic: no autodiff, no heap allocation. Uses only API
 /// common to Ceres 2.1 and 2.2.
 class FeatureQuaternionManifold final : public ceres::Manifold {
@@ -35,12 +36,19 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
   int TangentSize() const override { return 3; }
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    // The same operations as FeatureQuaternion::boxplus, on the raw arrays.
-    const Eigen::Map<const Eigen::Vector4d> xm(x);
-    const Eigen::Map<const Eigen::Vector3d> dm(delta);
-    const Eigen::Vector4d r = jplProduct(expMap(dm), xm);  // eq. 8
+    // Exp(d) (x)JPL x (eq. 8), the chart of FeatureQuaternion::boxplus. The product is
+    // jplProduct()'s expression written out in place (compilers leave the out-of-line call
+    // in). Unlike boxplus, no final division by |r|: the product of two unit quaternions
+    // is unit to rounding, and that serial sqrt-and-divide made Plus ~1.4x slower than
+    // SphereManifold<4>'s. The result equals boxplus to a few ulp (tests: 4 eps) and stays
+    // unit to rounding over any number of steps (tests: 1e5 steps).
+    const Eigen::Map<const Eigen::Vector4d> q(x);
+    const Eigen::Vector4d p = expMap(Eigen::Map<const Eigen::Vector3d>(delta));
+    Eigen::Vector4d r;  // not written into x_plus_delta directly: it may alias x
+    r.head<3>() = p(3) * q.head<3>() + q(3) * p.head<3>() - p.head<3>().cross(q.head<3>());
+    r(3) = p(3) * q(3) - p.head<3>().dot(q.head<3>());
     Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
-    out = r / r.norm();
+    out = r;
     return true;
   }
 
@@ -72,12 +80,16 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
   }
 
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
-    // The same operations as FeatureQuaternion::boxminus (MATH.md section 2: atan2 over
-    // [0, pi], no sign flip, so Plus(x, Minus(y, x)) == y).
-    const Eigen::Map<const Eigen::Vector4d> ym(y);
-    const Eigen::Map<const Eigen::Vector4d> xm(x);
+    // FeatureQuaternion::boxminus: Log(y (x)JPL x^-1) (MATH.md section 2: atan2 over
+    // [0, pi], no sign flip, so Plus(x, Minus(y, x)) == y), the product written out as in
+    // Plus.
+    const Eigen::Map<const Eigen::Vector4d> p(y);
+    const Eigen::Vector4d q = quaternionInverse(Eigen::Map<const Eigen::Vector4d>(x));
+    Eigen::Vector4d r;
+    r.head<3>() = p(3) * q.head<3>() + q(3) * p.head<3>() - p.head<3>().cross(q.head<3>());
+    r(3) = p(3) * q(3) - p.head<3>().dot(q.head<3>());
     Eigen::Map<Eigen::Vector3d> out(y_minus_x);
-    out = logMap(jplProduct(ym, quaternionInverse(xm)));
+    out = logMap(r);
     return true;
   }
 
