@@ -85,18 +85,15 @@ void BM_Manifold(benchmark::State& state) {
   }
 }
 
-BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kPlus);
-BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kPlus);
-BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kPlus);
-BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kPlusJacobian);
-BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kPlusJacobian);
-BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kPlusJacobian);
-BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kMinus);
-BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kMinus);
-BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kMinus);
-BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, kMinusJacobian);
-BENCHMARK_TEMPLATE(BM_Manifold, Sphere, kMinusJacobian);
-BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, kMinusJacobian);
+// Each operation for the three manifolds side by side.
+#define QUATFEAT_BENCHMARK_MANIFOLDS(op)                 \
+  BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, op);       \
+  BENCHMARK_TEMPLATE(BM_Manifold, Sphere, op);           \
+  BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, op)
+QUATFEAT_BENCHMARK_MANIFOLDS(kPlus);
+QUATFEAT_BENCHMARK_MANIFOLDS(kPlusJacobian);
+QUATFEAT_BENCHMARK_MANIFOLDS(kMinus);
+QUATFEAT_BENCHMARK_MANIFOLDS(kMinusJacobian);
 
 // ---------------------------------------------------------------- BAL costs ---------
 
