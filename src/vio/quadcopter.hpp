@@ -47,7 +47,8 @@ class ReferencePath {
   struct Sample {
     Eigen::Vector3d p, v, a;  // position, velocity, acceleration in G
   };
-  /// A path covering [t_begin, t_end]. Throws std::invalid_argument on a bad config.
+  /// A path covering [t_begin, t_end] (outside it the end segments are extrapolated).
+  /// Throws std::invalid_argument on a bad config.
   ReferencePath(const QuadcopterConfig& config, double t_begin, double t_end,
                 std::uint64_t seed);
   Sample evaluate(double t) const;
@@ -73,6 +74,7 @@ struct QuadState {
 /// The closed-loop dynamics and an RK4 integrator.
 class Quadcopter {
  public:
+  /// Keeps a reference to `path`, which must outlive the Quadcopter.
   Quadcopter(const QuadcopterConfig& config, const ReferencePath& path, double gravity);
 
   /// The state on the path at time t, level-ish and settled (attitude from the controller).
