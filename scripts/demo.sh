@@ -15,15 +15,17 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
 cmake --build "$build" --parallel "$jobs" --target quatfeat-triangulation quatfeat-init-bound
 mkdir -p "$out"
 
-plot=()
+tri_plot=()
+init_plot=()
 if python3 -c 'import matplotlib' >/dev/null 2>&1; then
-  plot=(--plot)
+  tri_plot=(--plot)
+  init_plot=(--plot --plot-file "$out/fig5_init_bound.png")
 else
   echo "(matplotlib not found: no figures; 'python3 -m pip install matplotlib numpy' adds them)"
 fi
 
 "$build/apps/triangulation/quatfeat-triangulation" --json "$out/triangulation.json" \
-    --csv "$out/triangulation" "${plot[@]}" "$@"
+    --csv "$out/triangulation" "${tri_plot[@]}" "$@"
 "$build/apps/init_bound/quatfeat-init-bound" --json "$out/init_bound.json" \
-    --csv "$out/init_bound.csv" "${plot[@]}"
+    --csv "$out/init_bound.csv" "${init_plot[@]}"
 echo "Results in $out"
