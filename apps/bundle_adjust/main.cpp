@@ -32,6 +32,7 @@ struct Flags {
   double loss_scale = 1.0;
   std::string json;
   std::string csv;
+  std::string points_csv;
   bool compare_unperturbed = false;
   std::string structure_solver = "per-point";
   int synthetic_cameras = 8;
@@ -75,6 +76,27 @@ void writeCsv(const std::string& path, const ba::SolveReport& r) {
     out << it.iteration << ',' << num(it.cost, "%.17g") << ',' << num(it.gradient_max_norm, "%.6g")
         << ',' << num(it.step_norm, "%.6g") << ',' << num(it.cumulative_seconds, "%.6f") << ','
         << (it.step_accepted ? 1 : 0) << '\n';
+  }
+  if (!out) throw std::runtime_error("error while writing " + path);
+}
+
+void writePointsCsv(const std::string& path, const ba::BalProblem& start,
+                    const ba::BalProblem& end) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  const std::vector<bool> front0 = ba::inFrontOfFirstCamera(start);
+  const std::vector<bool> front1 = ba::inFrontOfFirstCamera(end);
+  const std::vector<double> cost0 = ba::pointCosts(start);
+  const std::vector<double> cost1 = ba::pointCosts(end);
+  out << "point,x0,y0,z0,w0,x1,y1,z1,w1,in_front_start,in_front_end,cost_start,cost_end\n";
+  for (std::size_t j = 0; j < end.points.size(); ++j) {
+    const Eigen::Vector4d a = start.points[j] / start.points[j].norm();
+    const Eigen::Vector4d b = end.points[j] / end.points[j].norm();
+    out << j;
+    for (int i = 0; i < 4; ++i) out << ',' << num(a(i), "%.17g");
+    for (int i = 0; i < 4; ++i) out << ',' << num(b(i), "%.17g");
+    out << ',' << (front0[j] ? 1 : 0) << ',' << (front1[j] ? 1 : 0) << ','
+        << num(cost0[j], "%.17g") << ',' << num(cost1[j], "%.17g") << '\n';
   }
   if (!out) throw std::runtime_error("error while writing " + path);
 }
@@ -123,6 +145,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", f.json, "write the figures as JSON to this path");
   app.add_option("--csv", f.csv, "write the per-iteration trace as CSV to this path");
+  app.add_option("--points-csv", f.points_csv,
+                 "write every point's start and end (homogeneous, side of its first camera, "
+                 "cost) as CSV to this path");
   app.add_flag("--compare-unperturbed", f.compare_unperturbed,
                "with --perturb-depth: also solve from the unperturbed start and report how "
                "many points return to that optimum");
@@ -171,6 +196,7 @@ int main(int argc, char** argv) {
       }
       ba::perturbDepth(&problem, *f.perturb_depth, f.seed);
     }
+    const ba::BalProblem start = problem;
     ba::SolveOptions run = options;
     auto progress = std::make_unique<quatfeat::apps::Progress>(
         "bundle adjustment", static_cast<std::size_t>(ba::progressUnits(problem, run)),
@@ -199,10 +225,13 @@ int main(int argc, char** argv) {
     }
     printRow("solve time [s]", num(r.solve_seconds, "%.4f"));
     printRow("time per iteration [s]", num(r.seconds_per_iteration, "%.5f"));
+    printRow("CPU time per iteration [s]", num(r.cpu_seconds_per_iteration, "%.5f"));
     printRow("termination", r.termination);
     printRow("observations behind camera initial",
              std::to_string(r.behind_camera_initial));
     printRow("observations behind camera final", std::to_string(r.behind_camera_final));
+    printRow("points that changed side of camera", std::to_string(r.points_changed_side));
+    printRow("  their share of the final cost", num(r.final_cost_changed_side));
     if (r.failed_projections_final > 0) {
       printRow("observations on a camera plane", std::to_string(r.failed_projections_final));
     }
@@ -238,11 +267,14 @@ int main(int argc, char** argv) {
       if (r.mean_point_iterations > 0.0) j["mean_point_iterations"] = r.mean_point_iterations;
       j["solve_seconds"] = r.solve_seconds;
       j["seconds_per_iteration"] = r.seconds_per_iteration;
+      j["cpu_seconds_per_iteration"] = r.cpu_seconds_per_iteration;
       j["termination"] = r.termination;
       j["message"] = r.message;
       j["behind_camera_initial"] = r.behind_camera_initial;
       j["behind_camera_final"] = r.behind_camera_final;
       j["failed_projections_final"] = r.failed_projections_final;
+      j["points_changed_side"] = r.points_changed_side;
+      j["final_cost_changed_side"] = r.final_cost_changed_side;
       if (reference) {
         j["reference_final_cost"] = reference_report->final_cost;
         j["points_at_reference_fraction"] = fraction;
@@ -250,6 +282,7 @@ int main(int argc, char** argv) {
       quatfeat::apps::writeJson(j, f.json);
     }
     if (!f.csv.empty()) writeCsv(f.csv, r);
+    if (!f.points_csv.empty()) writePointsCsv(f.points_csv, start, problem);
   } catch (const std::exception& e) {
     std::cerr << "quatfeat-bundle-adjust: " << e.what() << "\n";
     return kExitBadInput;

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <thread>
 #include <atomic>
 #include <memory>
@@ -27,11 +28,15 @@ class TraceCallback final : public ceres::IterationCallback {
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     trace_->push_back({s.iteration, s.cost, s.gradient_max_norm, s.step_norm,
                        s.cumulative_time_in_seconds, s.step_is_successful});
+    if (s.iteration == 0) cpu_at_start_ = std::clock();
     if (*hook_ && s.iteration > 0) (*hook_)(s.iteration, s.cost);
     return ceres::SOLVER_CONTINUE;
   }
+  /// Process CPU time when iteration 0 (preprocessing, first evaluation) was done.
+  std::clock_t cpuAtStart() const { return cpu_at_start_; }
 
  private:
+  std::clock_t cpu_at_start_ = 0;
   std::vector<IterationRecord>* trace_;
   const std::function<void(int, double)>* hook_;
 };
@@ -214,12 +219,17 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
 
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &ceres_problem, &summary);
+  const std::clock_t cpu_end = std::clock();
   report->initial_cost = summary.initial_cost;
   report->final_cost = summary.final_cost;
   report->iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
   report->solve_seconds = summary.total_time_in_seconds;
   report->seconds_per_iteration =
       report->iterations > 0 ? summary.minimizer_time_in_seconds / report->iterations : 0.0;
+  report->cpu_seconds_per_iteration =
+      report->iterations > 0
+          ? static_cast<double>(cpu_end - callback.cpuAtStart()) / CLOCKS_PER_SEC / report->iterations
+          : 0.0;
   report->termination = ceres::TerminationTypeToString(summary.termination_type);
   report->message = summary.message;
 }
@@ -274,12 +284,14 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
     }
   };
   const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
   std::vector<std::thread> pool;
   for (int i = 1; i < options.threads; ++i) pool.emplace_back(worker, &totals[static_cast<std::size_t>(i)]);
   worker(&totals[0]);
   for (auto& th : pool) th.join();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu_seconds = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
 
   Totals all;
   for (const Totals& t : totals) {
@@ -297,6 +309,7 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       problem->numPoints() > 0 ? static_cast<double>(all.iterations) / problem->numPoints() : 0.0;
   report->solve_seconds = seconds;
   report->seconds_per_iteration = all.max_iterations > 0 ? seconds / all.max_iterations : 0.0;
+  report->cpu_seconds_per_iteration = all.max_iterations > 0 ? cpu_seconds / all.max_iterations : 0.0;
   report->termination = all.failed > 0 ? "FAILURE" : all.not_converged > 0 ? "NO_CONVERGENCE" : "CONVERGENCE";
   report->message = "per-point structure-only solves: " + std::to_string(all.not_converged) +
                     " points hit the iteration limit, " + std::to_string(all.failed) + " failed";
@@ -324,6 +337,7 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.num_points = problem->numPoints();
   report.num_observations = problem->numObservations();
   PointBlocks points = toPointBlocks(problem, options.points);
+  const std::vector<bool> side_before = inFrontOfFirstCamera(*problem);
   report.initial_rms = rmsReprojectionError(*problem);
   report.behind_camera_initial = countBehindCamera(*problem);
 
@@ -336,7 +350,36 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   fromPointBlocks(points, problem);
   report.final_rms = rmsReprojectionError(*problem, &report.failed_projections_final);
   report.behind_camera_final = countBehindCamera(*problem);
+  const std::vector<bool> side_after = inFrontOfFirstCamera(*problem);
+  const std::vector<double> costs = pointCosts(*problem);
+  for (std::size_t j = 0; j < costs.size(); ++j) {
+    if (side_before[j] != side_after[j]) {
+      ++report.points_changed_side;
+      report.final_cost_changed_side += costs[j];
+    }
+  }
   return report;
+}
+
+std::vector<bool> inFrontOfFirstCamera(const BalProblem& problem) {
+  const std::vector<int> first = firstObservingCamera(problem);
+  std::vector<bool> in_front(problem.points.size(), false);
+  for (std::size_t j = 0; j < first.size(); ++j) {
+    if (first[j] >= 0) in_front[j] = inFront(problem.camera(first[j]), problem.points[j]);
+  }
+  return in_front;
+}
+
+std::vector<double> pointCosts(const BalProblem& problem) {
+  std::vector<double> costs(problem.points.size(), 0.0);
+  for (const auto& o : problem.observations) {
+    const Eigen::Vector4d& X = problem.points[static_cast<std::size_t>(o.point)];
+    double u[2];
+    if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) continue;
+    costs[static_cast<std::size_t>(o.point)] +=
+        0.5 * ((u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y));
+  }
+  return costs;
 }
 
 double fractionOfPointsAt(const BalProblem& solution, const BalProblem& reference,

@@ -66,16 +66,32 @@ struct SolveReport {
   double solve_seconds = 0.0;           // Ceres' total time (per-point: wall time)
   /// Minimizer time / iterations (per-point: wall time / the largest count).
   double seconds_per_iteration = 0.0;
+  /// Process CPU time of the iterations / iterations (after Ceres' iteration 0; per-point:
+  /// all CPU time / the largest count). Less sensitive than wall time to a loaded machine.
+  double cpu_seconds_per_iteration = 0.0;
   std::string termination;              // CONVERGENCE, NO_CONVERGENCE, ...
   std::string message;                  // Ceres' termination message
   int behind_camera_initial = 0;        // observations behind their camera
   int behind_camera_final = 0;
   int failed_projections_final = 0;     // observations on a camera plane at the end
+  /// Points whose side of their first observing camera (in front / behind) differs between
+  /// start and end: a homogeneous point gets there through infinity, a Cartesian one only
+  /// by crossing the camera plane. final_cost_changed_side is their share of final_cost
+  /// (without robust loss).
+  int points_changed_side = 0;
+  double final_cost_changed_side = 0.0;
   int num_cameras = 0;
   int num_points = 0;
   int num_observations = 0;
   std::vector<IterationRecord> trace;  // joint runs only
 };
+
+/// Per point: whether it lies in front of its first observing camera (false too for a
+/// point without observations).
+std::vector<bool> inFrontOfFirstCamera(const BalProblem& problem);
+
+/// Per point: 0.5 sum |r|^2 over its observations (no robust loss).
+std::vector<double> pointCosts(const BalProblem& problem);
 
 /// The number of on_progress calls a solve makes at most.
 int progressUnits(const BalProblem& problem, const SolveOptions& options);
