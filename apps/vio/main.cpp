@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   SimConfig sim;
   EkfConfig ekf;
   std::vector<std::string> filters = filterNames();
-  std::string json_path, out_dir = "vio_out", config_path, quat_chart = "log";
+  std::string json_path, out_dir = "vio_out", config_path, quat_chart = "log", quat_init = "measured";
   bool plot = false, zoh = false;
   double sigma_attitude0_deg = ekf.sigma_attitude0 / kDeg;
   std::uint64_t seed = sim.seed;
@@ -183,6 +183,10 @@ int main(int argc, char** argv) {
   app.add_option("--sigma-rho", ekf.init.inverse_depth_sigma_rho, "inverse depth: initial sigma of rho (1/m)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--quat-init-chart", quat_chart, "quaternion initial covariance: log (0.5317 I, the boxplus chart) or vector (5/18 I, the paper's)")
       ->check(CLI::IsMember({"log", "vector"}))->capture_default_str();
+  app.add_option("--quat-init", quat_init,
+                 "quaternion initial covariance: measured (initialCovariance along the bearing, bearing noise "
+                 "across it) or isotropic (the paper's initialCovariance on all axes)")
+      ->check(CLI::IsMember({"measured", "isotropic"}))->capture_default_str();
   app.add_option("--imu-noise-scale", ekf.imu_noise_scale, "filter's IMU noise / simulated")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--bearing-noise-scale", ekf.bearing_sigma_scale, "filter's bearing noise / simulated")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--sigma-attitude0-deg", sigma_attitude0_deg, "initial attitude sigma (deg)")->check(CLI::PositiveNumber)->capture_default_str();
@@ -198,6 +202,7 @@ int main(int argc, char** argv) {
   sim.seed = seed;
   sim.runs = runs;
   ekf.sigma_attitude0 = sigma_attitude0_deg * kDeg;
+  ekf.init.quaternion_measured_bearing = quat_init == "measured";
   ekf.init.quaternion_chart = quat_chart == "vector" ? InitialErrorChart::kVectorPart : InitialErrorChart::kLogChart;
   try {
     sim.validate();
@@ -248,7 +253,7 @@ int main(int argc, char** argv) {
                       {"imu_rate", sim.imu_rate}, {"camera_rate", sim.camera.rate},
                       {"max_features", ekf.max_features}, {"gate_probability", ekf.gate_probability},
                       {"rho0", ekf.init.inverse_depth_rho0}, {"sigma_rho", ekf.init.inverse_depth_sigma_rho},
-                      {"quat_init_chart", quat_chart}, {"trapezoid", !zoh}};
+                      {"quat_init_chart", quat_chart}, {"quat_init", quat_init}, {"trapezoid", !zoh}};
     json["out"] = out_dir;
     apps::writeJson(json, out_dir + "/summary.json");
     if (!json_path.empty()) apps::writeJson(json, json_path);

@@ -110,6 +110,11 @@ Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise) {
   return P;
 }
 
+Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G, const Eigen::Matrix3d& R_BG) {
+  const Eigen::Matrix3d Su = skew(u_G);
+  return Su * Su * R_BG.transpose();
+}
+
 RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
                               bool global_axes) {
   RelativeMotion m;
@@ -444,6 +449,7 @@ void Ekf<Model>::addFeatures(const CameraFrame& frame, FrameReport* report) {
   Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n_new, n_new);
   P.topLeftCorner(n_old, n_old) = P_;
   const Eigen::Matrix3d R_GC = x_.R_BG.transpose() * sensors_.R_CB.transpose();
+  std::vector<Eigen::Matrix3d> J_new;  // d feature / d theta of the features added here
   for (int a = 0; a < add; ++a) {
     const FeatureObservation& obs = *candidates[a];
     const Eigen::Vector3d u_C = obs.bearing.normalized();
@@ -453,7 +459,26 @@ void Ekf<Model>::addFeatures(const CameraFrame& frame, FrameReport* report) {
     t.id = obs.id;
     t.f = Model::initialize(u, sensors_.bearing_sigma, config_.init, &P_ff);
     tracks_.push_back(t);
-    P.block<3, 3>(n_old + 3 * a, n_old + 3 * a) = P_ff;
+    const Eigen::Index fi = n_old + 3 * a;
+    P.block<3, 3>(fi, fi) = P_ff;
+    if (Model::kGlobalAxes && config_.init.quaternion_measured_bearing) {
+      // In global axes the measured bearing carries the attitude error too:
+      // u_G = R^_GB (I + [theta x]) u_B, so du = -[u x] R^_GB theta; the chart error across
+      // u that turns the bearing by du is d = du x u (boxplus at b = 0 moves v by u x d), so
+      // d = J theta with J = [u x]^2 R^_GB: the new feature is correlated with everything the
+      // attitude is correlated with.
+      const Eigen::Matrix3d J = globalBearingAttitudeJacobian(u, x_.R_BG);
+      const Eigen::MatrixXd cross = J * P_.topRows<3>();  // 3 x n_old
+      P.block(fi, 0, 3, n_old) = cross;
+      P.block(0, fi, n_old, 3) = cross.transpose();
+      P.block<3, 3>(fi, fi) += J * P_.topLeftCorner<3, 3>() * J.transpose();
+      J_new.push_back(J);
+      for (int b = 0; b < a; ++b) {  // and with the features added before it in this image
+        const Eigen::Matrix3d Pab = J * P_.topLeftCorner<3, 3>() * J_new[b].transpose();
+        P.block<3, 3>(fi, n_old + 3 * b) = Pab;
+        P.block<3, 3>(n_old + 3 * b, fi) = Pab.transpose();
+      }
+    }
   }
   P_.swap(P);
   report->initialized = add;

@@ -101,6 +101,11 @@ struct RelativeMotion {
 RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
                               bool global_axes);
 
+/// d f0~ / d theta for a global-axes feature initialized as f0 = [R_GB u_B; 0] from the
+/// body-frame bearing u_B (u_G = R_GB u_B): the chart error of f0 caused by the attitude
+/// error theta, [u_G x]^2 R_GB (docs/vio.md "Initialization").
+Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G, const Eigen::Matrix3d& R_BG);
+
 /// The measured normalized coordinates [x/z, y/z] of a feature, with H_f (2x3, its error)
 /// and H_theta (2x3, the attitude error; zero in the camera frame). Uses
 /// quatfeat::projectHomogeneous. Returns false when the point is on the image plane

@@ -24,14 +24,23 @@ namespace quatfeat::vio {
 
 /// Initialization settings shared by the models.
 struct FeatureInitOptions {
-  /// Inverse depth: initial rho (1/m) and its 1 sigma. Defaults: 1/100 m with sigma
-  /// 1/100 m, so the 2 sigma interval rho in [-0.01, 0.03] covers every depth beyond 33 m
-  /// (the ground seen from 50-140 m altitude) out to infinity and a bit "beyond" it.
-  double inverse_depth_rho0 = 0.01;
-  double inverse_depth_sigma_rho = 0.01;
+  /// Inverse depth: initial rho (1/m) and its 1 sigma. Defaults: 1/200 m with sigma
+  /// 1/200 m, so the 2 sigma interval rho in [-0.005, 0.015] covers every depth beyond 67 m
+  /// out to infinity (and a little "beyond"). 67 m is the nearest ground point the default
+  /// camera can see: lowest altitude 50 m along the steepest ray, 30 + 20 degrees below the
+  /// horizon (50 / sin 50 deg = 65 m).
+  double inverse_depth_rho0 = 0.005;
+  double inverse_depth_sigma_rho = 0.005;
   /// Quaternions: the chart whose covariance is used (MATH.md section 5). The filter updates
   /// with boxplus, so the Log chart's 0.5317 I is the covariance of its error.
   InitialErrorChart quaternion_chart = InitialErrorChart::kLogChart;
+  /// Quaternions: true (default) keeps initialCovariance()'s variance along the measured
+  /// bearing (the depth direction of the chart: nothing is known about depth) and uses the
+  /// bearing noise across it (and, in global axes, the attitude error with its
+  /// correlations), because the bearing has just been measured; false gives the paper's
+  /// isotropic initialCovariance(), which assumes the true bearing independent of u0
+  /// (MATH.md section 5). docs/vio.md "Initialization" compares the two.
+  bool quaternion_measured_bearing = true;
 };
 
 /// Inverse depth [alpha beta rho] in the camera frame, point [alpha beta 1] / rho.
@@ -101,9 +110,17 @@ struct QuaternionModelBase {
     return true;  // T is invertible: every unit quaternion maps to a unit quaternion
   }
   /// f0 = [u0; 0] (eq. 29) with the library's initial covariance in the chosen chart.
-  static Feature initialize(const Eigen::Vector3d& u, double /*bearing_sigma*/,
+  static Feature initialize(const Eigen::Vector3d& u, double bearing_sigma,
                             const FeatureInitOptions& options, Eigen::Matrix3d* P_ff) {
     *P_ff = initialCovariance<double>(options.quaternion_chart);
+    if (options.quaternion_measured_bearing) {
+      // For f0 = [u0; 0] the chart error along u0 moves the depth (the error quaternion of a
+      // point on the measured ray is [-cos(phi) u0; sin(phi)]), the error across u0 turns
+      // the bearing by its own size: there it is the bearing noise.
+      const double var_depth = (*P_ff)(0, 0);
+      const double var_bearing = bearing_sigma * bearing_sigma;
+      *P_ff = var_bearing * Eigen::Matrix3d::Identity() + (var_depth - var_bearing) * u * u.transpose();
+    }
     return initializeFromBearing(u);
   }
 };

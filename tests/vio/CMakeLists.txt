@@ -9,6 +9,12 @@ quatfeat_add_test(vio_ekf_test
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_propagation_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_evaluation_test.cpp
   LIBS quatfeat_vio)
+# The statistical tests need the simulator.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../../src/vio/simulator.hpp)
+  quatfeat_add_test(vio_ekf_consistency_test
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ekf_consistency_test.cpp
+    LIBS quatfeat_vio)
+endif()
 # The command line, run as a subprocess.
 if(TARGET quatfeat-vio)
   quatfeat_add_test(vio_app_test

@@ -102,6 +102,28 @@ TEST(VioEkfJacobian, RelativeMotionMatchesNumeric) {
   }
 }
 
+TEST(VioEkfJacobian, GlobalInitializationAttitudeJacobianMatchesNumeric) {
+  // f0(theta) = FromBearing(R_GB(theta) u_B) with R_BG = so3Exp(-theta) R^_BG: its chart
+  // error against f0(0), by central differences in theta.
+  std::mt19937 rng(16);
+  for (int trial = 0; trial < 5; ++trial) {
+    const ImuState x = test::randomImuState(rng);
+    const Eigen::Vector3d u_B = test::randomVector(rng, 1.0).normalized();
+    const Eigen::Vector3d u_G = x.R_BG.transpose() * u_B;
+    const FeatureQuaternion<double> f0 = FeatureQuaternion<double>::FromBearing(u_G);
+    const auto fn = [&](const Eigen::Vector3d& theta) {
+      const Eigen::Matrix3d R_BG = so3Exp(Eigen::Vector3d(-theta)) * x.R_BG;
+      return FeatureQuaternion<double>::FromBearing(R_BG.transpose() * u_B);
+    };
+    const auto plus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) { return Eigen::Vector3d(a + d); };
+    const auto minus = [](const FeatureQuaternion<double>& a, const FeatureQuaternion<double>& b) {
+      return a.boxminus(b);
+    };
+    const auto num = numericJacobianWith<3, 3, double>(fn, Eigen::Vector3d::Zero().eval(), plus, minus);
+    EXPECT_TRUE(jacobianNear(globalBearingAttitudeJacobian(f0.vec(), x.R_BG), num, kTol));
+  }
+}
+
 template <typename Model>
 class VioEkfModelJacobian : public ::testing::Test {};
 using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
