@@ -24,17 +24,18 @@ def full_table(out):
         f"{ref['solver']}, {ref['threads']} thread(s), at most {ref['max_iterations']} iterations:",
         "",
         "| points | initial cost | final cost | RMS [px] | iterations | solve [s] | s/iteration "
-        "| vs cartesian autodiff | vs cartesian analytic | termination | behind camera (final) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|"]
+        "| CPU s/iteration | CPU vs cartesian autodiff | CPU vs cartesian analytic | termination "
+        "| obs. behind camera (final) | points that changed side |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label, name in rows:
         r = load(out, name)
         lines.append(
             f"| {label} | {r['initial_cost']:.6e} | {r['final_cost']:.6e} | "
             f"{r['rms_reprojection_error']:.4f} | {r['iterations']} | {r['solve_seconds']:.3f} | "
-            f"{r['seconds_per_iteration']:.4f} | "
-            f"{r['seconds_per_iteration'] / ref['seconds_per_iteration']:.2f}x | "
-            f"{r['seconds_per_iteration'] / ref_an['seconds_per_iteration']:.2f}x | "
-            f"{r['termination']} | {r['behind_camera_final']} |")
+            f"{r['seconds_per_iteration']:.4f} | {r['cpu_seconds_per_iteration']:.4f} | "
+            f"{r['cpu_seconds_per_iteration'] / ref['cpu_seconds_per_iteration']:.2f}x | "
+            f"{r['cpu_seconds_per_iteration'] / ref_an['cpu_seconds_per_iteration']:.2f}x | "
+            f"{r['termination']} | {r['behind_camera_final']} | {r['points_changed_side']} |")
     return lines
 
 
