@@ -179,8 +179,8 @@ Eigen::Matrix<typename Derived::Scalar, 3, 3> so3Exp(const Eigen::MatrixBase<Der
   } else {
     const Scalar t = sqrt(t2);
     a = sin(t) / t;
-    // 1 - cos(t) = 2 sin^2(t/2): no cancellation for small t (in float, 1 - cos(t) is 0
-    // for t below about 3e-4, dropping the second-order term).
+    // 1 - cos(t) = 2 sin^2(t/2): no cancellation for small t (the effect on R is at the
+    // ulp level, but b itself stays accurate, e.g. for callers that use it in Jets).
     const Scalar h = sin(t / Scalar(2)) / t;
     b = Scalar(2) * h * h;
   }

@@ -131,7 +131,7 @@ TYPED_TEST(CoreJplTest, So3ExpMatchesAngleAxis) {
     const Eigen::Matrix<Scalar, 3, 1> theta = (n * axis).cast<Scalar>();
     const Eigen::Matrix3d expected = Eigen::AngleAxisd(n, axis).toRotationMatrix();
     const Eigen::Matrix<Scalar, 3, 3> R = so3Exp(theta);
-    // The second-order term 1/2 [theta x]^2 must be there even where 1 - cos(t) rounds to 0.
+    // Across the series threshold and the range where 1 - cos(t) cancels.
     EXPECT_LT((R.template cast<double>() - expected).cwiseAbs().maxCoeff(), 4 * test::valueTolerance<Scalar>())
         << "|theta| = " << n;
   }
