@@ -2,6 +2,7 @@
 // each through the three EKF variants (inverse depth, quaternion in the camera frame,
 // quaternion with global axes), then prints accuracy, consistency and speed per filter and
 // writes JSON, per-time CSV and TUM trajectories. Thin main over src/vio.
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -221,8 +222,11 @@ int main(int argc, char** argv) {
     RunOptions options;
     options.trapezoid = !zoh;
     apps::Progress progress("quatfeat-vio", static_cast<std::size_t>(runs) * (filters.size() + 1));
+    double sim_seconds = 0.0;  // wall clock spent in simulate(), all runs
     for (int k = 0; k < runs; ++k) {
+      const auto sim_t0 = std::chrono::steady_clock::now();
       const SimRun run = simulate(sim, runSeed(sim, k));
+      sim_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - sim_t0).count();
       progress.advance();
       const std::string run_dir = out_dir + "/run_" + std::to_string(k);
       apps::makeDirectories(run_dir);
@@ -255,6 +259,9 @@ int main(int argc, char** argv) {
                       {"rho0", ekf.init.inverse_depth_rho0}, {"sigma_rho", ekf.init.inverse_depth_sigma_rho},
                       {"quat_init_chart", quat_chart}, {"quat_init", quat_init}, {"trapezoid", !zoh}};
     json["out"] = out_dir;
+    json["sim_seconds"] = sim_seconds;
+    std::printf("\nsimulator: %.2f s wall clock for %d run%s (%.3f s per run)\n", sim_seconds, runs,
+                runs == 1 ? "" : "s", sim_seconds / runs);
     apps::writeJson(json, out_dir + "/summary.json");
     if (!json_path.empty()) apps::writeJson(json, json_path);
     std::printf("\nwrote %s/{summary.json, <filter>_series.csv, run_<k>/{groundtruth,<filter>}.tum, run_<k>/<filter>.csv}\n",
