@@ -36,6 +36,18 @@ def full_table(out):
             f"{r['cpu_seconds_per_iteration'] / ref['cpu_seconds_per_iteration']:.2f}x | "
             f"{r['cpu_seconds_per_iteration'] / ref_an['cpu_seconds_per_iteration']:.2f}x | "
             f"{r['termination']} | {r['behind_camera_final']} | {r['points_changed_side']} |")
+    lines += ["", "Full bundle adjustment from --perturb-depth 10 (cameras free; the unperturbed "
+              "optimum is each model's own run from the file's start):", "",
+              "| points | initial cost | final cost | unperturbed optimum | iterations | "
+              "CPU s/iteration | termination | points that changed side |",
+              "|---|---|---|---|---|---|---|---|"]
+    for p in ("cartesian", "quaternion", "sphere"):
+        r = load(out, f"full_k10_{p}")
+        lines.append(
+            f"| {p} | {r['initial_cost']:.4e} | {r['final_cost']:.6e} | "
+            f"{r['reference_final_cost']:.6e} | {r['iterations']} | "
+            f"{r['cpu_seconds_per_iteration']:.4f} | {r['termination']} | "
+            f"{r['points_changed_side']} |")
     return lines
 
 

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The bundle-adjustment summary of the README: full BA of problem-49-7776-pre.txt with every
-# point model, structure-only recovery from --perturb-depth 10 and 100, and the
+# point model (from the file's start and from --perturb-depth 10), structure-only recovery from --perturb-depth 10 and 100, and the
 # micro-benchmark ratios. Prints a Markdown report and writes it, with every run's JSON, to
 # OUT_DIR.
 #
@@ -41,6 +41,9 @@ run full_cartesian_analytic --points cartesian
 run full_quaternion_analytic --points quaternion
 run full_quaternion_autodiff --points quaternion --jacobians autodiff
 run full_sphere_analytic --points sphere
+for p in cartesian quaternion sphere; do
+  run "full_k10_${p}" --points "$p" --perturb-depth 10 --compare-unperturbed
+done
 for k in 10 100; do
   for p in cartesian quaternion sphere; do
     run "structure_k${k}_${p}" --points "$p" --fix-cameras --perturb-depth "$k" --compare-unperturbed
