@@ -166,8 +166,7 @@ class FeatureQuaternion {
   /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, MATH.md section 2). Defined for every finite d
   /// (a non-finite d gives non-finite coefficients: estimators must not pass one).
   FeatureQuaternion boxplus(const Vector3& delta) const {
-    Vector4 r = jplProduct(expMap(delta), coeffs_);
-    return FeatureQuaternion(r / r.norm());  // removes rounding drift only
+    return FeatureQuaternion(boxplusCoeffs(coeffs_, delta));
   }
 
   /// y.boxminus(x) = Log(y (x)JPL x^-1) (MATH.md section 2): the d with

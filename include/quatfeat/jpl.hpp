@@ -162,6 +162,28 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> logMap(const Eigen::MatrixBase<Der
   return (atan2(n, w) / n) * qv;
 }
 
+/// boxplus on coefficients: Exp(d) (x)JPL q (eq. 8, MATH.md section 2) for a unit q, the one
+/// implementation behind FeatureQuaternion::boxplus and FeatureQuaternionManifold::Plus.
+/// The product of two unit quaternions is unit to rounding; one Newton step for 1/|r|,
+/// r (3 - |r|^2) / 2, removes that rounding drift without a square root or a division
+/// (exact to O(eps^2)), so the norm stays 1 over any number of updates. Its derivative at
+/// d = 0 is zero (F^T q = 0), so F is still the Jacobian. Domain: d finite, q unit.
+template <typename DerivedQ, typename DerivedD>
+Eigen::Matrix<typename DerivedQ::Scalar, 4, 1> boxplusCoeffs(const Eigen::MatrixBase<DerivedQ>& q,
+                                                             const Eigen::MatrixBase<DerivedD>& d) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedQ, 4);
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
+  using Scalar = typename DerivedQ::Scalar;
+  const Eigen::Matrix<Scalar, 4, 1> e = expMap(d);
+  // jplProduct(e, q), written out: compilers keep the generic call out of line here.
+  Eigen::Matrix<Scalar, 4, 1> r;
+  r(0) = e(3) * q(0) + q(3) * e(0) - (e(1) * q(2) - e(2) * q(1));
+  r(1) = e(3) * q(1) + q(3) * e(1) - (e(2) * q(0) - e(0) * q(2));
+  r(2) = e(3) * q(2) + q(3) * e(2) - (e(0) * q(1) - e(1) * q(0));
+  r(3) = e(3) * q(3) - (e(0) * q(0) + e(1) * q(1) + e(2) * q(2));
+  return r * ((Scalar(3) - r.squaredNorm()) / Scalar(2));
+}
+
 /// Rotation matrix exp([theta x]) (Rodrigues), the rotation by |theta| about theta.
 /// The pose error of transform() is R = so3Exp(-theta~) R^ = (I - [theta~ x]) R^ + O(theta~^2).
 template <typename Derived>

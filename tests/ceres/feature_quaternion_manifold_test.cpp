@@ -171,8 +171,8 @@ TEST(CeresFeatureQuaternionManifold, InvariantsHoldAtSpecialPoints) {
   expectInvariants(x, Eigen::Vector3d(0.0, 0.0, 0.5), x);
 }
 
-// Plus is the library's boxplus up to its final renormalization (a few ulp), Minus is
-// boxminus bit for bit, the Jacobians are F and F^T.
+// Plus is the library's boxplus and Minus its boxminus, bit for bit; the Jacobians are F
+// and F^T.
 TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
@@ -188,8 +188,7 @@ TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
     Eigen::Vector4d plus;
     ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), plus.data()));
     const Eigen::Vector4d expected_plus = fx.boxplus(delta).coeffs();
-    EXPECT_LE((plus - expected_plus).lpNorm<Eigen::Infinity>(),
-              4.0 * std::numeric_limits<double>::epsilon());
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(plus(i), expected_plus(i));
     // In place (x_plus_delta aliasing x) gives the same.
     Eigen::Vector4d in_place = x;
     ASSERT_TRUE(manifold.Plus(in_place.data(), delta.data(), in_place.data()));
@@ -210,7 +209,7 @@ TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
   }
 }
 
-// Plus skips boxplus' renormalization; the norm still only random-walks at rounding level.
+// boxplus' Newton-step renormalization keeps the norm at 1 to rounding over many steps.
 TEST(CeresFeatureQuaternionManifold, RepeatedPlusStaysUnit) {
   std::mt19937 rng(12);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
@@ -224,7 +223,7 @@ TEST(CeresFeatureQuaternionManifold, RepeatedPlusStaysUnit) {
     x = next;
     worst = std::max(worst, std::abs(x.norm() - 1.0));
   }
-  EXPECT_LT(worst, 1e-12);
+  EXPECT_LT(worst, 8.0 * std::numeric_limits<double>::epsilon());
 }
 
 TEST(CeresFeatureQuaternionManifold, RightMultiplyByPlusJacobianHandlesAnyRowCount) {

@@ -36,17 +36,11 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
   int TangentSize() const override { return 3; }
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    // Exp(d) (x)JPL x (eq. 8), the chart of FeatureQuaternion::boxplus. The product is
-    // jplProduct()'s expression written out in place (compilers leave the out-of-line call
-    // in). Unlike boxplus, no final division by |r|: the product of two unit quaternions
-    // is unit to rounding, and that serial sqrt-and-divide made Plus ~1.4x slower than
-    // SphereManifold<4>'s. The result equals boxplus to a few ulp (tests: 4 eps) and stays
-    // unit to rounding over any number of steps (tests: 1e5 steps).
-    const Eigen::Map<const Eigen::Vector4d> q(x);
-    const Eigen::Vector4d p = expMap(Eigen::Map<const Eigen::Vector3d>(delta));
-    Eigen::Vector4d r;  // not written into x_plus_delta directly: it may alias x
-    r.head<3>() = p(3) * q.head<3>() + q(3) * p.head<3>() - p.head<3>().cross(q.head<3>());
-    r(3) = p(3) * q(3) - p.head<3>().dot(q.head<3>());
+    // Exactly FeatureQuaternion::boxplus: Exp(d) (x)JPL x (eq. 8) through the shared
+    // boxplusCoeffs() (its renormalization is a Newton step: no sqrt, no division).
+    // Computed into a temporary first: x_plus_delta may alias x.
+    const Eigen::Vector4d r = boxplusCoeffs(Eigen::Map<const Eigen::Vector4d>(x),
+                                            Eigen::Map<const Eigen::Vector3d>(delta));
     Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
     out = r;
     return true;
