@@ -13,7 +13,7 @@ function(quatfeat_add_test name)
     PROPERTIES ENVIRONMENT "QUATFEAT_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
 endfunction()
 
-foreach(topic core ceres triangulation bundle_adjustment vio consumer)
+foreach(topic common core ceres triangulation bundle_adjustment vio consumer)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
     add_subdirectory(${topic})
   endif()

@@ -1,7 +1,6 @@
 # quatfeat_triangulation: the paper's Tests 1 (two-view triangulation) and 2 (initialization
 # bound) as a library; apps/triangulation and apps/init_bound are thin mains over it.
 add_library(quatfeat_triangulation STATIC
-  chi_square.cpp
   experiment.cpp
   init_bound.cpp
   report.cpp

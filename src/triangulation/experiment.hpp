@@ -9,9 +9,13 @@
 
 #include <Eigen/Core>
 
-#include "triangulation/chi_square.hpp"
+#include "common/chi_square.hpp"
 
 namespace quatfeat::triangulation {
+
+using stats::AneesBand;
+using stats::aneesBand;
+using stats::chiSquareQuantile;
 
 /// The parameterizations compared. kSphere exists only when built with Ceres.
 enum class Parameterization { kCartesian, kInverseDepth, kQuaternion, kSphere };

@@ -13,104 +13,17 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
+#include "common/chi_square.hpp"
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat::vio {
-
-// ---------------------------------------------------------------- chi-square
-
-double regularizedGammaP(double a, double x) {
-  if (!(a > 0.0) || !(x >= 0.0)) {
-    throw std::invalid_argument("regularizedGammaP: need a > 0 and x >= 0");
-  }
-  if (x == 0.0) return 0.0;
-  if (std::isinf(x)) return 1.0;
-  const double log_prefactor = -x + a * std::log(x) - std::lgamma(a);
-  constexpr double kEps = 1e-16;
-  if (x < a + 1.0) {
-    // P = x^a e^-x / Gamma(a) * sum_n x^n / (a (a+1) ... (a+n)).
-    double term = 1.0 / a;
-    double sum = term;
-    for (int n = 1; n < 10000; ++n) {
-      term *= x / (a + n);
-      sum += term;
-      if (std::abs(term) < std::abs(sum) * kEps) break;
-    }
-    return std::min(1.0, sum * std::exp(log_prefactor));
-  }
-  // Q = x^a e^-x / Gamma(a) * 1 / (x + 1 - a - 1 (1 - a) / (x + 3 - a - 2 (2 - a) / ...)),
-  // evaluated with the modified Lentz method.
-  constexpr double kTiny = 1e-300;
-  double b = x + 1.0 - a;
-  double c = 1.0 / kTiny;
-  double d = 1.0 / b;
-  double h = d;
-  for (int i = 1; i < 10000; ++i) {
-    const double an = -i * (i - a);
-    b += 2.0;
-    d = an * d + b;
-    if (std::abs(d) < kTiny) d = kTiny;
-    c = b + an / c;
-    if (std::abs(c) < kTiny) c = kTiny;
-    d = 1.0 / d;
-    const double delta = d * c;
-    h *= delta;
-    if (std::abs(delta - 1.0) < kEps) break;
-  }
-  return std::max(0.0, 1.0 - std::exp(log_prefactor) * h);
-}
-
-double chiSquareCdf(double x, double k) {
-  if (!(k > 0.0)) throw std::invalid_argument("chiSquareCdf: need k > 0");
-  if (!(x > 0.0)) return 0.0;
-  return regularizedGammaP(0.5 * k, 0.5 * x);
-}
-
-double normalQuantile(double p) {
-  if (!(p > 0.0 && p < 1.0)) throw std::invalid_argument("normalQuantile: need 0 < p < 1");
-  // Phi(z) = erfc(-z / sqrt 2) / 2, phi(z) = exp(-z^2 / 2) / sqrt(2 pi).
-  double lo = -40.0, hi = 40.0, z = 0.0;
-  for (int it = 0; it < 200; ++it) {
-    const double F = 0.5 * std::erfc(-z / std::sqrt(2.0)) - p;
-    if (F > 0.0) hi = z; else lo = z;
-    const double f = std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI);
-    double next = z - F / f;
-    if (!(next > lo && next < hi) || !std::isfinite(next)) next = 0.5 * (lo + hi);
-    if (std::abs(next - z) < 1e-14 * std::max(1.0, std::abs(z))) return next;
-    z = next;
-  }
-  return z;
-}
-
-double chiSquareQuantile(double p, double k) {
-  if (!(p > 0.0 && p < 1.0)) throw std::invalid_argument("chiSquareQuantile: need 0 < p < 1");
-  if (!(k > 0.0 && std::isfinite(k))) throw std::invalid_argument("chiSquareQuantile: need k > 0");
-  // Wilson-Hilferty: (X/k)^(1/3) is nearly normal with mean 1 - 2/(9k), variance 2/(9k).
-  const double s = 2.0 / (9.0 * k);
-  double x = k * std::pow(std::max(1e-3, 1.0 - s + normalQuantile(p) * std::sqrt(s)), 3);
-  // Bracket the root of F(x) - p, then Newton with bisection as the safeguard.
-  double lo = 0.0, hi = std::max(2.0 * x, k + 10.0);
-  while (chiSquareCdf(hi, k) < p) hi *= 2.0;
-  const double log_norm = -0.5 * k * std::log(2.0) - std::lgamma(0.5 * k);
-  for (int it = 0; it < 300; ++it) {
-    const double F = chiSquareCdf(x, k) - p;
-    if (F > 0.0) hi = x; else lo = x;
-    const double pdf = std::exp(log_norm + (0.5 * k - 1.0) * std::log(x) - 0.5 * x);
-    double next = x - F / pdf;
-    if (!(next > lo && next < hi) || !std::isfinite(next)) next = 0.5 * (lo + hi);
-    if (std::abs(next - x) <= 1e-13 * x || hi - lo <= 1e-13 * hi) return next;
-    x = next;
-  }
-  return x;
-}
 
 Eigen::Vector2d aneesBounds(int runs, int dof, double confidence) {
   if (runs < 1 || dof < 1 || !(confidence > 0.0 && confidence < 1.0)) {
     throw std::invalid_argument("aneesBounds: need runs >= 1, dof >= 1, 0 < confidence < 1");
   }
-  const double k = static_cast<double>(runs) * dof;
-  return Eigen::Vector2d(chiSquareQuantile(0.5 * (1.0 - confidence), k) / runs,
-                         chiSquareQuantile(0.5 * (1.0 + confidence), k) / runs);
+  const stats::AneesBand band = stats::aneesBand(dof, runs, confidence);
+  return Eigen::Vector2d(band.lo, band.hi);
 }
 
 // ---------------------------------------------------------------- runs

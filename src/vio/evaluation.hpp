@@ -13,22 +13,6 @@
 
 namespace quatfeat::vio {
 
-// ---- chi-square distribution (no Boost) ----
-
-/// The regularized lower incomplete gamma function P(a, x), a > 0, x >= 0: by its power
-/// series for x < a + 1 and by the Lentz continued fraction of Q = 1 - P otherwise (both
-/// converge fast there), to about 1e-14.
-double regularizedGammaP(double a, double x);
-/// CDF of the chi-square distribution with k > 0 degrees of freedom: P(k/2, x/2).
-double chiSquareCdf(double x, double k);
-/// The p-quantile (0 < p < 1) of chi-square with k dof: Wilson-Hilferty as the first guess,
-/// then bisection-safeguarded Newton on the exact CDF to 1e-12 relative.
-/// Throws std::invalid_argument for p outside (0, 1) or k <= 0.
-double chiSquareQuantile(double p, double k);
-/// The standard normal quantile: safeguarded Newton on std::erfc to 1e-14, used for the
-/// Wilson-Hilferty start.
-double normalQuantile(double p);
-
 /// The two-sided `confidence` band of the ANEES of `runs` runs of a dof-dimensional error:
 /// [chi2_{runs dof}((1 - c)/2), chi2_{runs dof}((1 + c)/2)] / runs.
 Eigen::Vector2d aneesBounds(int runs, int dof, double confidence = 0.95);

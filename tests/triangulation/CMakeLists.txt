@@ -1,7 +1,7 @@
 # Tests of src/triangulation and of the two apps. Suites are named Triangulation* and
 # InitBound* so that `ctest -R "Triangulation|InitBound"` selects them.
 quatfeat_add_test(triangulation_test
-  SOURCES chi_square_test.cpp lm_test.cpp experiment_test.cpp sweep_test.cpp
+  SOURCES lm_test.cpp experiment_test.cpp sweep_test.cpp
   LIBS quatfeat_triangulation)
 quatfeat_add_test(init_bound_test SOURCES init_bound_test.cpp LIBS quatfeat_triangulation)
 

@@ -1,4 +1,4 @@
-// The evaluation helpers (chi-square quantiles against table values, ANEES bands, TUM
+// The evaluation helpers (ANEES bands, TUM
 // output) and the rejection of bad filter settings with clear messages.
 #include <cstdio>
 #include <fstream>
@@ -14,30 +14,6 @@
 namespace quatfeat::vio {
 namespace {
 
-TEST(VioEkfEvaluation, ChiSquareQuantileMatchesTables) {
-  struct Row {
-    double p, k, x;
-  };
-  // Standard chi-square table values (NIST/SEMATECH e-Handbook, Table 1.3.6.7.4), 4-6
-  // significant digits.
-  const Row rows[] = {{0.95, 1, 3.841}, {0.99, 2, 9.210}, {0.025, 3, 0.216}, {0.975, 3, 9.348},
-                      {0.5, 10, 9.342}, {0.025, 30, 16.791}, {0.975, 30, 46.979},
-                      {0.025, 100, 74.222}, {0.975, 100, 129.561}, {0.001, 5, 0.210},
-                      {0.999, 5, 20.515}};
-  for (const Row& r : rows) {
-    const double x = chiSquareQuantile(r.p, r.k);
-    EXPECT_NEAR(x, r.x, 6e-4 * std::max(1.0, r.x)) << "p " << r.p << " k " << r.k;
-    EXPECT_NEAR(chiSquareCdf(x, r.k), r.p, 1e-10);
-  }
-  // Closed forms: k = 2 has quantile -2 ln(1 - p).
-  for (double p : {0.01, 0.5, 0.9, 0.999}) {
-    EXPECT_NEAR(chiSquareQuantile(p, 2.0), -2.0 * std::log1p(-p), 1e-10);
-  }
-  EXPECT_NEAR(normalQuantile(0.975), 1.959963985, 1e-9);
-  EXPECT_NEAR(normalQuantile(0.5), 0.0, 1e-14);
-  EXPECT_NEAR(normalQuantile(1e-6), -4.753424309, 1e-8);
-}
-
 TEST(VioEkfEvaluation, AneesBandIsChiSquareOverRuns) {
   const Eigen::Vector2d b10 = aneesBounds(10, 3);
   EXPECT_NEAR(b10(0), 16.791 / 10.0, 1e-3);
@@ -47,12 +23,10 @@ TEST(VioEkfEvaluation, AneesBandIsChiSquareOverRuns) {
   EXPECT_NEAR(b1(1), 9.348, 1e-3);
 }
 
-TEST(VioEkfEvaluation, BadChiSquareInputsThrow) {
-  EXPECT_THROW(chiSquareQuantile(0.0, 3), std::invalid_argument);
-  EXPECT_THROW(chiSquareQuantile(1.0, 3), std::invalid_argument);
-  EXPECT_THROW(chiSquareQuantile(0.5, 0), std::invalid_argument);
+TEST(VioEkfEvaluation, BadAneesBoundsInputsThrow) {
   EXPECT_THROW(aneesBounds(0, 3), std::invalid_argument);
-  EXPECT_THROW(regularizedGammaP(-1.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(aneesBounds(10, 0), std::invalid_argument);
+  EXPECT_THROW(aneesBounds(10, 3, 1.0), std::invalid_argument);
 }
 
 TEST(VioEkfEvaluation, TumLineIsBodyToWorldHamiltonQuaternion) {

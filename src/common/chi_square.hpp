@@ -3,7 +3,7 @@
 // steps started from the Wilson-Hilferty approximation.
 #pragma once
 
-namespace quatfeat::triangulation {
+namespace quatfeat::stats {
 
 /// Standard normal CDF Phi(x).
 double normalCdf(double x);
@@ -38,4 +38,4 @@ struct AneesBand {
 };
 AneesBand aneesBand(double dof, long trials, double confidence = 0.95);
 
-}  // namespace quatfeat::triangulation
+}  // namespace quatfeat::stats

@@ -1,4 +1,4 @@
-#include "triangulation/chi_square.hpp"
+#include "common/chi_square.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,10 +6,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "triangulation/rng.hpp"  // kPi
 
-namespace quatfeat::triangulation {
+namespace quatfeat::stats {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 // P(a, x) by its power series, good for x < a + 1:
 // P = x^a e^-x / Gamma(a + 1) * sum_n x^n / ((a + 1) ... (a + n)).
@@ -48,7 +49,7 @@ double gammaQContinuedFraction(double a, double x) {
 
 void requireProbability(double p, const char* where) {
   if (!(p > 0.0 && p < 1.0)) {
-    throw std::invalid_argument(std::string("quatfeat::triangulation::") + where +
+    throw std::invalid_argument(std::string("quatfeat::stats::") + where +
                                 ": probability must be in (0, 1)");
   }
 }
@@ -78,7 +79,7 @@ double normalQuantile(double p) {
 
 double regularizedGammaP(double a, double x) {
   if (!(a > 0.0) || !(x >= 0.0) || !std::isfinite(a) || std::isnan(x)) {
-    throw std::invalid_argument("quatfeat::triangulation::regularizedGammaP: need a > 0, x >= 0");
+    throw std::invalid_argument("quatfeat::stats::regularizedGammaP: need a > 0, x >= 0");
   }
   if (x == 0.0) return 0.0;
   if (std::isinf(x)) return 1.0;
@@ -102,7 +103,7 @@ double chiSquareQuantileWilsonHilferty(double p, double dof) {
 double chiSquareQuantile(double p, double dof) {
   requireProbability(p, "chiSquareQuantile");
   if (!(dof > 0.0) || !std::isfinite(dof)) {
-    throw std::invalid_argument("quatfeat::triangulation::chiSquareQuantile: dof must be > 0");
+    throw std::invalid_argument("quatfeat::stats::chiSquareQuantile: dof must be > 0");
   }
   // Bracket [lo, hi] with cdf(lo) < p < cdf(hi), then Newton steps that fall back to
   // bisection whenever they would leave the bracket.
@@ -135,7 +136,7 @@ double chiSquareQuantile(double p, double dof) {
 }
 
 AneesBand aneesBand(double dof, long trials, double confidence) {
-  if (trials < 1) throw std::invalid_argument("quatfeat::triangulation::aneesBand: need trials >= 1");
+  if (trials < 1) throw std::invalid_argument("quatfeat::stats::aneesBand: need trials >= 1");
   requireProbability(confidence, "aneesBand");
   const double n = static_cast<double>(trials);
   AneesBand band;
@@ -144,4 +145,4 @@ AneesBand aneesBand(double dof, long trials, double confidence) {
   return band;
 }
 
-}  // namespace quatfeat::triangulation
+}  // namespace quatfeat::stats

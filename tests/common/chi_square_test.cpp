@@ -1,12 +1,12 @@
 // Chi-square and normal quantiles against table values (scipy.stats 1.17, 16 digits).
-#include "triangulation/chi_square.hpp"
+#include "common/chi_square.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
 
-namespace quatfeat::triangulation {
+namespace quatfeat::stats {
 namespace {
 
 struct QuantileCase {
@@ -15,7 +15,7 @@ struct QuantileCase {
   double expected;
 };
 
-TEST(TriangulationChiSquare, QuantileMatchesTables) {
+TEST(CommonChiSquare, QuantileMatchesTables) {
   const QuantileCase cases[] = {
       {0.95, 3, 7.814727903251179},     {0.975, 3, 9.348403604496148},
       {0.025, 3, 0.21579528262389785},  {0.9999, 3, 21.107513466160444},
@@ -30,7 +30,7 @@ TEST(TriangulationChiSquare, QuantileMatchesTables) {
   }
 }
 
-TEST(TriangulationChiSquare, WilsonHilfertyIsCloseToExact) {
+TEST(CommonChiSquare, WilsonHilfertyIsCloseToExact) {
   // The approximation improves with the degrees of freedom: at 3 dof it is within 1% at
   // the median and at 0.975 (but 3.5% off at 0.9999 and 16% off at p = 0.025, which is why chiSquareQuantile
   // only starts from it), at 1500 dof within 1e-5 relative on both tails.
@@ -43,7 +43,7 @@ TEST(TriangulationChiSquare, WilsonHilfertyIsCloseToExact) {
   }
 }
 
-TEST(TriangulationChiSquare, NormalQuantileMatchesTables) {
+TEST(CommonChiSquare, NormalQuantileMatchesTables) {
   EXPECT_NEAR(normalQuantile(0.975), 1.959963984540054, 1e-13);
   EXPECT_NEAR(normalQuantile(0.025), -1.959963984540054, 1e-13);
   EXPECT_NEAR(normalQuantile(0.5), 0.0, 1e-15);
@@ -51,14 +51,14 @@ TEST(TriangulationChiSquare, NormalQuantileMatchesTables) {
   EXPECT_NEAR(normalQuantile(0.8413447460685429), 1.0, 1e-13);
 }
 
-TEST(TriangulationChiSquare, GammaPKnownValues) {
+TEST(CommonChiSquare, GammaPKnownValues) {
   EXPECT_NEAR(regularizedGammaP(2.25, 1.25), 0.284304245137762, 1e-14);  // chi2.cdf(2.5, 4.5)
   EXPECT_NEAR(regularizedGammaP(3.0, 10.0), 0.9972306042844884, 1e-14);  // continued-fraction branch
   EXPECT_NEAR(regularizedGammaP(1.0, 2.0), 1.0 - std::exp(-2.0), 1e-15);  // exponential CDF
   EXPECT_EQ(regularizedGammaP(2.0, 0.0), 0.0);
 }
 
-TEST(TriangulationChiSquare, AneesBandOfPaperRun) {
+TEST(CommonChiSquare, AneesBandOfPaperRun) {
   // n ANEES ~ chi2(3 n): for the paper's 500 trials [1394.555, 1609.233] / 500.
   const AneesBand band = aneesBand(3.0, 500, 0.95);
   EXPECT_NEAR(band.lo, 1394.5550305348847 / 500, 1e-10);
@@ -67,7 +67,7 @@ TEST(TriangulationChiSquare, AneesBandOfPaperRun) {
   EXPECT_FALSE(band.contains(3.3));
 }
 
-TEST(TriangulationChiSquare, RejectsBadArguments) {
+TEST(CommonChiSquare, RejectsBadArguments) {
   EXPECT_THROW(chiSquareQuantile(0.0, 3), std::invalid_argument);
   EXPECT_THROW(chiSquareQuantile(1.0, 3), std::invalid_argument);
   EXPECT_THROW(chiSquareQuantile(0.5, 0), std::invalid_argument);
@@ -78,4 +78,4 @@ TEST(TriangulationChiSquare, RejectsBadArguments) {
 }
 
 }  // namespace
-}  // namespace quatfeat::triangulation
+}  // namespace quatfeat::stats
