@@ -11,6 +11,7 @@
 #include "bundle_adjustment/bal_problem.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
 #include "common/cli.hpp"
+#include "common/plot.hpp"
 #include "common/progress.hpp"
 
 namespace ba = quatfeat::bundle_adjustment;
@@ -33,6 +34,7 @@ struct Flags {
   std::string json;
   std::string csv;
   std::string points_csv;
+  std::string plot;
   bool compare_unperturbed = false;
   std::string structure_solver = "per-point";
   int synthetic_cameras = 8;
@@ -160,6 +162,9 @@ int main(int argc, char** argv) {
   app.add_option("--noise", f.noise, "synthetic problem: pixel noise sigma (>= 0)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--plot", f.plot,
+                 "draw the convergence (cost and gradient against iteration and time) to this "
+                 "PNG; the trace goes to --csv, or beside the PNG");
   app.add_flag("--verbose", f.verbose, "Ceres' per-iteration log");
   app.add_flag("--quiet", f.quiet, "no progress line on stderr");
   int exit_code = 0;
@@ -281,11 +286,19 @@ int main(int argc, char** argv) {
       }
       quatfeat::apps::writeJson(j, f.json);
     }
+    if (!f.plot.empty() && f.csv.empty()) f.csv = f.plot + ".csv";
     if (!f.csv.empty()) writeCsv(f.csv, r);
     if (!f.points_csv.empty()) writePointsCsv(f.points_csv, start, problem);
   } catch (const std::exception& e) {
     std::cerr << "quatfeat-bundle-adjust: " << e.what() << "\n";
     return kExitBadInput;
+  }
+  if (!f.plot.empty()) {
+    if (!quatfeat::apps::runPlotScript("bundle_adjust_plots.py",
+                                       {"--out", f.plot, "--trace", f.csv, "--label", f.points})) {
+      return 1;
+    }
+    std::printf("wrote %s\n", f.plot.c_str());
   }
   return 0;
 }

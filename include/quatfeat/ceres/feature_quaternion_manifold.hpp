@@ -18,7 +18,7 @@ namespace quatfeat {
 /// A point feature f = [v; b] (ambient [x y z w], unit norm) with the 3-dof error state of
 /// the paper (eq. 8, 13), as a Ceres manifold.
 ///
-///   Plus(x, d)  = Exp(d) (x)JPL x            == FeatureQuaternion::boxplus   (to 4 ulp)
+///   Plus(x, d)  = Exp(d) (x)JPL x            == FeatureQuaternion::boxplus   (bit for bit)
 ///   Minus(y, x) = Log(y (x)JPL x^-1)         == FeatureQuaternion::boxminus  (bit for bit)
 ///   PlusJacobian(x)  = F  = [b I + [v x]; -v^T]  (4x3, row-major, eq. 16)
 ///   MinusJacobian(x) = F^T                        (3x4, row-major, MATH.md section 2)
