@@ -1,20 +1,16 @@
 # VIO tests. Suites are named Vio* so that `ctest -R Vio` selects them: the simulator's
 # (VioSim*, sim_tests.cmake, owned by the simulator) and the filter's (VioEkf*, VioApp*).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake)
-endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake)
 quatfeat_add_test(vio_ekf_test
   SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_jacobian_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_propagation_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_evaluation_test.cpp
   LIBS quatfeat_vio)
-# The statistical tests need the simulator.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../../src/vio/simulator.hpp)
-  quatfeat_add_test(vio_ekf_consistency_test
-    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ekf_consistency_test.cpp
-    LIBS quatfeat_vio)
-endif()
+# The statistical tests (simulated flights).
+quatfeat_add_test(vio_ekf_consistency_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ekf_consistency_test.cpp
+  LIBS quatfeat_vio)
 # The command line, run as a subprocess.
 if(TARGET quatfeat-vio)
   quatfeat_add_test(vio_app_test
