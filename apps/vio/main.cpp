@@ -137,7 +137,8 @@ int main(int argc, char** argv) {
   SimConfig sim;
   EkfConfig ekf;
   std::vector<std::string> filters = filterNames();
-  std::string json_path, out_dir = "vio_out", config_path, quat_chart = "log", quat_init = "measured";
+  std::string json_path, out_dir = "vio_out", config_path, quat_chart = "log", quat_init = "measured",
+              linearization = "oc";
   bool plot = false, zoh = false;
   double sigma_attitude0_deg = ekf.sigma_attitude0 / kDeg;
   std::uint64_t seed = sim.seed;
@@ -193,6 +194,10 @@ int main(int argc, char** argv) {
   app.add_option("--sigma-attitude0-deg", sigma_attitude0_deg, "initial attitude sigma (deg)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--sigma-velocity0", ekf.sigma_velocity0, "initial velocity sigma (m/s)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--sigma-position0", ekf.sigma_position0, "initial position sigma (m)")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--linearization", linearization,
+                 "oc: observability-constrained (the update does not add yaw information); standard: plain EKF Jacobians")
+      ->check(CLI::IsMember({"oc", "standard"}))
+      ->capture_default_str();
   app.add_flag("--zoh", zoh, "hold each IMU sample over its step instead of the trapezoid");
 
   std::vector<char*> cargv;
@@ -203,6 +208,7 @@ int main(int argc, char** argv) {
   sim.seed = seed;
   sim.runs = runs;
   ekf.sigma_attitude0 = sigma_attitude0_deg * kDeg;
+  ekf.observability_constrained = linearization == "oc";
   ekf.init.quaternion_measured_bearing = quat_init == "measured";
   ekf.init.quaternion_chart = quat_chart == "vector" ? InitialErrorChart::kVectorPart : InitialErrorChart::kLogChart;
   try {
@@ -257,7 +263,8 @@ int main(int argc, char** argv) {
                       {"imu_rate", sim.imu_rate}, {"camera_rate", sim.camera.rate},
                       {"max_features", ekf.max_features}, {"gate_probability", ekf.gate_probability},
                       {"rho0", ekf.init.inverse_depth_rho0}, {"sigma_rho", ekf.init.inverse_depth_sigma_rho},
-                      {"quat_init_chart", quat_chart}, {"quat_init", quat_init}, {"trapezoid", !zoh}};
+                      {"quat_init_chart", quat_chart}, {"quat_init", quat_init}, {"trapezoid", !zoh},
+                      {"linearization", linearization}};
     json["out"] = out_dir;
     json["sim_seconds"] = sim_seconds;
     std::printf("\nsimulator: %.2f s wall clock for %d run%s (%.3f s per run)\n", sim_seconds, runs,

@@ -397,12 +397,43 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
   P_.triangularView<Eigen::Lower>() -= left * right.transpose();
   P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose();
 
+  // The yaw direction at the linearization point (the prior), for constrainYaw().
+  Eigen::VectorXd u_prior;
+  if (config_.observability_constrained) u_prior = yawNullspace<Model>(x_, features());
   x_ = x_.boxplus(dx.head<kImuDim>());
   for (int k = 0; k < numFeatures(); ++k) {
     tracks_[k].f = tracks_[k].f.boxplus(dx.segment<3>(kImuDim + 3 * k));
   }
+  if (config_.observability_constrained) constrainYaw(u_prior);
   timers_.update_seconds += secondsSince(t0);
   ++timers_.updates;
+}
+
+template <typename Model>
+std::vector<typename Ekf<Model>::Feature> Ekf<Model>::features() const {
+  std::vector<Feature> f;
+  f.reserve(tracks_.size());
+  for (const Track& t : tracks_) f.push_back(t.f);
+  return f;
+}
+
+template <typename Model>
+void Ekf<Model>::constrainYaw(const Eigen::VectorXd& u_prior) {
+  // The information the update added is orthogonal to u_prior (H u_prior = 0 with H at the
+  // prior), but the next propagation linearizes at the corrected estimate, whose yaw
+  // direction u_post differs. The next transition is therefore taken as Phi T with
+  // T = I + (u_post - u_prior) w^T, w = [u_prior,theta; 0] (|u_prior,theta| = 1): T maps
+  // u_prior to u_post and leaves the translation directions (w^T e_p = 0) alone, so the
+  // constrained transition maps the prior's nullspace to the next prior's (the condition of
+  // the observability-constrained EKF). Applied here as P <- T P T^T.
+  const Eigen::VectorXd d = yawNullspace<Model>(x_, features()) - u_prior;
+  const Eigen::Vector3d w = u_prior.segment<3>(kTheta);
+  const Eigen::VectorXd Pw = P_.middleCols<3>(kTheta) * w;  // P w
+  const double wPw = w.dot(Pw.segment<3>(kTheta));
+  // T P T^T = P + d (P w)^T + (P w) d^T + (w^T P w) d d^T
+  P_.noalias() += d * Pw.transpose();
+  P_.noalias() += Pw * d.transpose();
+  P_.noalias() += (wPw * d) * d.transpose();
 }
 
 template <typename Model>

@@ -41,6 +41,11 @@ struct EkfConfig {
   double sigma_attitude0 = 0.1 * 3.14159265358979323846 / 180.0;
   double sigma_velocity0 = 0.05;
   double sigma_position0 = 0.01;
+  /// Observability-constrained linearization (docs/vio.md "Consistency"): after each
+  /// update the transition about to be applied is changed to Phi T so that it maps the
+  /// unobservable yaw direction of the prior estimate, not of the corrected one, to the
+  /// next prior's. Without it the filter gains spurious yaw information at every update.
+  bool observability_constrained = true;
 
   void validate() const;
 };
@@ -105,6 +110,31 @@ RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Ei
 /// body-frame bearing u_B (u_G = R_GB u_B): the chart error of f0 caused by the attitude
 /// error theta, [u_G x]^2 R_GB (docs/vio.md "Initialization").
 Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G, const Eigen::Matrix3d& R_BG);
+
+/// The unobservable rotation about gravity (the global z axis) as an error-state direction
+/// at (x, features): rotating the world by a small angle delta about z_G changes the IMU
+/// error by [R_BG z; 0; z x v; 0; z x p] delta and a global-axes feature by its frame change
+/// with R = I + [delta z x] (camera-frame features do not change). The translation
+/// directions (identity in the position block) are constant and need no such vector.
+template <typename Model>
+Eigen::VectorXd yawNullspace(const ImuState& x, const std::vector<typename Model::Feature>& features) {
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(kImuDim + 3 * static_cast<Eigen::Index>(features.size()));
+  u.segment<3>(kTheta) = x.R_BG * z;
+  u.segment<3>(kVel) = z.cross(x.v_G);
+  u.segment<3>(kPos) = z.cross(x.p_G);
+  if constexpr (Model::kGlobalAxes) {
+    // transform()'s pose error: R = (I - [theta x]) R^, so R = I + [delta z x] is theta = -delta z.
+    for (std::size_t k = 0; k < features.size(); ++k) {
+      typename Model::Feature g;
+      Eigen::Matrix3d J_f;
+      Eigen::Matrix<double, 3, 6> J_pose;
+      Model::move(features[k], Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &g, &J_f, &J_pose);
+      u.segment<3>(kImuDim + 3 * static_cast<Eigen::Index>(k)) = -J_pose.template leftCols<3>() * z;
+    }
+  }
+  return u;
+}
 
 /// The measured normalized coordinates [x/z, y/z] of a feature, with H_f (2x3, its error)
 /// and H_theta (2x3, the attitude error; zero in the camera frame). Uses
@@ -192,6 +222,8 @@ class Ekf final : public VioFilter {
   struct Measurement;
   void update(const CameraFrame& frame, std::vector<char>* seen, FrameReport* report);
   void removeTracks(const std::vector<char>& keep);
+  std::vector<Feature> features() const;
+  void constrainYaw(const Eigen::VectorXd& u_prior);
   void addFeatures(const CameraFrame& frame, FrameReport* report);
 
   EkfConfig config_;
