@@ -95,6 +95,7 @@ void printTable(const FilterSummary& s, int runs, double duration) {
               100.0 * s.fraction_in_band_orientation);
   std::printf("  %-34s %12.3f %%\n", "final drift / distance flown", s.final_drift_percent);
   std::printf("  %-34s %12.1f\n", "mean tracked features", s.mean_features);
+  std::printf("  %-34s %12.1f %%\n", "measurements from young features", 100.0 * s.young_measurement_fraction);
   std::printf("  %-34s %12.2f s for %.0f s of data\n", "run time", s.wall_seconds, s.data_seconds);
   std::printf("  %-34s %12.1f x\n", "real-time factor (wall clock)", s.real_time_factor);
   std::printf("  %-34s %12.1f x   (%.2f s CPU)\n", "real-time factor (CPU time)", s.real_time_factor_cpu,
@@ -112,6 +113,7 @@ nlohmann::json summaryJson(const FilterSummary& s) {
           {"orientation_rmse_deg", s.orientation_rmse_deg},
           {"anees_position", s.anees_position},
           {"anees_orientation", s.anees_orientation},
+          {"young_measurement_fraction", s.young_measurement_fraction},
           {"anees_bounds", {s.anees_bounds(0), s.anees_bounds(1)}},
           {"fraction_in_band_position", s.fraction_in_band_position},
           {"fraction_in_band_orientation", s.fraction_in_band_orientation},
@@ -198,6 +200,10 @@ int main(int argc, char** argv) {
                  "oc: observability-constrained (the update does not add yaw information); standard: plain EKF Jacobians")
       ->check(CLI::IsMember({"oc", "standard"}))
       ->capture_default_str();
+  app.add_option("--mature-ratio", ekf.mature_ratio,
+                 "young features (sigma(rho)/rho above this) correct only young features; 0: off (plain EKF)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
   app.add_flag("--zoh", zoh, "hold each IMU sample over its step instead of the trapezoid");
 
   std::vector<char*> cargv;
@@ -264,7 +270,8 @@ int main(int argc, char** argv) {
                       {"max_features", ekf.max_features}, {"gate_probability", ekf.gate_probability},
                       {"rho0", ekf.init.inverse_depth_rho0}, {"sigma_rho", ekf.init.inverse_depth_sigma_rho},
                       {"quat_init_chart", quat_chart}, {"quat_init", quat_init}, {"trapezoid", !zoh},
-                      {"linearization", linearization}};
+                      {"linearization", linearization},
+                      {"mature_ratio", ekf.mature_ratio}};
     json["out"] = out_dir;
     json["sim_seconds"] = sim_seconds;
     std::printf("\nsimulator: %.2f s wall clock for %d run%s (%.3f s per run)\n", sim_seconds, runs,

@@ -82,6 +82,7 @@ void EkfConfig::validate() const {
   requirePositiveFinite(sigma_attitude0, "sigma_attitude0");
   requirePositiveFinite(sigma_velocity0, "sigma_velocity0");
   requirePositiveFinite(sigma_position0, "sigma_position0");
+  requireNonNegativeFinite(mature_ratio, "mature_ratio");
 }
 
 SensorSetup SensorSetup::FromSimRun(const SimRun& run, const EkfConfig& config) {
@@ -380,18 +381,55 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
   L.solveInPlace(V);
   Eigen::MatrixXd Kt = V;
   L.transpose().solveInPlace(Kt);
+  // Young features (docs/vio.md "Young features"): while a feature's inverse distance is
+  // known to no better than mature_ratio, the Jacobians that moved it (whose translation
+  // part is proportional to that inverse distance) are poor, and so are the correlations
+  // they built with the IMU state. Its measurement then corrects only the young features
+  // (and, in global axes, the attitude, which it sees directly through H_theta): the other
+  // gain rows are zeroed. The Joseph form below is exact for any gain, so P stays the
+  // covariance of the estimate.
+  std::vector<Eigen::Index> young_rows;  // rows of Kt that were restricted
+  Eigen::MatrixXd dKt;                  // what was removed from them (2 per measurement x N)
+  if (config_.mature_ratio > 0.0) {
+    std::vector<char> young(tracks_.size(), 0);
+    for (int k = 0; k < numFeatures(); ++k) {
+      const Eigen::Index fi = kImuDim + 3 * k;
+      young[k] = !(inverseDistanceRelativeSigma(tracks_[k].f, P_.block<3, 3>(fi, fi)) < config_.mature_ratio);
+    }
+    for (std::size_t i = 0; i < meas.size(); ++i) {
+      if (!young[meas[i].track]) continue;
+      ++timers_.measurements_young;
+      const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+      young_rows.push_back(row);
+      young_rows.push_back(row + 1);
+      auto rows = Kt.middleRows<2>(row);
+      const Eigen::Matrix<double, 2, Eigen::Dynamic> before = rows;
+      rows.middleCols<kImuDim - kGyroBias>(kGyroBias).setZero();  // b_g, v, b_a, p
+      if (!Model::kGlobalAxes) rows.middleCols<3>(kTheta).setZero();
+      for (int k = 0; k < numFeatures(); ++k) {
+        if (!young[k]) rows.middleCols<3>(kImuDim + 3 * k).setZero();
+      }
+      dKt.conservativeResize(static_cast<Eigen::Index>(young_rows.size()), N);
+      dKt.bottomRows<2>() = before - rows;
+    }
+  }
   const Eigen::VectorXd dx = Kt.transpose() * r;
 
   // Joseph form, expanded without forming I - K H (exact for any gain K):
   //   (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
   //                                     = P - K U^T - W K^T,   W = U - K S,
-  // W being the gain's departure from optimality (rounding level here) that the Joseph form
-  // keeps. The result is symmetric, so only its lower triangle is computed (one triangular
-  // product with inner dimension 2 m) and mirrored.
+  // W being the gain's departure from optimality that the Joseph form keeps (rounding level
+  // for the optimal gain; the restriction's dK S for young features). The result is
+  // symmetric, so only its lower triangle is computed (one triangular product with inner
+  // dimension 2 m) and mirrored.
   Eigen::MatrixXd left(N, 2 * m2), right(N, 2 * m2);
   left.leftCols(m2) = Kt.transpose();
   left.rightCols(m2) = U;
-  left.rightCols(m2).noalias() -= V.transpose() * L.transpose();  // W = U - K S
+  left.rightCols(m2).noalias() -= V.transpose() * L.transpose();  // W = U - K_opt S
+  if (!young_rows.empty()) {
+    // K = K_opt - dK, so W = U - K_opt S + dK S, dK non-zero in the restricted rows only.
+    left.rightCols(m2).noalias() += dKt.transpose() * S(young_rows, Eigen::all);
+  }
   right.leftCols(m2) = U;
   right.rightCols(m2) = Kt.transpose();
   P_.triangularView<Eigen::Lower>() -= left * right.transpose();

@@ -14,7 +14,10 @@
 //     ones undelayed from their first bearing, up to the cap.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,6 +49,11 @@ struct EkfConfig {
   /// unobservable yaw direction of the prior estimate, not of the corrected one, to the
   /// next prior's. Without it the filter gains spurious yaw information at every update.
   bool observability_constrained = true;
+  /// Young features: a feature is mature once the 1 sigma of its inverse distance is below
+  /// this fraction of the inverse distance; until then its measurements correct only the
+  /// young features (and, in global axes, the attitude). 0 lets every feature correct the
+  /// whole state from its first measurement (the plain EKF). docs/vio.md "Young features".
+  double mature_ratio = 0.1;
 
   void validate() const;
 };
@@ -75,6 +83,7 @@ struct FilterTimers {
   std::int64_t features_marginalized = 0;
   std::int64_t measurements_used = 0;
   std::int64_t measurements_gated = 0;
+  std::int64_t measurements_young = 0;  ///< used with the young-feature (restricted) gain
 };
 
 /// What happened in one processFrame().
@@ -110,6 +119,21 @@ RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Ei
 /// body-frame bearing u_B (u_G = R_GB u_B): the chart error of f0 caused by the attitude
 /// error theta, [u_G x]^2 R_GB (docs/vio.md "Initialization").
 Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G, const Eigen::Matrix3d& R_BG);
+
+/// sigma(rho) / |rho| for the inverse distance rho = b / |v| of a feature with homogeneous
+/// point [v; b] and error covariance P_ff (through homogeneousJacobian(), so for any
+/// parameterization). The same for f and -f; +infinity at infinity (rho = 0).
+template <typename Feature>
+double inverseDistanceRelativeSigma(const Feature& f, const Eigen::Matrix3d& P_ff) {
+  const Eigen::Vector4d h = f.homogeneous();
+  const double nv = h.template head<3>().norm();
+  const double rho = h(3) / nv;
+  if (!(std::abs(rho) > 0.0)) return std::numeric_limits<double>::infinity();
+  Eigen::RowVector4d drho_dh;  // d (b / |v|) / d [v; b]
+  drho_dh << -h(3) / (nv * nv * nv) * h.template head<3>().transpose(), 1.0 / nv;
+  const Eigen::RowVector3d J = drho_dh * f.homogeneousJacobian();
+  return std::sqrt(std::max(0.0, J.dot(P_ff * J.transpose()))) / std::abs(rho);
+}
 
 /// The unobservable rotation about gravity (the global z axis) as an error-state direction
 /// at (x, features): rotating the world by a small angle delta about z_G changes the IMU

@@ -175,7 +175,13 @@ FilterSummary summarize(const std::vector<RunResult>& runs, TimeSeries* series) 
     sum.update_seconds += r.timers.update_seconds;
     sum.updates += r.timers.updates;
     sum.management_seconds += r.timers.management_seconds;
+    sum.measurements_used += r.timers.measurements_used;
+    sum.measurements_young += r.timers.measurements_young;
   }
+  s.young_measurement_fraction =
+      sum.measurements_used > 0
+          ? static_cast<double>(sum.measurements_young) / static_cast<double>(sum.measurements_used)
+          : 0.0;
   s.real_time_factor = s.wall_seconds > 0.0 ? s.data_seconds / s.wall_seconds : 0.0;
   s.real_time_factor_cpu = s.cpu_seconds > 0.0 ? s.data_seconds / s.cpu_seconds : 0.0;
   auto per = [](double seconds, std::int64_t count) {

@@ -86,6 +86,7 @@ struct FilterSummary {
   double us_per_update = 0.0;         // batch update
   double us_per_frame_management = 0.0;
   double mean_features = 0.0;
+  double young_measurement_fraction = 0.0;  // of the used measurements, from young features
 };
 
 /// Per-time aggregate over runs (runs must have the same image times).

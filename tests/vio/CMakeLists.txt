@@ -7,6 +7,7 @@ quatfeat_add_test(vio_ekf_test
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_propagation_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_evaluation_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_observability_test.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/ekf_update_test.cpp
   LIBS quatfeat_vio)
 # The statistical tests (simulated flights).
 quatfeat_add_test(vio_ekf_consistency_test

@@ -44,6 +44,8 @@ TEST(VioApp, BadFlagsExitWithCode2AndSayWhich) {
   expectBadInput("--max-features 100000", "--max-features");
   expectBadInput("--filters cartesian", "--filters");
   expectBadInput("--no-such-flag", "no-such-flag");
+  expectBadInput("--mature-ratio -1", "--mature-ratio");
+  expectBadInput("--linearization fej", "--linearization");
   // Values valid alone but not together are caught by the simulator's validation.
   expectBadInput("--camera-rate 7", "imu_rate / camera.rate");
 }
@@ -99,6 +101,8 @@ TEST(VioApp, TinyRunWritesPinnedJsonAndTumFiles) {
   // The command line overrides the config file: 3 s of data at 20 Hz is 61 frames.
   EXPECT_DOUBLE_EQ(j.at("config").at("duration").get<double>(), 3.0);
   EXPECT_EQ(j.at("config").at("max_features").get<int>(), 10);
+  EXPECT_EQ(j.at("config").at("linearization").get<std::string>(), "oc");
+  EXPECT_DOUBLE_EQ(j.at("config").at("mature_ratio").get<double>(), 0.1);
   std::ifstream gt(dir + "/run_0/groundtruth.tum");
   int lines = 0;
   for (std::string line; std::getline(gt, line);) ++lines;

@@ -70,6 +70,8 @@ TEST(VioEkfConfig, BadValuesAreRejectedWithTheirName) {
   expectRejected(with([](EkfConfig& c) { c.init.inverse_depth_rho0 = NAN; }), "inverse_depth_rho0");
   expectRejected(with([](EkfConfig& c) { c.imu_noise_scale = -2.0; }), "imu_noise_scale");
   expectRejected(with([](EkfConfig& c) { c.sigma_position0 = INFINITY; }), "sigma_position0");
+  expectRejected(with([](EkfConfig& c) { c.mature_ratio = -0.1; }), "mature_ratio");
+  expectRejected(with([](EkfConfig& c) { c.mature_ratio = NAN; }), "mature_ratio");
 }
 
 TEST(VioEkfConfig, BadSensorsAndNamesAreRejected) {

@@ -22,7 +22,7 @@ using test::JointState;
 
 template <typename Model>
 class VioEkfObservability : public ::testing::Test {
- protected:
+ public:
   using Feature = typename Model::Feature;
   using Joint = JointState<Feature>;
   static constexpr int kFeatures = 4;
@@ -130,48 +130,60 @@ TYPED_TEST(VioEkfObservability, PropagationCommutesWithTheWorldRotation) {
 /// Information along u: u^T P^-1 u.
 double information(const Eigen::MatrixXd& P, const Eigen::VectorXd& u) { return u.dot(P.ldlt().solve(u)); }
 
-TYPED_TEST(VioEkfObservability, ConstrainedUpdateAddsNoYawInformation) {
-  // One update with every feature observed (no marginalization, no new features): with the
-  // constraint the information along the yaw direction, taken at the estimate before and
-  // after, is unchanged; without it the corrected estimate's yaw direction gains some.
-  double gain[2] = {0.0, 0.0};
-  for (const bool constrained : {true, false}) {
-    std::mt19937 rng(43);
-    EkfConfig config;
-    config.max_features = TestFixture::kFeatures;
-    config.observability_constrained = constrained;
-    Ekf<TypeParam> ekf(config, this->sensors_);
-    std::vector<typename Ekf<TypeParam>::Track> tracks;
-    for (int k = 0; k < TestFixture::kFeatures; ++k) tracks.push_back({k, this->start_.f[k], 0});
-    Eigen::MatrixXd P = test::randomCovariance(rng, TestFixture::kDim, 0.05);
-    // Near the origin, so that u is not all position (z x p) and the corrections of theta
-    // and v show in it.
-    ImuState x = this->start_.x;
-    x.p_G = Eigen::Vector3d(0.5, -0.3, 0.2);
-    ekf.resetState(x, tracks, P);
-    const double before = information(P, yawNullspace<TypeParam>(x, this->start_.f));
+/// The relative change of the yaw information u^T P^-1 u over one update with every
+/// feature observed (no marginalization, no new features), u taken at the estimate before
+/// and after.
+template <typename Model, typename Fixture>
+double yawInformationGain(const Fixture& fx, bool constrained, double mature_ratio, std::int64_t* young) {
+  std::mt19937 rng(43);
+  EkfConfig config;
+  config.max_features = Fixture::kFeatures;
+  config.observability_constrained = constrained;
+  config.mature_ratio = mature_ratio;
+  Ekf<Model> ekf(config, fx.sensors_);
+  std::vector<typename Ekf<Model>::Track> tracks;
+  for (int k = 0; k < Fixture::kFeatures; ++k) tracks.push_back({k, fx.start_.f[k], 0});
+  const Eigen::MatrixXd P = test::randomCovariance(rng, Fixture::kDim, 0.05);
+  // Near the origin, so that u is not all position (z x p) and the corrections of theta
+  // and v show in it.
+  ImuState x = fx.start_.x;
+  x.p_G = Eigen::Vector3d(0.5, -0.3, 0.2);
+  ekf.resetState(x, tracks, P);
+  const double before = information(P, yawNullspace<Model>(x, fx.start_.f));
 
-    CameraFrame frame;
-    std::normal_distribution<double> noise(0.0, 0.02);  // rad: a correction of visible size
-    for (int k = 0; k < TestFixture::kFeatures; ++k) {
-      FeatureObservation obs;
-      obs.id = k;
-      obs.bearing = (this->dirs_[k] + Eigen::Vector3d(noise(rng), noise(rng), 0.0)).normalized();
-      obs.normalized = obs.bearing.template head<2>() / obs.bearing(2);
-      frame.observations.push_back(obs);
-    }
-    const FrameReport report = ekf.processFrame(frame);
-    ASSERT_EQ(report.used, TestFixture::kFeatures);
-    ASSERT_EQ(ekf.numFeatures(), TestFixture::kFeatures);
-    std::vector<typename TypeParam::Feature> f;
-    for (const auto& t : ekf.tracks()) f.push_back(t.f);
-    const Eigen::VectorXd u_post = yawNullspace<TypeParam>(ekf.imuState(), f);
-    const double after = information(ekf.covariance(), u_post);
-    gain[constrained ? 0 : 1] = after / before - 1.0;
+  CameraFrame frame;
+  std::normal_distribution<double> noise(0.0, 0.02);  // rad: a correction of visible size
+  for (int k = 0; k < Fixture::kFeatures; ++k) {
+    FeatureObservation obs;
+    obs.id = k;
+    obs.bearing = (fx.dirs_[k] + Eigen::Vector3d(noise(rng), noise(rng), 0.0)).normalized();
+    obs.normalized = obs.bearing.template head<2>() / obs.bearing(2);
+    frame.observations.push_back(obs);
   }
-  EXPECT_LT(std::abs(gain[0]), 1e-6) << "constrained";
-  std::cout << "relative yaw information gain: constrained " << gain[0] << ", unconstrained " << gain[1] << "\n";
-  EXPECT_GT(std::abs(gain[1]), 1e-4) << "unconstrained (else the test shows nothing)";
+  const FrameReport report = ekf.processFrame(frame);
+  EXPECT_EQ(report.used, Fixture::kFeatures);
+  EXPECT_EQ(ekf.numFeatures(), Fixture::kFeatures);
+  std::vector<typename Model::Feature> f;
+  for (const auto& t : ekf.tracks()) f.push_back(t.f);
+  *young = ekf.timers().measurements_young;
+  return information(ekf.covariance(), yawNullspace<Model>(ekf.imuState(), f)) / before - 1.0;
+}
+
+TYPED_TEST(VioEkfObservability, ConstrainedUpdateAddsNoYawInformation) {
+  // Plain gain: with the constraint the yaw information is unchanged, without it the
+  // corrected estimate's yaw direction gains some.
+  std::int64_t young = 0;
+  const double constrained = yawInformationGain<TypeParam>(*this, true, 0.0, &young);
+  const double unconstrained = yawInformationGain<TypeParam>(*this, false, 0.0, &young);
+  EXPECT_LT(std::abs(constrained), 1e-6);
+  EXPECT_GT(std::abs(unconstrained), 1e-4) << "else the test shows nothing";
+  std::cout << "relative yaw information gain: constrained " << constrained << ", unconstrained "
+            << unconstrained << "\n";
+  // A restricted (young-feature) gain is suboptimal, P(K) = P(K_opt) + (K - K_opt) S (.)^T,
+  // so it can only lose information: the yaw information must not grow.
+  const double restricted = yawInformationGain<TypeParam>(*this, true, 0.1, &young);
+  EXPECT_GT(young, 0) << "the random covariance should make some features young";
+  EXPECT_LT(restricted, 1e-9);
 }
 
 }  // namespace

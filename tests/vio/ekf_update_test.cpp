@@ -1,0 +1,208 @@
+// The filter's batch update against a dense reference (K = P H^T S^-1 over the whole state,
+// Joseph form), with and without the young-feature restriction of the gain, and the
+// inverse-distance uncertainty that decides which features are young.
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include "vio/ekf.hpp"
+#include "vio/ekf_test_support.hpp"
+
+namespace quatfeat::vio {
+namespace {
+
+using test::JointState;
+
+template <typename Model>
+class VioEkfUpdate : public ::testing::Test {
+ protected:
+  using Feature = typename Model::Feature;
+  static constexpr int kFeatures = 4;
+  static constexpr int kDim = kImuDim + 3 * kFeatures;
+
+  void SetUp() override {
+    std::mt19937 rng(51);
+    sensors_ = test::testSensors();
+    x_ = test::randomImuState(rng);
+    const double depths[kFeatures] = {12.0, 90.0, 400.0, 30.0};
+    for (int k = 0; k < kFeatures; ++k) {
+      dirs_.push_back(Eigen::Vector3d(0.12 * (k - 1.5), 0.08 * (k % 2) - 0.04, 1.0).normalized());
+      f_.push_back(test::makeFeature<Model>(dirs_.back(), depths[k], x_, sensors_.R_CB));
+    }
+    // IMU block and cross terms random; feature k's own block scaled so that features 0 and
+    // 2 are mature (inverse distance known to about 1%) and 1 and 3 young (about 100%).
+    P_ = test::randomCovariance(rng, kDim, 0.01);
+    for (int k = 0; k < kFeatures; ++k) {
+      const Eigen::Index fi = kImuDim + 3 * k;
+      const double rel = inverseDistanceRelativeSigma(f_[k], P_.block<3, 3>(fi, fi));
+      const double target = (k % 2 == 0) ? 0.01 : 1.0;
+      const double s = target / rel;
+      P_.middleRows<3>(fi) *= s;
+      P_.middleCols<3>(fi) *= s;
+    }
+    std::normal_distribution<double> noise(0.0, 2.0 * sensors_.bearing_sigma);
+    for (int k = 0; k < kFeatures; ++k) {
+      FeatureObservation obs;
+      obs.id = k;
+      obs.bearing = (dirs_[k] + Eigen::Vector3d(noise(rng), noise(rng), 0.0)).normalized();
+      obs.normalized = obs.bearing.head<2>() / obs.bearing(2);
+      frame_.observations.push_back(obs);
+    }
+  }
+
+  /// The dense reference update; young features' gain rows restricted as documented in
+  /// EkfConfig::mature_ratio when ratio > 0.
+  void denseUpdate(double ratio, ImuState* x, std::vector<Feature>* f, Eigen::MatrixXd* P) const {
+    const int m = 2 * kFeatures;
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m, kDim), R = Eigen::MatrixXd::Zero(m, m);
+    Eigen::VectorXd r(m);
+    for (int k = 0; k < kFeatures; ++k) {
+      Eigen::Vector2d y = Eigen::Vector2d::Zero();
+      Eigen::Matrix<double, 2, 3> H_f = Eigen::Matrix<double, 2, 3>::Zero(), H_t = H_f;
+      EXPECT_TRUE(predictMeasurement<Model>(f_[k], x_, sensors_.R_CB, &y, &H_f, &H_t));
+      H.block<2, 3>(2 * k, kImuDim + 3 * k) = H_f;
+      H.block<2, 3>(2 * k, kTheta) = H_t;
+      const Eigen::Vector3d& u = frame_.observations[k].bearing;
+      Eigen::Matrix<double, 2, 3> D;
+      D << 1.0 / u(2), 0.0, -u(0) / (u(2) * u(2)), 0.0, 1.0 / u(2), -u(1) / (u(2) * u(2));
+      R.block<2, 2>(2 * k, 2 * k) = std::pow(sensors_.bearing_sigma, 2) * D * D.transpose();
+      r.segment<2>(2 * k) = frame_.observations[k].normalized - y;
+    }
+    const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
+    Eigen::MatrixXd K = P_ * H.transpose() * S.inverse();
+    if (ratio > 0.0) {
+      std::vector<bool> young(kFeatures);
+      for (int k = 0; k < kFeatures; ++k) {
+        const Eigen::Index fi = kImuDim + 3 * k;
+        young[k] = !(inverseDistanceRelativeSigma(f_[k], P_.block<3, 3>(fi, fi)) < ratio);
+      }
+      for (int k = 0; k < kFeatures; ++k) {
+        if (!young[k]) continue;
+        auto cols = K.middleCols<2>(2 * k);
+        cols.middleRows<kImuDim - kGyroBias>(kGyroBias).setZero();
+        if (!Model::kGlobalAxes) cols.topRows<3>().setZero();
+        for (int j = 0; j < kFeatures; ++j) {
+          if (!young[j]) cols.middleRows<3>(kImuDim + 3 * j).setZero();
+        }
+      }
+    }
+    const Eigen::VectorXd dx = K * r;
+    const Eigen::MatrixXd A = Eigen::MatrixXd::Identity(kDim, kDim) - K * H;
+    *P = A * P_ * A.transpose() + K * R * K.transpose();
+    *x = x_.boxplus(dx.head<kImuDim>());
+    f->clear();
+    for (int k = 0; k < kFeatures; ++k) f->push_back(f_[k].boxplus(dx.segment<3>(kImuDim + 3 * k)));
+  }
+
+  /// The filter's update of the same state and frame.
+  Ekf<Model> filterUpdate(double ratio) const {
+    EkfConfig config;
+    config.max_features = kFeatures;  // no new features
+    config.observability_constrained = false;  // the reference has no constraint
+    config.mature_ratio = ratio;
+    Ekf<Model> ekf(config, sensors_);
+    std::vector<typename Ekf<Model>::Track> tracks;
+    for (int k = 0; k < kFeatures; ++k) tracks.push_back({k, f_[k], 0});
+    ekf.resetState(x_, tracks, P_);
+    const FrameReport report = ekf.processFrame(frame_);
+    EXPECT_EQ(report.used, kFeatures);
+    return ekf;
+  }
+
+  SensorSetup sensors_;
+  ImuState x_;
+  std::vector<Feature> f_;
+  std::vector<Eigen::Vector3d> dirs_;
+  Eigen::MatrixXd P_;
+  CameraFrame frame_;
+};
+
+using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
+TYPED_TEST_SUITE(VioEkfUpdate, Models);
+
+TYPED_TEST(VioEkfUpdate, BatchUpdateEqualsDenseReference) {
+  for (const double ratio : {0.0, 0.1}) {
+    ImuState x;
+    std::vector<typename TypeParam::Feature> f;
+    Eigen::MatrixXd P;
+    this->denseUpdate(ratio, &x, &f, &P);
+    const Ekf<TypeParam> ekf = this->filterUpdate(ratio);
+    EXPECT_EQ(ekf.timers().measurements_young, ratio > 0.0 ? 2 : 0);
+    const double scale = P.cwiseAbs().maxCoeff();
+    EXPECT_LT((ekf.covariance() - P).cwiseAbs().maxCoeff(), 1e-9 * scale) << "ratio " << ratio;
+    EXPECT_LT(ekf.imuState().boxminus(x).norm(), 1e-9) << "ratio " << ratio;
+    for (int k = 0; k < TestFixture::kFeatures; ++k) {
+      EXPECT_LT(ekf.tracks()[k].f.boxminus(f[k]).norm(), 1e-9) << "ratio " << ratio << " feature " << k;
+    }
+  }
+}
+
+TYPED_TEST(VioEkfUpdate, YoungFeaturesLeaveTheImuStateAndMatureFeaturesAlone) {
+  // Only the young features' measurements: restrict the frame to features 1 and 3 would
+  // marginalize 0 and 2, so instead make every feature young and compare with the prior.
+  const double ratio = 1e-6;  // nothing is known to 1e-6: all young
+  const Ekf<TypeParam> ekf = this->filterUpdate(ratio);
+  EXPECT_EQ(ekf.timers().measurements_young, TestFixture::kFeatures);
+  const Vector15 d = ekf.imuState().boxminus(this->x_);
+  EXPECT_EQ(d.tail<kImuDim - kGyroBias>().norm(), 0.0);  // b_g, v, b_a, p untouched
+  if (!TypeParam::kGlobalAxes) {
+    EXPECT_LT(d.head<3>().norm(), 1e-15);  // zero correction; rounding of the attitude log
+  } else {
+    EXPECT_GT(d.head<3>().norm(), 0.0);  // global axes: the attitude is seen directly
+  }
+  const Matrix15 P_II = ekf.covariance().template topLeftCorner<kImuDim, kImuDim>();
+  const Matrix15 P_II0 = this->P_.template topLeftCorner<kImuDim, kImuDim>();
+  if (!TypeParam::kGlobalAxes) {
+    EXPECT_LT((P_II - P_II0).cwiseAbs().maxCoeff(), 1e-12 * P_II0.cwiseAbs().maxCoeff());
+  }
+  // The features did learn.
+  for (int k = 0; k < TestFixture::kFeatures; ++k) {
+    EXPECT_GT(ekf.tracks()[k].f.boxminus(this->f_[k]).norm(), 0.0) << "feature " << k;
+  }
+}
+
+TYPED_TEST(VioEkfUpdate, InverseDistanceSigmaMatchesCentralDifferences) {
+  using Feature = typename TypeParam::Feature;
+  std::mt19937 rng(52);
+  const Eigen::MatrixXd L = test::randomCovariance(rng, 3, 0.01);
+  const Eigen::Matrix3d P_ff = L;
+  for (int k = 0; k < TestFixture::kFeatures; ++k) {
+    const Feature& f = this->f_[k];
+    auto rho = [](const Feature& g) {
+      const Eigen::Vector4d h = g.homogeneous();
+      return h(3) / h.head<3>().norm();
+    };
+    Eigen::RowVector3d J;
+    const double step = 1e-6;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d e = step * Eigen::Vector3d::Unit(i);
+      J(i) = (rho(f.boxplus(e)) - rho(f.boxplus(-e))) / (2.0 * step);
+    }
+    const double expected = std::sqrt(J * P_ff * J.transpose()) / rho(f);
+    EXPECT_NEAR(inverseDistanceRelativeSigma(f, P_ff), expected, 1e-6 * expected) << "feature " << k;
+  }
+  // At infinity (quaternions: b = 0; inverse depth: rho = 0) nothing is known; a point
+  // behind (rho < 0) is judged by |rho|, and a quaternion and its negative agree.
+  const double inf = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d u = this->dirs_[0];
+  if constexpr (std::is_same_v<Feature, InverseDepthPoint<double>>) {
+    EXPECT_EQ(inverseDistanceRelativeSigma(Feature::FromCoeffs(Eigen::Vector3d(0.1, 0.0, 0.0)), P_ff), inf);
+    const double behind = inverseDistanceRelativeSigma(Feature::FromCoeffs(Eigen::Vector3d(0.1, 0.0, -0.01)), P_ff);
+    EXPECT_TRUE(std::isfinite(behind) && behind > 0.0);
+  } else {
+    EXPECT_EQ(inverseDistanceRelativeSigma(Feature::FromBearing(u), P_ff), inf);
+    const Feature g = Feature::FromBearingDepth(u, 20.0);
+    const Feature minus_g = Feature::FromUnitCoeffsUnchecked(-g.coeffs());
+    EXPECT_TRUE(std::isfinite(inverseDistanceRelativeSigma(minus_g, P_ff)));
+    EXPECT_NEAR(inverseDistanceRelativeSigma(minus_g, P_ff), inverseDistanceRelativeSigma(g, P_ff),
+                1e-12 * inverseDistanceRelativeSigma(g, P_ff));
+  }
+}
+
+}  // namespace
+}  // namespace quatfeat::vio
