@@ -24,7 +24,7 @@ Projection<Scalar> projectHomogeneous(const Eigen::MatrixBase<Derived>& X,
   Projection<Scalar> out;
   const Eigen::Matrix<Scalar, 3, 1> P = R_CW * (X.template head<3>() - X(3) * p_W_C);
   out.status = internal::cheirality(P(2), Scalar(X(3)), Scalar(tolerance * X.norm()));
-  if (out.status == ProjectionStatus::kOnImagePlane) return out;
+  if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
   out.y << P(0) / P(2), P(1) / P(2);
   if (J_y_X != nullptr) {
     const Eigen::Matrix<Scalar, 2, 3> D = internal::perspectiveJacobian(P);

@@ -15,14 +15,18 @@ namespace quatfeat {
 enum class ProjectionStatus {
   kValid,          ///< In front of the camera, |w_z| above the tolerance.
   kBehindCamera,   ///< Projects, but the point is behind the camera (w_z / c < 0).
-  kOnImagePlane,   ///< |w_z| <= tolerance: the projection is undefined (y is set to 0).
+  /// |w_z| <= tolerance: the point is on the camera's principal plane (the plane through
+  /// the centre parallel to the image), where the projection is undefined (y is set to 0).
+  kOnPrincipalPlane,
+  /// The earlier name of kOnPrincipalPlane (the same value), kept for existing code.
+  kOnImagePlane [[deprecated("renamed kOnPrincipalPlane")]] = kOnPrincipalPlane,
 };
 
 /// A projection with its validity flag. y is always finite.
 template <typename Scalar>
 struct Projection {
   Eigen::Matrix<Scalar, 2, 1> y = Eigen::Matrix<Scalar, 2, 1>::Zero();
-  ProjectionStatus status = ProjectionStatus::kOnImagePlane;
+  ProjectionStatus status = ProjectionStatus::kOnPrincipalPlane;
   bool valid() const { return status == ProjectionStatus::kValid; }
 };
 
@@ -44,7 +48,7 @@ Eigen::Matrix<Scalar, 2, 3> perspectiveJacobian(const Eigen::Matrix<Scalar, 3, 1
 template <typename Scalar>
 ProjectionStatus cheirality(const Scalar& wz, const Scalar& c, const Scalar& tolerance) {
   using std::abs;
-  if (!(abs(wz) > tolerance)) return ProjectionStatus::kOnImagePlane;
+  if (!(abs(wz) > tolerance)) return ProjectionStatus::kOnPrincipalPlane;
   const bool in_front = (c == Scalar(0)) ? (wz > Scalar(0)) : ((wz > Scalar(0)) == (c > Scalar(0)));
   return in_front ? ProjectionStatus::kValid : ProjectionStatus::kBehindCamera;
 }
@@ -52,7 +56,7 @@ ProjectionStatus cheirality(const Scalar& wz, const Scalar& c, const Scalar& tol
 
 /// Pinhole projection in normalized coordinates, y = [w_x/w_z, w_y/w_z] (eq. 5), of the
 /// feature g = [w; c] in the camera frame. Defined at infinity (the scale c cancels).
-/// Domain: |w_z| > tolerance; otherwise status kOnImagePlane, y = 0 and no Jacobian.
+/// Domain: |w_z| > tolerance; otherwise status kOnPrincipalPlane, y = 0 and no Jacobian.
 /// J_y_g (2x3, optional) = dproj(w) (c I + [w x]), the derivative with respect to the
 /// boxplus error of g (eq. 24 without the focal length).
 template <typename Scalar>
@@ -62,7 +66,7 @@ Projection<Scalar> projectNormalized(const FeatureQuaternion<Scalar>& g,
   Projection<Scalar> out;
   const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
   out.status = internal::cheirality(w(2), g.w(), tolerance);
-  if (out.status == ProjectionStatus::kOnImagePlane) return out;
+  if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
   out.y << w(0) / w(2), w(1) / w(2);
   if (J_y_g != nullptr) {
     *J_y_g = internal::perspectiveJacobian(w) *
@@ -93,7 +97,7 @@ class PinholeCamera {
                              Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
                              const Scalar& tolerance = Scalar(1e-12)) const {
     Projection<Scalar> out = projectNormalized(g, J_y_g, tolerance);
-    if (out.status == ProjectionStatus::kOnImagePlane) return out;
+    if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
     out.y = toPixels(out.y);
     if (J_y_g != nullptr) {
       J_y_g->row(0) *= fx_;

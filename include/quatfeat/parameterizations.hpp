@@ -73,7 +73,7 @@ class CartesianPoint {
 
 /// Inverse depth [alpha beta rho] in its anchor frame A (the MSCKF form of the paper's
 /// section II): point = [alpha beta 1] / rho, homogeneous [alpha beta 1 rho]. Additive error.
-/// rho = 0 is a point at infinity; rho < 0 lies behind the anchor's image plane.
+/// rho = 0 is a point at infinity; rho < 0 lies behind the anchor's principal plane.
 template <typename ScalarT>
 class InverseDepthPoint {
  public:

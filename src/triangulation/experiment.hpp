@@ -58,7 +58,7 @@ void validate(const Test1Config& config);
 /// One trial of one parameterization.
 struct TrialRecord {
   long trial = 0;
-  /// Final linearization valid (the point never landed on a camera's image plane).
+  /// Final linearization valid (the point never landed on a camera's principal plane).
   bool ok = false;
   bool converged = false;
   /// The first iteration from which on the estimate stayed converged; -1 if not converged.

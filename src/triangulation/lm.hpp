@@ -29,14 +29,14 @@ struct NormalEquations {
   Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();  ///< J^T J (unweighted, as in eq. 38)
   Eigen::Vector3d Jtr = Eigen::Vector3d::Zero();  ///< J^T (y - y^)
   double cost = 0.0;                              ///< |y - y^|^2
-  bool valid = false;  ///< false when a view cannot project the estimate (on its image plane)
+  bool valid = false;  ///< false when a view cannot project the estimate (on its principal plane)
 };
 
 /// The stacked residuals r = y - y^(x) (2N) and their Jacobian J = d y^ / d delta (2N x 3)
 /// at x: per view, y^ and J_y_X from projectHomogeneous (camera.hpp), chained with
 /// J_X_delta = x.homogeneousJacobian(), so J is the derivative with respect to the
 /// parameterization's native error state (boxplus). A point behind a camera still has a
-/// well defined projection and residual; only a point on a camera's image plane (no
+/// well defined projection and residual; only a point on a camera's principal plane (no
 /// projection) makes it fail (returns false).
 template <typename P, std::size_t N>
 bool stackedResiduals(const P& x, const std::array<View, N>& views,
@@ -48,7 +48,7 @@ bool stackedResiduals(const P& x, const std::array<View, N>& views,
     const View& view = views[i];
     Eigen::Matrix<double, 2, 4> J_y_X;
     const Projection<double> proj = projectHomogeneous(X, view.R_CW, view.p_W_C, &J_y_X);
-    if (proj.status == ProjectionStatus::kOnImagePlane) return false;
+    if (proj.status == ProjectionStatus::kOnPrincipalPlane) return false;
     const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
     r->template segment<2>(row) = view.y - proj.y;
     J->template middleRows<2>(row).noalias() = J_y_X * J_X_d;

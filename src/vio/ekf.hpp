@@ -162,7 +162,7 @@ Eigen::VectorXd yawNullspace(const ImuState& x, const std::vector<typename Model
 
 /// The measured normalized coordinates [x/z, y/z] of a feature, with H_f (2x3, its error)
 /// and H_theta (2x3, the attitude error; zero in the camera frame). Uses
-/// quatfeat::projectHomogeneous. Returns false when the point is on the image plane
+/// quatfeat::projectHomogeneous. Returns false when the point is on the principal plane
 /// (|z| ~ 0); points "behind" (negative weight, e.g. rho < 0 or b < 0 after an update) are
 /// accepted because their projection is the same smooth function (paper section II).
 template <typename Model>
@@ -174,7 +174,7 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   if (!Model::kGlobalAxes) {
     const Projection<double> pr =
         projectHomogeneous(h, Eigen::Matrix3d::Identity().eval(), Eigen::Vector3d::Zero().eval(), &J_y_X);
-    if (pr.status == ProjectionStatus::kOnImagePlane) return false;
+    if (pr.status == ProjectionStatus::kOnPrincipalPlane) return false;
     *y = pr.y;
     *H_f = J_y_X * f.homogeneousJacobian();
     H_theta->setZero();
@@ -182,7 +182,7 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   }
   const Eigen::Matrix3d R_CG = R_CB * x.R_BG;
   const Projection<double> pr = projectHomogeneous(h, R_CG, Eigen::Vector3d::Zero().eval(), &J_y_X);
-  if (pr.status == ProjectionStatus::kOnImagePlane) return false;
+  if (pr.status == ProjectionStatus::kOnPrincipalPlane) return false;
   *y = pr.y;
   *H_f = J_y_X * f.homogeneousJacobian();
   // P = R_CB (I - [theta x]) R^_BG x  =>  dP/dtheta = R_CB [R^_BG x x]; J_y_X's left block

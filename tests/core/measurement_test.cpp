@@ -66,8 +66,8 @@ TYPED_TEST(CoreMeasurementTest, ProjectNormalizedValueAndJacobian) {
   }
 }
 
-// Cheirality and the image plane (MATH.md section 4): for c != 0 in front iff w_z/c > 0;
-// at c = 0 the convention is w_z > 0; |w_z| <= tolerance is kOnImagePlane with y = 0 and
+// Cheirality and the principal plane (MATH.md section 4): for c != 0 in front iff w_z/c > 0;
+// at c = 0 the convention is w_z > 0; |w_z| <= tolerance is kOnPrincipalPlane with y = 0 and
 // the Jacobian left untouched. y is always finite.
 TYPED_TEST(CoreMeasurementTest, ProjectionValidityFlags) {
   using Scalar = TypeParam;
@@ -89,18 +89,18 @@ TYPED_TEST(CoreMeasurementTest, ProjectionValidityFlags) {
   // At infinity: w_z > 0 in front, w_z < 0 behind.
   EXPECT_EQ(projectNormalized(FQ::FromBearing(fwd)).status, ProjectionStatus::kValid);
   EXPECT_EQ(projectNormalized(FQ::FromBearing(V3(-fwd))).status, ProjectionStatus::kBehindCamera);
-  // On the image plane (w_z = 0, or within the tolerance), finite and at infinity.
+  // On the principal plane (w_z = 0, or within the tolerance), finite and at infinity.
   M23 J = M23::Constant(Scalar(42));
   for (const V4& c : {V4(1, 2, 0, 1), V4(1, 0, 0, 0), V4(1, 0, Scalar(1e-13), 1), V4(0, 0, 0, 1)}) {
     const Projection<Scalar> p = projectNormalized(FQ::FromCoeffs(c), &J);
-    EXPECT_EQ(p.status, ProjectionStatus::kOnImagePlane) << c.transpose();
+    EXPECT_EQ(p.status, ProjectionStatus::kOnPrincipalPlane) << c.transpose();
     EXPECT_EQ(p.y, TestFixture::V2::Zero());
     EXPECT_EQ(J, M23::Constant(Scalar(42)));
   }
   // The tolerance is a parameter (a double literal works for float too).
   const FQ grazing = FQ::FromCoeffs(V4(1, 0, Scalar(1e-4), 0));
   EXPECT_EQ(projectNormalized(grazing).status, ProjectionStatus::kValid);
-  EXPECT_EQ(projectNormalized(grazing, nullptr, 1e-3).status, ProjectionStatus::kOnImagePlane);
+  EXPECT_EQ(projectNormalized(grazing, nullptr, 1e-3).status, ProjectionStatus::kOnPrincipalPlane);
   EXPECT_TRUE(projectNormalized(grazing).y.allFinite());
   // A default Projection is not valid.
   EXPECT_FALSE(Projection<Scalar>().valid());
@@ -158,7 +158,7 @@ TYPED_TEST(CoreMeasurementTest, PinholeCamera) {
     EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, g), TestFixture::jtol()));
   }
   // Invalid projections pass through the camera unchanged.
-  EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(1, 0, 0))).status, ProjectionStatus::kOnImagePlane);
+  EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(1, 0, 0))).status, ProjectionStatus::kOnPrincipalPlane);
   EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(0, 0, -1))).status, ProjectionStatus::kBehindCamera);
   const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
@@ -308,5 +308,16 @@ TYPED_TEST(CoreMeasurementTest, ReducedUnitVectorResidual) {
   }
 }
 
+}  // namespace
+}  // namespace quatfeat
+
+namespace quatfeat {
+namespace {
+// The old name of kOnPrincipalPlane still compiles (with a deprecation warning) and is the
+// same value, so code written against it keeps working.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+static_assert(ProjectionStatus::kOnImagePlane == ProjectionStatus::kOnPrincipalPlane);
+#pragma GCC diagnostic pop
 }  // namespace
 }  // namespace quatfeat

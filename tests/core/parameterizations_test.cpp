@@ -176,14 +176,14 @@ TYPED_TEST(CoreProjectHomogeneousTest, ValuesFlagsAndJacobian) {
   Eigen::Matrix<Scalar, 2, 4> J = Eigen::Matrix<Scalar, 2, 4>::Constant(Scalar(7));
   const Projection<Scalar> on = projectHomogeneous(V4(1, 1, 0, 1), Eigen::Matrix<Scalar, 3, 3>::Identity().eval(),
                                                    V3(V3::Zero()), &J, 1e-9);
-  EXPECT_EQ(on.status, ProjectionStatus::kOnImagePlane);
+  EXPECT_EQ(on.status, ProjectionStatus::kOnPrincipalPlane);
   EXPECT_EQ(on.y, V2::Zero());
   EXPECT_EQ(J, (Eigen::Matrix<Scalar, 2, 4>::Constant(Scalar(7))));
   // The tolerance is relative to |X|.
   EXPECT_EQ(projectHomogeneous(V4(Scalar(1e6), 0, Scalar(1e-3), 1), Eigen::Matrix<Scalar, 3, 3>::Identity().eval(),
                                V3(V3::Zero()), nullptr, 1e-6)
                 .status,
-            ProjectionStatus::kOnImagePlane);
+            ProjectionStatus::kOnPrincipalPlane);
 }
 
 template <typename Scalar>

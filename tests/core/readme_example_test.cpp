@@ -24,7 +24,7 @@ TEST(CoreReadmeExample, BearingTransformProjectUpdate) {
   const FeatureQuaterniond g = transform(f, R_BA, p_A_B, &J_g_f);
   Eigen::Matrix<double, 2, 3> J_y_g;  // eq. 24
   const Projection<double> y = cam.project(g, &J_y_g);
-  if (y.valid()) {  // in front of B and off its image plane
+  if (y.valid()) {  // in front of B and off its principal plane
     const Eigen::Matrix<double, 2, 3> H = J_y_g * J_g_f;
     const Eigen::Matrix2d S = H * P * H.transpose() + Eigen::Matrix2d::Identity();  // 1 px^2 noise
     const Eigen::Matrix<double, 3, 2> K = P * H.transpose() * S.inverse();

@@ -40,7 +40,7 @@ struct FeatureReprojection {
         Eigen::Quaternion<T>(q_CW[3], q_CW[0], q_CW[1], q_CW[2]).normalized().toRotationMatrix();
     const Projection<T> y = projectHomogeneous(Eigen::Map<const Vector4>(f), R_CW,
                                                Vector3(Eigen::Map<const Vector3>(p_W_C)));
-    if (y.status == ProjectionStatus::kOnImagePlane) return false;
+    if (y.status == ProjectionStatus::kOnPrincipalPlane) return false;
     residual[0] = (y.y(0) - T(observed(0))) * T(inv_sigma);
     residual[1] = (y.y(1) - T(observed(1))) * T(inv_sigma);
     return true;
@@ -94,7 +94,7 @@ class FeatureReprojectionAnalyticCost final : public ceres::SizedCostFunction<2,
                                            want ? &J_g_pose : nullptr);  // eq. 15
     Eigen::Matrix<double, 2, 3> J_y_g;
     const Projection<double> y = projectNormalized(g, want ? &J_y_g : nullptr);  // eq. 5
-    if (y.status == ProjectionStatus::kOnImagePlane) return false;
+    if (y.status == ProjectionStatus::kOnPrincipalPlane) return false;
     Eigen::Map<Eigen::Vector2d> r(residuals);
     r = (y.y - observed_) * inv_sigma_;
     if (!want) return true;
