@@ -385,9 +385,10 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
   // known to no better than mature_ratio, the Jacobians that moved it (whose translation
   // part is proportional to that inverse distance) are poor, and so are the correlations
   // they built with the IMU state. Its measurement then corrects only the young features
-  // (and, in global axes, the attitude, which it sees directly through H_theta): the other
-  // gain rows are zeroed. The Joseph form below is exact for any gain, so P stays the
-  // covariance of the estimate.
+  // and, in global axes, the rotational states (the attitude, which it sees directly
+  // through H_theta, and the gyro bias, tied to the attitude by the IMU propagation alone):
+  // the other gain rows are zeroed. The Joseph form below is exact for any gain, so P stays
+  // the covariance of the estimate.
   std::vector<Eigen::Index> young_rows;  // rows of Kt that were restricted
   Eigen::MatrixXd dKt;                  // what was removed from them (2 per measurement x N)
   if (config_.mature_ratio > 0.0) {
@@ -404,8 +405,11 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
       young_rows.push_back(row + 1);
       auto rows = Kt.middleRows<2>(row);
       const Eigen::Matrix<double, 2, Eigen::Dynamic> before = rows;
-      rows.middleCols<kImuDim - kGyroBias>(kGyroBias).setZero();  // b_g, v, b_a, p
-      if (!Model::kGlobalAxes) rows.middleCols<3>(kTheta).setZero();
+      if (Model::kGlobalAxes) {
+        rows.middleCols<kImuDim - kVel>(kVel).setZero();  // v, b_a, p
+      } else {
+        rows.middleCols<kImuDim>(kTheta).setZero();  // the whole IMU state
+      }
       for (int k = 0; k < numFeatures(); ++k) {
         if (!young[k]) rows.middleCols<3>(kImuDim + 3 * k).setZero();
       }

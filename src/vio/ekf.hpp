@@ -51,7 +51,7 @@ struct EkfConfig {
   bool observability_constrained = true;
   /// Young features: a feature is mature once the 1 sigma of its inverse distance is below
   /// this fraction of the inverse distance; until then its measurements correct only the
-  /// young features (and, in global axes, the attitude). 0 lets every feature correct the
+  /// young features (and, in global axes, the attitude and gyro bias). 0 lets every feature correct the
   /// whole state from its first measurement (the plain EKF). docs/vio.md "Young features".
   double mature_ratio = 0.1;
 

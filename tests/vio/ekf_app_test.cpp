@@ -20,7 +20,9 @@ struct Result {
 };
 
 Result runApp(const std::string& args) {
-  const std::string log = ::testing::TempDir() + "/vio_app_test.log";
+  // One log per test: CTest runs the cases of this file as parallel processes.
+  const std::string log = ::testing::TempDir() + "/vio_app_test_" +
+                          ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".log";
   const std::string cmd = std::string(QUATFEAT_VIO_APP) + " " + args + " > " + log + " 2>&1";
   const int status = std::system(cmd.c_str());
   Result r;

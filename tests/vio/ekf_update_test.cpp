@@ -84,8 +84,9 @@ class VioEkfUpdate : public ::testing::Test {
       for (int k = 0; k < kFeatures; ++k) {
         if (!young[k]) continue;
         auto cols = K.middleCols<2>(2 * k);
-        cols.middleRows<kImuDim - kGyroBias>(kGyroBias).setZero();
-        if (!Model::kGlobalAxes) cols.topRows<3>().setZero();
+        // v, b_a, p never; attitude and gyro bias only in global axes.
+        cols.middleRows<kImuDim - kVel>(kVel).setZero();
+        if (!Model::kGlobalAxes) cols.topRows<kVel>().setZero();
         for (int j = 0; j < kFeatures; ++j) {
           if (!young[j]) cols.middleRows<3>(kImuDim + 3 * j).setZero();
         }
@@ -149,11 +150,13 @@ TYPED_TEST(VioEkfUpdate, YoungFeaturesLeaveTheImuStateAndMatureFeaturesAlone) {
   const Ekf<TypeParam> ekf = this->filterUpdate(ratio);
   EXPECT_EQ(ekf.timers().measurements_young, TestFixture::kFeatures);
   const Vector15 d = ekf.imuState().boxminus(this->x_);
-  EXPECT_EQ(d.tail<kImuDim - kGyroBias>().norm(), 0.0);  // b_g, v, b_a, p untouched
+  EXPECT_EQ(d.tail<kImuDim - kVel>().norm(), 0.0);  // v, b_a, p untouched
   if (!TypeParam::kGlobalAxes) {
     EXPECT_LT(d.head<3>().norm(), 1e-15);  // zero correction; rounding of the attitude log
+    EXPECT_EQ(d.segment<3>(kGyroBias).norm(), 0.0);
   } else {
     EXPECT_GT(d.head<3>().norm(), 0.0);  // global axes: the attitude is seen directly
+    EXPECT_GT(d.segment<3>(kGyroBias).norm(), 0.0);
   }
   const Matrix15 P_II = ekf.covariance().template topLeftCorner<kImuDim, kImuDim>();
   const Matrix15 P_II0 = this->P_.template topLeftCorner<kImuDim, kImuDim>();
