@@ -381,7 +381,7 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
   L.solveInPlace(V);
   Eigen::MatrixXd Kt = V;
   L.transpose().solveInPlace(Kt);
-  // Young features (docs/vio.md "Young features"): while a feature's inverse distance is
+  // Young features (docs/vio.md, "How the consistency was found and fixed"): while a feature's inverse distance is
   // known to no better than mature_ratio, the Jacobians that moved it (whose translation
   // part is proportional to that inverse distance) are poor, and so are the correlations
   // they built with the IMU state. Its measurement then corrects only the young features

@@ -9,7 +9,8 @@
 //     the two image times (exact: a chain of frame changes is one frame change), and P moves
 //     blockwise with Phi_ij, Q_ij and the per-feature J_g_f, J_g_pose.
 //  3. Update with the tracked features seen (projectHomogeneous in normalized coordinates,
-//     chi^2 gate per feature, one batch Joseph update).
+//     chi^2 gate per feature, one batch Joseph update; young features with a restricted
+//     gain; then the observability constraint on yaw).
 //  4. Marginalize features not seen (out of view) or gated out repeatedly; initialize new
 //     ones undelayed from their first bearing, up to the cap.
 #pragma once
@@ -44,15 +45,16 @@ struct EkfConfig {
   double sigma_attitude0 = 0.1 * 3.14159265358979323846 / 180.0;
   double sigma_velocity0 = 0.05;
   double sigma_position0 = 0.01;
-  /// Observability-constrained linearization (docs/vio.md "Consistency"): after each
-  /// update the transition about to be applied is changed to Phi T so that it maps the
-  /// unobservable yaw direction of the prior estimate, not of the corrected one, to the
-  /// next prior's. Without it the filter gains spurious yaw information at every update.
+  /// Observability-constrained linearization: after each update the transition about to
+  /// be applied is changed to Phi T so that it maps the unobservable yaw direction of the
+  /// prior estimate, not of the corrected one, to the next prior's. Without it the filter
+  /// gains spurious yaw information at every update. (docs/vio.md, "How the consistency
+  /// was found and fixed".)
   bool observability_constrained = true;
   /// Young features: a feature is mature once the 1 sigma of its inverse distance is below
   /// this fraction of the inverse distance; until then its measurements correct only the
-  /// young features (and, in global axes, the attitude and gyro bias). 0 lets every feature correct the
-  /// whole state from its first measurement (the plain EKF). docs/vio.md "Young features".
+  /// young features (and, in global axes, the attitude and gyro bias). 0 lets every
+  /// feature correct the whole state from its first measurement (the plain EKF).
   double mature_ratio = 0.1;
 
   void validate() const;
