@@ -390,7 +390,7 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
   // the other gain rows are zeroed. The Joseph form below is exact for any gain, so P stays
   // the covariance of the estimate.
   std::vector<Eigen::Index> young_rows;  // rows of Kt that were restricted
-  Eigen::MatrixXd dKt;                  // what was removed from them (2 per measurement x N)
+  Eigen::MatrixXd dKt;                  // what was removed from them (young_rows x N)
   if (config_.mature_ratio > 0.0) {
     std::vector<char> young(tracks_.size(), 0);
     for (int k = 0; k < numFeatures(); ++k) {
@@ -399,12 +399,13 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     }
     for (std::size_t i = 0; i < meas.size(); ++i) {
       if (!young[meas[i].track]) continue;
-      ++timers_.measurements_young;
-      const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
-      young_rows.push_back(row);
-      young_rows.push_back(row + 1);
-      auto rows = Kt.middleRows<2>(row);
-      const Eigen::Matrix<double, 2, Eigen::Dynamic> before = rows;
+      young_rows.push_back(2 * static_cast<Eigen::Index>(i));
+      young_rows.push_back(2 * static_cast<Eigen::Index>(i) + 1);
+    }
+    timers_.measurements_young += static_cast<std::int64_t>(young_rows.size() / 2);
+    dKt = Kt(young_rows, Eigen::all);  // the rows as they were
+    for (std::size_t j = 0; j < young_rows.size(); j += 2) {
+      auto rows = Kt.middleRows<2>(young_rows[j]);
       if (Model::kGlobalAxes) {
         rows.middleCols<kImuDim - kVel>(kVel).setZero();  // v, b_a, p
       } else {
@@ -413,9 +414,8 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
       for (int k = 0; k < numFeatures(); ++k) {
         if (!young[k]) rows.middleCols<3>(kImuDim + 3 * k).setZero();
       }
-      dKt.conservativeResize(static_cast<Eigen::Index>(young_rows.size()), N);
-      dKt.bottomRows<2>() = before - rows;
     }
+    dKt -= Kt(young_rows, Eigen::all);  // minus the rows as they are now
   }
   const Eigen::VectorXd dx = Kt.transpose() * r;
 
@@ -441,7 +441,7 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
 
   // The yaw direction at the linearization point (the prior), for constrainYaw().
   Eigen::VectorXd u_prior;
-  if (config_.observability_constrained) u_prior = yawNullspace<Model>(x_, features());
+  if (config_.observability_constrained) u_prior = yawDirection();
   x_ = x_.boxplus(dx.head<kImuDim>());
   for (int k = 0; k < numFeatures(); ++k) {
     tracks_[k].f = tracks_[k].f.boxplus(dx.segment<3>(kImuDim + 3 * k));
@@ -452,11 +452,8 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
 }
 
 template <typename Model>
-std::vector<typename Ekf<Model>::Feature> Ekf<Model>::features() const {
-  std::vector<Feature> f;
-  f.reserve(tracks_.size());
-  for (const Track& t : tracks_) f.push_back(t.f);
-  return f;
+Eigen::VectorXd Ekf<Model>::yawDirection() const {
+  return yawNullspace<Model>(x_, tracks_, [](const Track& t) -> const Feature& { return t.f; });
 }
 
 template <typename Model>
@@ -468,7 +465,7 @@ void Ekf<Model>::constrainYaw(const Eigen::VectorXd& u_prior) {
   // u_prior to u_post and leaves the translation directions (w^T e_p = 0) alone, so the
   // constrained transition maps the prior's nullspace to the next prior's (the condition of
   // the observability-constrained EKF). Applied here as P <- T P T^T.
-  const Eigen::VectorXd d = yawNullspace<Model>(x_, features()) - u_prior;
+  const Eigen::VectorXd d = yawDirection() - u_prior;
   const Eigen::Vector3d w = u_prior.segment<3>(kTheta);
   const Eigen::VectorXd Pw = P_.middleCols<3>(kTheta) * w;  // P w
   const double wPw = w.dot(Pw.segment<3>(kTheta));

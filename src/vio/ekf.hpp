@@ -142,8 +142,10 @@ double inverseDistanceRelativeSigma(const Feature& f, const Eigen::Matrix3d& P_f
 /// error by [R_BG z; 0; z x v; 0; z x p] delta and a global-axes feature by its frame change
 /// with R = I + [delta z x] (camera-frame features do not change). The translation
 /// directions (identity in the position block) are constant and need no such vector.
-template <typename Model>
-Eigen::VectorXd yawNullspace(const ImuState& x, const std::vector<typename Model::Feature>& features) {
+/// `features` is any sized range; feature_of maps an element to its Model::Feature (the
+/// filter passes its tracks, tests a vector of features).
+template <typename Model, typename Range, typename FeatureOf>
+Eigen::VectorXd yawNullspace(const ImuState& x, const Range& features, FeatureOf feature_of) {
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
   Eigen::VectorXd u = Eigen::VectorXd::Zero(kImuDim + 3 * static_cast<Eigen::Index>(features.size()));
   u.segment<3>(kTheta) = x.R_BG * z;
@@ -155,11 +157,17 @@ Eigen::VectorXd yawNullspace(const ImuState& x, const std::vector<typename Model
       typename Model::Feature g;
       Eigen::Matrix3d J_f;
       Eigen::Matrix<double, 3, 6> J_pose;
-      Model::move(features[k], Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &g, &J_f, &J_pose);
+      Model::move(feature_of(features[k]), Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &g, &J_f,
+                  &J_pose);
       u.segment<3>(kImuDim + 3 * static_cast<Eigen::Index>(k)) = -J_pose.template leftCols<3>() * z;
     }
   }
   return u;
+}
+
+template <typename Model>
+Eigen::VectorXd yawNullspace(const ImuState& x, const std::vector<typename Model::Feature>& features) {
+  return yawNullspace<Model>(x, features, [](const typename Model::Feature& f) -> const auto& { return f; });
 }
 
 /// The measured normalized coordinates [x/z, y/z] of a feature, with H_f (2x3, its error)
@@ -248,7 +256,7 @@ class Ekf final : public VioFilter {
   struct Measurement;
   void update(const CameraFrame& frame, std::vector<char>* seen, FrameReport* report);
   void removeTracks(const std::vector<char>& keep);
-  std::vector<Feature> features() const;
+  Eigen::VectorXd yawDirection() const;  // yawNullspace() at the current estimate
   void constrainYaw(const Eigen::VectorXd& u_prior);
   void addFeatures(const CameraFrame& frame, FrameReport* report);
 
