@@ -23,6 +23,7 @@ struct Flags {
   std::string bal;
   std::string points = "quaternion";
   std::string jacobians = "analytic";
+  std::string cheirality = "enforce";
   std::optional<double> perturb_depth;
   bool fix_cameras = false;
   std::uint32_t seed = 1;
@@ -48,6 +49,7 @@ ba::SolveOptions solveOptions(const Flags& f) {
   ba::SolveOptions o;
   o.points = ba::parsePointModel(f.points);
   o.jacobians = ba::parseJacobianMode(f.jacobians);
+  o.cheirality = ba::parseCheirality(f.cheirality);
   o.fix_cameras = f.fix_cameras;
   o.max_iterations = f.max_iterations;
   o.threads = f.threads;
@@ -113,7 +115,12 @@ int main(int argc, char** argv) {
                "quatfeat-bundle-adjust");
   app.add_option("--bal", f.bal, "BAL problem file (plain text or .bz2)");
   app.add_option("--points", f.points, "point parameterization")
-      ->check(CLI::IsMember({"cartesian", "quaternion", "sphere"}))
+      ->check(CLI::IsMember(ba::pointModelNames()))
+      ->capture_default_str();
+  app.add_option("--cheirality", f.cheirality,
+                 "enforce: homogeneous and inverse-depth points stop at infinity instead of "
+                 "passing through it to the far side of their cameras; ignore: unconstrained")
+      ->check(CLI::IsMember({"enforce", "ignore"}))
       ->capture_default_str();
   app.add_option("--jacobians", f.jacobians, "analytic cost functions or Ceres autodiff")
       ->check(CLI::IsMember({"analytic", "autodiff"}))
@@ -211,8 +218,8 @@ int main(int argc, char** argv) {
     progress->finish();
 
     std::printf("quatfeat-bundle-adjust: %s\n", source.c_str());
-    std::printf("  points=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  max-iterations=%d\n",
-                f.points.c_str(), f.jacobians.c_str(), f.solver.c_str(), f.threads, f.loss.c_str(),
+    std::printf("  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  max-iterations=%d\n",
+                f.points.c_str(), f.cheirality.c_str(), f.jacobians.c_str(), f.solver.c_str(), f.threads, f.loss.c_str(),
                 f.max_iterations);
     std::printf("  cameras %d  points %d  observations %d  perturb-depth %s  fix-cameras %s\n\n",
                 r.num_cameras, r.num_points, r.num_observations,
@@ -235,6 +242,7 @@ int main(int argc, char** argv) {
     printRow("observations behind camera initial",
              std::to_string(r.behind_camera_initial));
     printRow("observations behind camera final", std::to_string(r.behind_camera_final));
+    printRow("points at infinity final", std::to_string(r.points_at_infinity_final));
     printRow("points that changed side of camera", std::to_string(r.points_changed_side));
     printRow("  their share of the final cost", num(r.final_cost_changed_side));
     if (r.failed_projections_final > 0) {
@@ -253,6 +261,7 @@ int main(int argc, char** argv) {
       j["bal"] = f.bal.empty() ? nlohmann::json() : nlohmann::json(f.bal);
       j["points"] = f.points;
       j["jacobians"] = f.jacobians;
+      j["cheirality"] = f.cheirality;
       j["solver"] = f.solver;
       j["threads"] = f.threads;
       j["loss"] = f.loss;
@@ -279,6 +288,7 @@ int main(int argc, char** argv) {
       j["behind_camera_final"] = r.behind_camera_final;
       j["failed_projections_final"] = r.failed_projections_final;
       j["points_changed_side"] = r.points_changed_side;
+      j["points_at_infinity_final"] = r.points_at_infinity_final;
       j["final_cost_changed_side"] = r.final_cost_changed_side;
       if (reference) {
         j["reference_final_cost"] = reference_report->final_cost;

@@ -13,6 +13,7 @@
 #include <ceres/ceres.h>
 
 #include "quatfeat/ceres.hpp"
+#include "quatfeat/ceres/cheiral_manifold.hpp"
 
 namespace quatfeat::bundle_adjustment {
 namespace {
@@ -73,6 +74,7 @@ std::vector<int> firstObservingCamera(const BalProblem& problem) {
 const char* toString(PointModel model) {
   switch (model) {
     case PointModel::kCartesian: return "cartesian";
+    case PointModel::kInverseDepth: return "inverse_depth";
     case PointModel::kQuaternion: return "quaternion";
     case PointModel::kSphere: return "sphere";
   }
@@ -81,9 +83,26 @@ const char* toString(PointModel model) {
 
 PointModel parsePointModel(const std::string& name) {
   if (name == "cartesian") return PointModel::kCartesian;
+  if (name == "inverse_depth") return PointModel::kInverseDepth;
   if (name == "quaternion") return PointModel::kQuaternion;
   if (name == "sphere") return PointModel::kSphere;
   throw std::invalid_argument("unknown point model '" + name + "'");
+}
+
+const std::vector<std::string>& pointModelNames() {
+  static const std::vector<std::string> names = {"cartesian", "inverse_depth", "quaternion",
+                                                 "sphere"};
+  return names;
+}
+
+const char* toString(Cheirality cheirality) {
+  return cheirality == Cheirality::kEnforce ? "enforce" : "ignore";
+}
+
+Cheirality parseCheirality(const std::string& name) {
+  if (name == "enforce") return Cheirality::kEnforce;
+  if (name == "ignore") return Cheirality::kIgnore;
+  throw std::invalid_argument("unknown cheirality mode '" + name + "' (enforce or ignore)");
 }
 
 const char* toString(JacobianMode mode) {
@@ -135,7 +154,7 @@ PointBlocks toPointBlocks(BalProblem* problem, PointModel model) {
       P = X.head<3>() / X(3);
     } else {
       Eigen::Map<Eigen::Vector4d> P(blocks.point(j));
-      P = X / X.norm();
+      P = cheiralRepresentative(X / X.norm());
     }
   }
   return blocks;
@@ -149,20 +168,56 @@ void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
 }
 
 // One manifold object per model, shared by all blocks (the problems do not own them).
-ceres::Manifold* sharedManifold(PointModel model) {
+ceres::Manifold* sharedManifold(const SolveOptions& options) {
   static FeatureQuaternionManifold quaternion;
+  static CheiralFeatureQuaternionManifold cheiral_quaternion;
   static ceres::SphereManifold<4> sphere;
-  if (model == PointModel::kQuaternion) return &quaternion;
-  if (model == PointModel::kSphere) return &sphere;
+  if (options.points == PointModel::kQuaternion) {
+    if (options.cheirality == Cheirality::kEnforce) return &cheiral_quaternion;
+    return &quaternion;
+  }
+  if (options.points == PointModel::kSphere) return &sphere;
   return nullptr;
 }
 
-ceres::Problem::Options problemOptions() {
-  ceres::Problem::Options o;
-  o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  return o;
-}
+// The points' manifolds of one Ceres problem. Cheiral quaternion points get one tracking
+// manifold each and the active set that holds points at infinity while their cost pushes
+// outward (docs/cheirality.md); the other models share sharedManifold().
+class PointManifolds {
+ public:
+  explicit PointManifolds(const SolveOptions& options)
+      : options_(options),
+        active_set_(options.points == PointModel::kQuaternion &&
+                    options.cheirality == Cheirality::kEnforce && options.hold_at_infinity) {}
+
+  /// Problem options for a problem whose points this object will manage.
+  ceres::Problem::Options problemOptions() {
+    ceres::Problem::Options o;
+    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    if (active_set_) o.evaluation_callback = &held_;
+    return o;
+  }
+
+  /// Sets the manifold of point block p (already in *problem).
+  void set(ceres::Problem* problem, double* p) {
+    if (active_set_) {
+      held_.watch(problem);
+      tracking_.push_back(std::make_unique<CheiralFeatureQuaternionManifold>(
+          CheiralFeatureQuaternionManifold::TrackBoundary{}));
+      problem->SetManifold(p, tracking_.back().get());
+      held_.add(p, tracking_.back().get());
+    } else if (ceres::Manifold* m = sharedManifold(options_)) {
+      problem->SetManifold(p, m);
+    }
+  }
+
+ private:
+  const SolveOptions& options_;
+  bool active_set_;
+  CheiralityActiveSet held_;
+  std::vector<std::unique_ptr<CheiralFeatureQuaternionManifold>> tracking_;
+};
 
 ceres::LinearSolverType parseLinearSolver(const std::string& name) {
   std::string upper = name;
@@ -181,7 +236,8 @@ ceres::LinearSolverType parseLinearSolver(const std::string& name) {
 void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& options,
                 ceres::LossFunction* loss, SolveReport* report) {
   const ceres::LinearSolverType linear_solver = parseLinearSolver(options.linear_solver);
-  ceres::Problem ceres_problem(problemOptions());
+  PointManifolds manifolds(options);
+  ceres::Problem ceres_problem(manifolds.problemOptions());
   for (const auto& o : problem->observations) {
     ceres_problem.AddResidualBlock(makeCost(options.points, options.jacobians, o), loss,
                                    problem->camera(o.camera), points->point(o.point));
@@ -191,7 +247,7 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
     double* p = points->point(j);
     if (!ceres_problem.HasParameterBlock(p)) continue;  // a point without observations
     ordering->AddElementToGroup(p, 0);
-    if (ceres::Manifold* m = sharedManifold(options.points)) ceres_problem.SetManifold(p, m);
+    manifolds.set(&ceres_problem, p);
   }
   for (int i = 0; i < problem->numCameras(); ++i) {
     double* c = problem->camera(i);
@@ -257,7 +313,8 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       if (obs.empty()) continue;
       // Private copies of the (constant) cameras: Ceres writes blocks back after solving.
       cameras.resize(obs.size() * kBalCameraSize);
-      ceres::Problem local(problemOptions());
+      PointManifolds manifolds(options);
+      ceres::Problem local(manifolds.problemOptions());
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
@@ -266,7 +323,7 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
                                points->point(j));
         local.SetParameterBlockConstant(c);
       }
-      if (ceres::Manifold* m = sharedManifold(options.points)) local.SetManifold(points->point(j), m);
+      manifolds.set(&local, points->point(j));
       ceres::Solver::Options so;
       so.linear_solver_type = ceres::DENSE_QR;
       so.max_num_iterations = options.max_iterations;
@@ -350,6 +407,9 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   fromPointBlocks(points, problem);
   report.final_rms = rmsReprojectionError(*problem, &report.failed_projections_final);
   report.behind_camera_final = countBehindCamera(*problem);
+  report.points_at_infinity_final = static_cast<int>(
+      std::count_if(problem->points.begin(), problem->points.end(),
+                    [](const Eigen::Vector4d& X) { return X(3) == 0.0; }));
   const std::vector<bool> side_after = inFrontOfFirstCamera(*problem);
   const std::vector<double> costs = pointCosts(*problem);
   for (std::size_t j = 0; j < costs.size(); ++j) {

@@ -11,17 +11,27 @@
 
 namespace quatfeat::bundle_adjustment {
 
-enum class PointModel { kCartesian, kQuaternion, kSphere };
+/// cartesian: 3 numbers; inverse_depth: [alpha beta rho] anchored in the point's first
+/// observing camera; quaternion: FeatureQuaternionManifold (or its cheiral variant);
+/// sphere: ceres::SphereManifold<4>, plain Ceres.
+enum class PointModel { kCartesian, kInverseDepth, kQuaternion, kSphere };
+/// enforce: homogeneous and inverse-depth points cannot pass through infinity to the far
+/// side of their cameras; ignore: the unconstrained parameterizations.
+enum class Cheirality { kEnforce, kIgnore };
 enum class JacobianMode { kAnalytic, kAutodiff };
 /// Structure-only (fix_cameras): one joint Levenberg-Marquardt run over all points, or an
 /// independent run per point (the points decouple when the cameras are constant, and a
 /// shared trust region lets the slowest points hold back the rest).
 enum class StructureSolver { kPerPoint, kJoint };
 
-/// "cartesian", "quaternion", "sphere"; parsePointModel throws std::invalid_argument.
+/// "cartesian", "inverse_depth", "quaternion", "sphere"; parse* throw std::invalid_argument.
 const char* toString(PointModel model);
 PointModel parsePointModel(const std::string& name);
 /// "analytic", "autodiff".
+const char* toString(Cheirality cheirality);
+Cheirality parseCheirality(const std::string& name);
+/// The names of every PointModel, in enum order.
+const std::vector<std::string>& pointModelNames();
 const char* toString(JacobianMode mode);
 JacobianMode parseJacobianMode(const std::string& name);
 
@@ -32,6 +42,11 @@ const std::vector<std::string>& lossNames();
 struct SolveOptions {
   PointModel points = PointModel::kQuaternion;
   JacobianMode jacobians = JacobianMode::kAnalytic;
+  Cheirality cheirality = Cheirality::kEnforce;
+  /// With cheirality enforced on quaternion points: the active set that holds a point at
+  /// infinity while its cost pushes it outward (CheiralityActiveSet). Off: the cheiral
+  /// manifold alone, whose unrealizable outward steps shrink the trust region.
+  bool hold_at_infinity = true;
   bool fix_cameras = false;
   int max_iterations = 50;
   int threads = 1;
@@ -74,6 +89,7 @@ struct SolveReport {
   int behind_camera_initial = 0;        // observations behind their camera
   int behind_camera_final = 0;
   int failed_projections_final = 0;     // observations on a camera plane at the end
+  int points_at_infinity_final = 0;     // points with w == 0 at the end (neither side)
   /// Points whose side of their first observing camera (in front / behind) differs between
   /// start and end: a homogeneous point gets there through infinity, a Cartesian one only
   /// by crossing the camera plane. final_cost_changed_side is their share of final_cost

@@ -1,0 +1,248 @@
+// quatfeat: the feature quaternion on the closed hemisphere b >= 0, a ceres::Manifold whose
+// Plus never carries a point through infinity, and the active set that keeps Ceres' trust
+// region healthy while points rest at infinity (docs/cheirality.md).
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include <ceres/evaluation_callback.h>
+#include <ceres/loss_function.h>
+#include <ceres/manifold.h>
+#include <ceres/problem.h>
+
+#include <Eigen/Core>
+
+#include "quatfeat/ceres/feature_quaternion_manifold.hpp"
+#include "quatfeat/cheirality.hpp"
+
+namespace quatfeat {
+
+/// FeatureQuaternionManifold restricted to the closed hemisphere b >= 0.
+///
+/// A homogeneous point changes side of every camera at once when its weight b passes
+/// through zero (the plane at infinity), and the reprojection error is smooth there, so an
+/// unconstrained solver sends far points through infinity to the mirror image behind their
+/// cameras. Store each point with b >= 0 (cheiralRepresentative) in front of its cameras;
+/// then this manifold keeps it on that side:
+///
+///   Plus(x, d) = cheiralBoxplus(x, d): Exp(d) (x)JPL x, except that a step which would
+///                carry b through zero stops where its geodesic reaches infinity, on the
+///                side it came from (and a point at infinity stepping outward moves along
+///                the plane at infinity instead).
+///
+/// Plus never fails (a false from Plus makes Ceres reject the whole step). An x with b < 0
+/// (outside the domain) is treated as -x, the same point.
+///
+/// Two modes:
+/// - Default (shareable, stateless): Minus, PlusJacobian and MinusJacobian are
+///   FeatureQuaternionManifold's. The tangent space at a point at infinity is the whole
+///   tangent space of S^3, so such a point can come back to finite depth in any step. But a
+///   point held at infinity whose cost still pushes it outward keeps asking for an outward
+///   step that Plus cannot take: Ceres' model then predicts decreases that never happen,
+///   the step quality ratio drops, and the trust region shrinks for every parameter.
+/// - Tracking (TrackBoundary{}; one object per point, used with CheiralityActiveSet): the
+///   active set marks a point at infinity whose cost pushes outward as held ("pinned").
+///   While pinned and at b = 0 the outward/inward direction +-v is taken out of the model: PlusJacobian's
+///   last row (d b) is zero, F = [[v x]; 0], and Plus drops the step's component along v,
+///   so the point moves only along the plane at infinity (its direction) and Ceres' model
+///   is exact for it again. CheiralityActiveSet releases the point as soon as its cost
+///   would decrease inward (toward finite depth). This is an active-set method for the
+///   one inequality b >= 0.
+///
+/// Invariants inside the domain (not pinned): Plus(x, 0) = x; Plus(x, Minus(y, x)) = y for
+/// every unit y with b_y >= 0; Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
+/// b >= 0. For a stopped step Minus(Plus(x, d), x) is the step to the boundary point.
+class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
+ public:
+  struct TrackBoundary {};
+
+  /// Stateless: may be shared by any number of parameter blocks.
+  CheiralFeatureQuaternionManifold() = default;
+  /// Remembers when its point is stopped at infinity: one object per parameter block.
+  explicit CheiralFeatureQuaternionManifold(TrackBoundary) : tracking_(true) {}
+
+  int AmbientSize() const override { return 4; }
+  int TangentSize() const override { return 3; }
+
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    const Eigen::Vector4d start = cheiralRepresentative(Eigen::Map<const Eigen::Vector4d>(x));
+    const Eigen::Map<const Eigen::Vector3d> d(delta);
+    Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
+    if (heldAtInfinity(start)) {
+      // Held: only the direction moves (the component along v, which changes b, is dropped
+      // as in Ceres' model, whose PlusJacobian has no b row here).
+      const Eigen::Vector3d along = d - d.dot(start.head<3>()) * start.head<3>();
+      Eigen::Vector4d r = boxplusCoeffs(start, along);
+      r(3) = 0.0;  // exactly: the point stays held
+      out << r.head<3>().normalized(), 0.0;
+    } else {
+      out = cheiralBoxplus(start, d);
+    }
+    return true;
+  }
+
+  bool PlusJacobian(const double* x, double* jacobian) const override {
+    base_.PlusJacobian(x, jacobian);
+    if (heldAtInfinity(Eigen::Map<const Eigen::Vector4d>(x))) {
+      jacobian[9] = jacobian[10] = jacobian[11] = 0.0;
+    }
+    return true;
+  }
+
+  bool RightMultiplyByPlusJacobian(const double* x, const int num_rows,
+                                   const double* ambient_matrix,
+                                   double* tangent_matrix) const override {
+    if (!heldAtInfinity(Eigen::Map<const Eigen::Vector4d>(x))) {
+      return base_.RightMultiplyByPlusJacobian(x, num_rows, ambient_matrix, tangent_matrix);
+    }
+    // A F with F's last row zero: row i is a_xyz [v x] = (a_xyz x v)^T... written out.
+    const double vx = x[0], vy = x[1], vz = x[2];
+    for (int i = 0; i < num_rows; ++i) {
+      const double* a = ambient_matrix + 4 * i;
+      double* t = tangent_matrix + 3 * i;
+      t[0] = vz * a[1] - vy * a[2];
+      t[1] = -vz * a[0] + vx * a[2];
+      t[2] = vy * a[0] - vx * a[1];
+    }
+    return true;
+  }
+
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    return base_.Minus(y, x, y_minus_x);
+  }
+  bool MinusJacobian(const double* x, double* jacobian) const override {
+    return base_.MinusJacobian(x, jacobian);
+  }
+
+  /// Tracking mode only: whether the point is held at infinity (when also at b = 0).
+  bool pinned() const { return pinned_.load(std::memory_order_relaxed); }
+  void setPinned(bool pinned) const {
+    if (tracking_) pinned_.store(pinned, std::memory_order_relaxed);
+  }
+  bool tracking() const { return tracking_; }
+
+ private:
+  template <typename Derived>
+  bool heldAtInfinity(const Eigen::MatrixBase<Derived>& x) const {
+    return tracking_ && x(3) == 0.0 && pinned_.load(std::memory_order_relaxed);
+  }
+
+  FeatureQuaternionManifold base_;
+  bool tracking_ = false;
+  mutable std::atomic<bool> pinned_{false};
+};
+
+/// Decides, before every Jacobian evaluation, which points at infinity are held there: a
+/// point with b = 0 is held while its cost would not decrease toward finite depth, and
+/// released as soon as it would (a ceres::EvaluationCallback, so the decision is made at
+/// the point being linearized and Ceres' model and Plus agree at every step).
+///
+/// Use: give every point block its own CheiralFeatureQuaternionManifold(TrackBoundary{}),
+/// set Problem::Options::evaluation_callback to this object before constructing the
+/// problem, then watch(&problem) and add(block, manifold) for each point. For each point
+/// with b = 0 it computes the gradient g of the point's cost (robust losses included) in
+/// the full tangent space and holds the point when g . v <= 0 (the inward step d = -v would
+/// not lower the cost). The work is proportional to the observations of the points at
+/// infinity only. Not compatible with Solver::Options::use_inner_iterations (Ceres forbids
+/// an evaluation callback there).
+class CheiralityActiveSet final : public ceres::EvaluationCallback {
+ public:
+  /// The problem whose residual blocks are read; it must outlive the solve.
+  void watch(const ceres::Problem* problem) {
+    problem_ = problem;
+    indexed_ = false;
+  }
+
+  /// Registers a point block and its (tracking) manifold; both must outlive the solve.
+  void add(double* point, const CheiralFeatureQuaternionManifold* manifold) {
+    points_.push_back({point, manifold, {}});
+    indexed_ = false;
+  }
+
+  void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_evaluation_point*/) override {
+    if (!evaluate_jacobians || problem_ == nullptr) return;
+    if (!indexed_) index();
+    held_ = 0;
+    for (Point& p : points_) {
+      if (p.block[3] != 0.0) continue;  // finite: nothing to decide
+      const bool hold = !inwardLowersCost(p);
+      p.manifold->setPinned(hold);
+      held_ += hold ? 1 : 0;
+    }
+  }
+
+  /// Points held at infinity at the last linearization.
+  int held() const { return held_; }
+
+ private:
+  struct Point {
+    double* block;
+    const CheiralFeatureQuaternionManifold* manifold;
+    std::vector<ceres::ResidualBlockId> residuals;
+  };
+
+  void index() {
+    std::unordered_map<const double*, std::size_t> of;
+    for (std::size_t k = 0; k < points_.size(); ++k) {
+      of[points_[k].block] = k;
+      points_[k].residuals.clear();
+    }
+    std::vector<ceres::ResidualBlockId> ids;
+    problem_->GetResidualBlocks(&ids);
+    std::vector<double*> blocks;
+    for (ceres::ResidualBlockId id : ids) {
+      problem_->GetParameterBlocksForResidualBlock(id, &blocks);
+      for (double* b : blocks) {
+        const auto it = of.find(b);
+        if (it != of.end()) points_[it->second].residuals.push_back(id);
+      }
+    }
+    indexed_ = true;
+  }
+
+  // g . v > 0 with g = F^T sum_k rho'(s_k) J_k^T r_k, F the full PlusJacobian at b = 0.
+  bool inwardLowersCost(const Point& p) const {
+    Eigen::Vector4d ambient_gradient = Eigen::Vector4d::Zero();
+    std::vector<double*> blocks;
+    std::vector<const double*> values;
+    std::vector<double*> jacobians;
+    std::vector<double> residual, jacobian;
+    for (ceres::ResidualBlockId id : p.residuals) {
+      const ceres::CostFunction* cost = problem_->GetCostFunctionForResidualBlock(id);
+      problem_->GetParameterBlocksForResidualBlock(id, &blocks);
+      const int m = cost->num_residuals();
+      residual.resize(static_cast<std::size_t>(m));
+      jacobian.resize(static_cast<std::size_t>(4 * m));
+      values.assign(blocks.begin(), blocks.end());
+      jacobians.assign(blocks.size(), nullptr);
+      for (std::size_t i = 0; i < blocks.size(); ++i) {
+        if (blocks[i] == p.block) jacobians[i] = jacobian.data();
+      }
+      if (!cost->Evaluate(values.data(), residual.data(), jacobians.data())) continue;
+      const Eigen::Map<const Eigen::VectorXd> r(residual.data(), m);
+      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> J(
+          jacobian.data(), m, 4);
+      double weight = 1.0;
+      if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(id)) {
+        double rho[3];
+        loss->Evaluate(r.squaredNorm(), rho);
+        weight = rho[1];
+      }
+      ambient_gradient += weight * (J.transpose() * r);
+    }
+    // Tangent gradient with the full F = [[v x]; -v^T] at b = 0: g . v = -(grad_w) |v|^2
+    // ([v x] v = 0), so moving inward lowers the cost exactly when d cost / d w < 0.
+    return ambient_gradient(3) < 0.0;
+  }
+
+  const ceres::Problem* problem_ = nullptr;
+  std::vector<Point> points_;
+  bool indexed_ = false;
+  int held_ = 0;
+};
+
+}  // namespace quatfeat

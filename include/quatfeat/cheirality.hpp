@@ -1,0 +1,109 @@
+// quatfeat: cheirality of homogeneous points (docs/cheirality.md): on which side of a camera a
+// point lies, and the closed hemisphere b >= 0 on which a homogeneous point cannot pass
+// through infinity to the far side of its cameras.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "quatfeat/jpl.hpp"
+
+namespace quatfeat {
+
+/// Where a point lies with respect to a camera.
+enum class Side {
+  kInFront,           ///< in the half-space the camera sees
+  kBehind,            ///< in the other half-space
+  kOnPrincipalPlane,  ///< on the camera's principal plane (w_z = 0): no projection
+};
+
+/// The side of a homogeneous point X_C = [w; b] expressed in camera coordinates (w the
+/// vector part, b the weight; for a feature quaternion, transform(f, R, p).coeffs()). The
+/// camera looks along +z when viewing_sign = +1 (pinhole, the core's camera) and along -z
+/// when viewing_sign = -1 (BAL cameras). The point is in front when b w_z has the sign of
+/// viewing_sign; the test is the same for X_C and -X_C, and for every positive scale.
+///
+/// A point at infinity (b = 0) takes the side of its direction, w_z viewing_sign > 0: this
+/// is the limit from b > 0, i.e. the side it keeps on the hemisphere b >= 0 (see
+/// cheiralRepresentative). Count points at infinity apart where "neither side" matters.
+template <typename Derived>
+Side sideOf(const Eigen::MatrixBase<Derived>& X_C, int viewing_sign = 1) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 4);
+  using Scalar = typename Derived::Scalar;
+  const Scalar wz = X_C(2) * Scalar(viewing_sign);
+  if (wz == Scalar(0)) return Side::kOnPrincipalPlane;
+  const Scalar s = X_C(3) == Scalar(0) ? wz : wz * X_C(3);
+  return s > Scalar(0) ? Side::kInFront : Side::kBehind;
+}
+
+/// The representative of a homogeneous point [v; b] on the closed hemisphere b >= 0: X, or
+/// -X when b < 0 (the same point). The cheiral manifold's domain.
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 4, 1> cheiralRepresentative(
+    const Eigen::MatrixBase<Derived>& X) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 4);
+  using Scalar = typename Derived::Scalar;
+  if (X(3) < Scalar(0)) return -X;
+  return X;
+}
+
+/// boxplus restricted to the closed hemisphere b >= 0: Exp(d) (x)JPL x, except that a step
+/// that would carry b through zero stops where it reaches infinity.
+///
+/// The step is the geodesic q(s) = cos(s) x + sin(s) (u (x)JPL x), s in [0, |d|],
+/// u = [d/|d|; 0], along which b(s) = x_b cos(s) - (u_v . x_v) sin(s). With x_b >= 0 its
+/// first zero is s* = atan2(x_b, u_v . x_v) in [0, pi]:
+/// - |d| <= s*: the ordinary boxplus (b stays >= 0 all the way);
+/// - |d| > s* > 0: the point stops at q(s*) = [w; 0], the point at infinity the step
+///   reached, on the side it came from (b set to exactly 0, w normalized);
+/// - s* = 0 (x at infinity and the step points outward, or along the boundary): the
+///   step's component along x_v, the only one that changes b to first order, is dropped and
+///   the point moves along the plane at infinity, b staying exactly 0.
+/// x must be unit with x_b >= 0 (see cheiralRepresentative). Sets *stopped (when given) to
+/// whether the step was shortened or projected. Costs one comparison more than boxplus
+/// unless the step ends at b < 0 or is longer than pi.
+template <typename DerivedX, typename DerivedD>
+Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(const Eigen::MatrixBase<DerivedX>& x,
+                                                              const Eigen::MatrixBase<DerivedD>& d,
+                                                              bool* stopped = nullptr) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedX, 4);
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
+  using Scalar = typename DerivedX::Scalar;
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using std::atan2;
+  using std::sqrt;
+  const Scalar pi = Scalar(3.14159265358979323846);
+  Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
+  const Scalar theta2 = d.squaredNorm();
+  if (stopped != nullptr) *stopped = false;
+  // Two zeros of b(s) are pi apart: a step shorter than pi that ends at b >= 0 never left
+  // the hemisphere.
+  if (!(r(3) < Scalar(0)) && theta2 < pi * pi) return r;
+  if (stopped != nullptr) *stopped = true;
+  const Scalar theta = sqrt(theta2);
+  const Vector3 u = d / theta;
+  const auto v = x.template head<3>();
+  const Scalar s_star = atan2(x(3), u.dot(v));
+  if (s_star > Scalar(0)) {
+    if (theta <= s_star) {  // the step ended at b < 0 only by rounding: onto the boundary
+      r(3) = Scalar(0);
+    } else {
+      r = boxplusCoeffs(x, Vector3(s_star * u));
+      r(3) = Scalar(0);
+    }
+  } else {
+    // At infinity, stepping outward or along it: move along the plane at infinity.
+    r = boxplusCoeffs(x, Vector3(d - d.dot(v) * v));
+    r(3) = Scalar(0);
+  }
+  const Scalar n2 = r.template head<3>().squaredNorm();
+  if (n2 > Scalar(0)) {
+    r.template head<3>() /= sqrt(n2);
+  } else {
+    r = x;  // unreachable for a unit x; kept so that the result is always a unit point
+  }
+  return r;
+}
+
+}  // namespace quatfeat
