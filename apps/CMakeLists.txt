@@ -1,5 +1,5 @@
 # The apps: thin mains over src/. Each app lives in its own folder.
-foreach(app triangulation init_bound bundle_adjust vio benchmarks demo)
+foreach(app triangulation init_bound bundle_adjust ba_benchmark vio benchmarks demo)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${app}/CMakeLists.txt)
     add_subdirectory(${app})
   endif()

@@ -9,8 +9,8 @@ function(quatfeat_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE quatfeat::quatfeat GTest::gtest GTest::gtest_main ${ARG_LIBS})
   quatfeat_add_dev_target(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "QUATFEAT_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
+  target_compile_definitions(${name} PRIVATE QUATFEAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 foreach(topic common core ceres triangulation bundle_adjustment vio consumer)

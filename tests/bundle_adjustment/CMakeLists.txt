@@ -1,12 +1,12 @@
-# Tests of src/bundle_adjustment and the quatfeat-bundle-adjust app; suites are named
-# BundleAdjustment*.
+# Tests of src/bundle_adjustment and the quatfeat-bundle-adjust and quatfeat-ba-benchmark
+# apps; suites are named BundleAdjustment*.
 if(NOT TARGET quatfeat_bundle_adjustment)
   return()
 endif()
 find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
-  SOURCES bal_problem_test.cpp bundle_adjuster_test.cpp
+  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.
@@ -26,4 +26,27 @@ if(TARGET quatfeat-bundle-adjust)
            COMMAND ${expect} 0 "termination +CONVERGENCE" ${app} --quiet --points quaternion
                    --synthetic-points 60 --max-iterations 30
                    --json ${CMAKE_CURRENT_BINARY_DIR}/synthetic.json)
+endif()
+
+# quatfeat-ba-benchmark: bad flags and files give 2 naming them, a tiny real run 0.
+if(TARGET quatfeat-ba-benchmark)
+  set(expect sh ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.sh)
+  set(app $<TARGET_FILE:quatfeat-ba-benchmark>)
+  set(sample ${PROJECT_SOURCE_DIR}/data/bal/dubrovnik-3-7-pre.txt.bz2)
+  add_test(NAME BundleAdjustmentBenchmarkApp.ZeroSeeds
+           COMMAND ${expect} 2 "--seeds" ${app} --bal ${sample} --seeds 0)
+  add_test(NAME BundleAdjustmentBenchmarkApp.NegativeDepthFactor
+           COMMAND ${expect} 2 "--perturb-depth" ${app} --bal ${sample} --perturb-depth -1)
+  add_test(NAME BundleAdjustmentBenchmarkApp.UnknownPoints
+           COMMAND ${expect} 2 "--points: bogus" ${app} --bal ${sample} --points bogus)
+  add_test(NAME BundleAdjustmentBenchmarkApp.MissingBal
+           COMMAND ${expect} 2 "--bal is required" ${app} --seeds 1)
+  add_test(NAME BundleAdjustmentBenchmarkApp.MalformedFile
+           COMMAND ${expect} 2 "truncated.txt:[0-9]+: " ${app} --quiet
+                   --bal ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.txt)
+  add_test(NAME BundleAdjustmentBenchmarkApp.DubrovnikRuns
+           COMMAND ${expect} 0 "dubrovnik-3-7-pre.txt.bz2 +structure +quaternion +10 +1 "
+                   ${app} --quiet --bal ${sample} --points cartesian quaternion
+                   --perturb-depth 1 10 --seeds 1 --max-iterations 20
+                   --json ${CMAKE_CURRENT_BINARY_DIR}/ba_benchmark.json)
 endif()

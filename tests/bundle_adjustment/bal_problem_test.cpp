@@ -18,7 +18,7 @@ namespace quatfeat::bundle_adjustment {
 namespace {
 
 std::string readText(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -57,17 +57,24 @@ TEST(BundleAdjustmentBalReader, ReadsTheShrinkAndCountsBehindCamera) {
 
 TEST(BundleAdjustmentBalReader, ReadsBzip2LikePlainText) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
-  std::string text = readText(path);
-  std::vector<char> compressed(text.size() * 2 + 600);
+  // The shipped sample, decompressed to a plain-text file and compressed again here.
+  std::string shipped = readText(path);
+  std::vector<char> text(1 << 16);
+  unsigned int text_size = static_cast<unsigned int>(text.size());
+  ASSERT_EQ(BZ2_bzBuffToBuffDecompress(text.data(), &text_size, shipped.data(),
+                                       static_cast<unsigned int>(shipped.size()), 0, 0),
+            BZ_OK);
+  std::vector<char> compressed(text_size * 2 + 600);
   unsigned int size = static_cast<unsigned int>(compressed.size());
-  ASSERT_EQ(BZ2_bzBuffToBuffCompress(compressed.data(), &size, text.data(),
-                                     static_cast<unsigned int>(text.size()), 9, 0, 0),
+  ASSERT_EQ(BZ2_bzBuffToBuffCompress(compressed.data(), &size, text.data(), text_size, 9, 0, 0),
             BZ_OK);
   const auto dir = std::filesystem::temp_directory_path() / "quatfeat_bal_bz2_test";
   std::filesystem::create_directories(dir);
+  const std::string plain = (dir / "dubrovnik.txt").string();
+  std::ofstream(plain, std::ios::binary).write(text.data(), text_size);
   const std::string bz2 = (dir / "dubrovnik.txt.bz2").string();
   std::ofstream(bz2, std::ios::binary).write(compressed.data(), size);
-  const BalProblem a = readBalFile(path);
+  const BalProblem a = readBalFile(plain);
   const BalProblem b = readBalFile(bz2);
   EXPECT_EQ(a.cameras, b.cameras);
   ASSERT_EQ(a.numPoints(), b.numPoints());

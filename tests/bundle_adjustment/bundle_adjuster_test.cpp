@@ -3,6 +3,7 @@
 #include "bundle_adjustment/bundle_adjuster.hpp"
 
 #include <cmath>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -17,8 +18,9 @@ constexpr PointModel kModels[] = {PointModel::kCartesian, PointModel::kQuaternio
 TEST(BundleAdjustmentSolve, DubrovnikDecreasesCostWithEveryModelAndJacobian) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
   const BalProblem original = readBalFile(path);
-  double final_cost[3][2];
-  for (const PointModel model : kModels) {
+  double final_cost[std::size(kModels)][2];
+  for (std::size_t m = 0; m < std::size(kModels); ++m) {
+    const PointModel model = kModels[m];
     for (const JacobianMode mode : {JacobianMode::kAnalytic, JacobianMode::kAutodiff}) {
       BalProblem p = original;
       SolveOptions o;
@@ -32,7 +34,7 @@ TEST(BundleAdjustmentSolve, DubrovnikDecreasesCostWithEveryModelAndJacobian) {
       EXPECT_LE(r.iterations, 10);
       EXPECT_TRUE(std::isfinite(r.final_rms));
       EXPECT_NEAR(r.final_rms, std::sqrt(2.0 * r.final_cost / p.numObservations()), 1e-9);
-      final_cost[static_cast<int>(model)][static_cast<int>(mode)] = r.final_cost;
+      final_cost[m][static_cast<int>(mode)] = r.final_cost;
     }
   }
   // Analytic and autodiff Jacobians take the same path.

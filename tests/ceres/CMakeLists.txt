@@ -10,3 +10,7 @@ quatfeat_add_test(quatfeat_ceres_manifold_test
 quatfeat_add_test(quatfeat_ceres_cost_test
   SOURCES reprojection_cost_test.cpp
   LIBS quatfeat::ceres)
+
+quatfeat_add_test(quatfeat_ceres_cheiral_test
+  SOURCES cheiral_manifold_test.cpp
+  LIBS quatfeat::ceres GTest::gmock)

@@ -1,0 +1,10 @@
+# quatfeat-ba-benchmark: a thin main over src/bundle_adjustment/benchmark (needs Ceres).
+if(NOT QUATFEAT_BUILD_APPS OR NOT TARGET quatfeat_bundle_adjustment)
+  return()
+endif()
+add_executable(quatfeat-ba-benchmark main.cpp)
+target_link_libraries(quatfeat-ba-benchmark PRIVATE quatfeat_bundle_adjustment quatfeat_common)
+quatfeat_add_dev_target(quatfeat-ba-benchmark)
+if(QUATFEAT_INSTALL)
+  install(TARGETS quatfeat-ba-benchmark RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

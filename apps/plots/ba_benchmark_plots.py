@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Convergence of quatfeat-ba-benchmark: per problem and mode the success fraction of every
+point parameterization, grouped by depth perturbation, and its final costs against the
+reference, from the app's --json.
+
+    ba_benchmark_plots.py --json results.json --out benchmark.png
+"""
+import argparse
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", required=True, help="the app's --json output")
+    parser.add_argument("--out", required=True, help="PNG to write")
+    args = parser.parse_args()
+    with open(args.json) as f:
+        data = json.load(f)
+    cells = data["results"]
+    if not cells:
+        sys.exit(f"{args.json}: no results")
+
+    points = data["points"]
+    depths = data["perturb_depth"]
+    # One column per problem and mode, in the order of the references.
+    panels = [(r["bal"], r["mode"]) for r in data["references"]]
+    colours = {p: plt.get_cmap("tab10")(i) for i, p in enumerate(points)}
+    width = 0.8 / len(points)
+
+    fig, axes = plt.subplots(2, len(panels), figsize=(5.5 * len(panels), 7.5), squeeze=False)
+    for col, (bal, mode) in enumerate(panels):
+        top, bottom = axes[0][col], axes[1][col]
+        for i, p in enumerate(points):
+            by_depth = {c["perturb_depth"]: c for c in cells
+                        if c["bal"] == bal and c["mode"] == mode and c["points"] == p}
+            xs = [k + (i - (len(points) - 1) / 2) * width for k in range(len(depths))]
+            bars = top.bar(xs, [by_depth[k]["success_fraction"] for k in depths], width,
+                           color=colours[p], label=p)
+            # The counts, so that a cell with no success still shows.
+            top.bar_label(bars, labels=[f"{by_depth[k]['successes']}/{by_depth[k]['runs']}"
+                                        for k in depths], fontsize="x-small")
+            for x, k in zip(xs, depths):
+                c = by_depth[k]
+                if c["reference_cost"] is None:
+                    continue
+                ratios = [v / c["reference_cost"] for v in c["final_costs"]
+                          if v is not None and v > 0]
+                bottom.scatter([x] * len(ratios), ratios, s=12, color=colours[p], alpha=0.4)
+                if c["median_final_cost"] > 0:
+                    bottom.scatter([x], [c["median_final_cost"] / c["reference_cost"]], s=60,
+                                   marker="D", color=colours[p])
+        title = f"{os.path.basename(bal)}: {mode}"
+        top.set(title=title, ylabel="success fraction", ylim=(0, 1.3), yticks=[0, 0.5, 1],
+                xticks=range(len(depths)), xticklabels=[f"K = {k:g}" for k in depths])
+        bottom.set(ylabel="final cost / reference", xticks=range(len(depths)),
+                   xticklabels=[f"K = {k:g}" for k in depths])
+        reference = next(r for r in data["references"] if r["bal"] == bal and r["mode"] == mode)
+        if reference["reference_cost"] is None:
+            bottom.text(0.5, 0.5, "no reference: every unperturbed solution\n"
+                        "moved a point to the other side of its camera",
+                        ha="center", va="center", transform=bottom.transAxes)
+        else:
+            bottom.set_yscale("log")
+            bottom.axhline(1.0, color="black", linewidth=0.8, linestyle="--")
+            bottom.set_title(f"reference {reference['reference_points']}: "
+                             f"{reference['reference_cost']:.4g}  (diamond: median)")
+        top.grid(True, axis="y", alpha=0.3)
+        bottom.grid(True, which="both", axis="y", alpha=0.3)
+        top.legend(fontsize="small", loc="upper center", ncol=len(points))
+    fig.suptitle(f"quatfeat-ba-benchmark: {data['seeds']} seed(s), "
+                 f"{data['max_iterations']} iterations, cheirality {data['cheirality']}, "
+                 f"success within {data['success_tolerance']:g} of the reference")
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=110)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,297 @@
+#include "bundle_adjustment/benchmark.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <ostream>
+#include <stdexcept>
+
+namespace quatfeat::bundle_adjustment {
+namespace {
+
+template <typename T>
+void checkList(const std::vector<T>& list, const char* name) {
+  if (list.empty()) throw std::invalid_argument(std::string(name) + ": the list is empty");
+  for (auto it = list.begin(); it != list.end(); ++it) {
+    if (std::find(list.begin(), it, *it) != it) {
+      throw std::invalid_argument(std::string(name) + ": an entry is repeated");
+    }
+  }
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+template <typename F>
+double medianOf(const std::vector<BenchmarkRun>& runs, F field) {
+  std::vector<double> values;
+  values.reserve(runs.size());
+  for (const BenchmarkRun& r : runs) values.push_back(static_cast<double>(field(r)));
+  return median(std::move(values));
+}
+
+SolveOptions solveOptions(const BenchmarkOptions& options, PointModel points, BenchmarkMode mode) {
+  SolveOptions o;
+  o.points = points;
+  o.cheirality = options.cheirality;
+  o.max_iterations = options.max_iterations;
+  o.threads = options.threads;
+  if (mode == BenchmarkMode::kStructure) {
+    o.fix_cameras = true;
+    o.structure_solver = StructureSolver::kJoint;
+  }
+  return o;
+}
+
+nlohmann::json orNull(const std::optional<double>& value) {
+  return value ? nlohmann::json(*value) : nlohmann::json();
+}
+
+std::string format(const char* fmt, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, value);
+  return buf;
+}
+
+// The table's rows, header first; `precise`: CSV's numbers and names as they are.
+std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results, bool precise) {
+  std::vector<std::vector<std::string>> rows;
+  if (precise) {
+    rows.push_back({"bal", "mode", "points", "perturb_depth", "runs", "successes",
+                    "success_fraction", "median_iterations", "median_final_cost",
+                    "reference_cost", "median_cpu_seconds_per_iteration"});
+  } else {
+    rows.push_back({"bal", "mode", "points", "K", "runs", "success", "median it.",
+                    "median final cost", "reference", "CPU s/it."});
+  }
+  const char* cost = precise ? "%.17g" : "%.6e";
+  for (const BenchmarkCell& cell : results.cells) {
+    const CellSummary s = summarize(cell);
+    const std::string reference =
+        cell.reference_cost ? format(cost, *cell.reference_cost) : precise ? "" : "-";
+    std::vector<std::string> row = {
+        precise ? cell.bal : std::filesystem::path(cell.bal).filename().string(),
+        toString(cell.mode), toString(cell.points), format("%g", cell.perturb_depth),
+        std::to_string(s.runs)};
+    if (precise) {
+      row.push_back(std::to_string(s.successes));
+      row.push_back(format("%.17g", s.success_fraction));
+    } else {
+      row.push_back(std::to_string(s.successes) + "/" + std::to_string(s.runs));
+    }
+    row.push_back(format("%g", s.median_iterations));
+    row.push_back(format(cost, s.median_final_cost));
+    row.push_back(reference);
+    row.push_back(format(precise ? "%.6g" : "%.3e", s.median_cpu_seconds_per_iteration));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::string csvField(const std::string& field) {
+  if (field.find_first_of(",\"\n") == std::string::npos) return field;
+  std::string quoted = "\"";
+  for (const char c : field) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
+}  // namespace
+
+const char* toString(BenchmarkMode mode) {
+  return mode == BenchmarkMode::kFull ? "full" : "structure";
+}
+
+BenchmarkMode parseBenchmarkMode(const std::string& name) {
+  if (name == "full") return BenchmarkMode::kFull;
+  if (name == "structure") return BenchmarkMode::kStructure;
+  throw std::invalid_argument("unknown benchmark mode '" + name + "' (full or structure)");
+}
+
+const std::vector<std::string>& benchmarkModeNames() {
+  static const std::vector<std::string> names = {"full", "structure"};
+  return names;
+}
+
+void validate(const BenchmarkOptions& options) {
+  checkList(options.points, "points");
+  checkList(options.perturb_depths, "perturb_depths");
+  checkList(options.modes, "modes");
+  for (const double k : options.perturb_depths) {
+    if (!(std::isfinite(k) && k > 0.0)) {
+      throw std::invalid_argument("perturb_depths: " + format("%g", k) +
+                                  " is not a finite factor > 0");
+    }
+  }
+  if (options.seeds < 1 || options.seeds > 1000) {
+    throw std::invalid_argument("seeds must be in 1..1000");
+  }
+  if (options.max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
+  if (options.threads < 1) throw std::invalid_argument("threads must be >= 1");
+}
+
+bool succeeded(const BenchmarkRun& run, const std::optional<double>& reference_cost) {
+  return reference_cost && run.points_changed_side == 0 &&
+         std::abs(run.final_cost - *reference_cost) <= kSuccessTolerance * *reference_cost;
+}
+
+CellSummary summarize(const BenchmarkCell& cell) {
+  if (cell.runs.empty()) throw std::invalid_argument("summarize: a cell without runs");
+  CellSummary s;
+  s.runs = static_cast<int>(cell.runs.size());
+  for (const BenchmarkRun& r : cell.runs) {
+    if (succeeded(r, cell.reference_cost)) ++s.successes;
+    s.max_points_changed_side = std::max(s.max_points_changed_side, r.points_changed_side);
+  }
+  s.success_fraction = static_cast<double>(s.successes) / s.runs;
+  s.median_iterations = medianOf(cell.runs, [](const BenchmarkRun& r) { return r.iterations; });
+  s.median_final_cost = medianOf(cell.runs, [](const BenchmarkRun& r) { return r.final_cost; });
+  s.median_cpu_seconds_per_iteration =
+      medianOf(cell.runs, [](const BenchmarkRun& r) { return r.cpu_seconds_per_iteration; });
+  s.median_behind_camera_final =
+      medianOf(cell.runs, [](const BenchmarkRun& r) { return r.behind_camera_final; });
+  s.median_points_at_infinity_final =
+      medianOf(cell.runs, [](const BenchmarkRun& r) { return r.points_at_infinity_final; });
+  return s;
+}
+
+int benchmarkSolveCount(int num_problems, const BenchmarkOptions& options) {
+  const auto perturbed = std::count_if(options.perturb_depths.begin(),
+                                       options.perturb_depths.end(),
+                                       [](double k) { return k != 1.0; });
+  const int per_model = 1 + static_cast<int>(perturbed) * options.seeds;
+  return num_problems * static_cast<int>(options.modes.size()) *
+         static_cast<int>(options.points.size()) * per_model;
+}
+
+BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
+                              const BenchmarkOptions& options,
+                              const std::function<void()>& on_solve) {
+  validate(options);
+  BenchmarkResults results;
+  results.options = options;
+  // K unset: the problem's own start.
+  const auto solve = [&](const BalProblem& start, PointModel points, BenchmarkMode mode,
+                         std::optional<double> K, std::uint32_t seed) {
+    BalProblem p = start;
+    if (K) perturbDepth(&p, *K, seed);
+    const SolveReport r = solveBundleAdjustment(&p, solveOptions(options, points, mode));
+    if (on_solve) on_solve();
+    return BenchmarkRun{r.final_cost,          r.iterations,          r.cpu_seconds_per_iteration,
+                        r.points_changed_side, r.behind_camera_final, r.points_at_infinity_final};
+  };
+
+  for (const BenchmarkProblem& problem : problems) {
+    for (const BenchmarkMode mode : options.modes) {
+      std::vector<BenchmarkRun> unperturbed;
+      BenchmarkReference reference{problem.name, mode, std::nullopt, std::nullopt};
+      for (const PointModel points : options.points) {
+        const BenchmarkRun run = solve(problem.problem, points, mode, std::nullopt, 0);
+        unperturbed.push_back(run);
+        if (run.points_changed_side == 0 && std::isfinite(run.final_cost) &&
+            (!reference.cost || run.final_cost < *reference.cost)) {
+          reference.points = points;
+          reference.cost = run.final_cost;
+        }
+      }
+      results.references.push_back(reference);
+
+      for (std::size_t i = 0; i < options.points.size(); ++i) {
+        for (const double K : options.perturb_depths) {
+          BenchmarkCell cell{problem.name, options.points[i], K, mode, reference.cost, {}};
+          if (K == 1.0) {
+            cell.runs.push_back(unperturbed[i]);
+          } else {
+            for (int s = 0; s < options.seeds; ++s) {
+              cell.runs.push_back(solve(problem.problem, options.points[i], mode, K,
+                                        options.seed + static_cast<std::uint32_t>(s)));
+            }
+          }
+          results.cells.push_back(std::move(cell));
+        }
+      }
+    }
+  }
+  return results;
+}
+
+nlohmann::json toJson(const BenchmarkResults& results) {
+  const BenchmarkOptions& o = results.options;
+  nlohmann::json j;
+  j["points"] = nlohmann::json::array();
+  for (const PointModel p : o.points) j["points"].push_back(toString(p));
+  j["perturb_depth"] = o.perturb_depths;
+  j["modes"] = nlohmann::json::array();
+  for (const BenchmarkMode m : o.modes) j["modes"].push_back(toString(m));
+  j["max_iterations"] = o.max_iterations;
+  j["seeds"] = o.seeds;
+  j["seed"] = o.seed;
+  j["threads"] = o.threads;
+  j["cheirality"] = toString(o.cheirality);
+  j["success_tolerance"] = kSuccessTolerance;
+  j["references"] = nlohmann::json::array();
+  for (const BenchmarkReference& r : results.references) {
+    j["references"].push_back(
+        {{"bal", r.bal},
+         {"mode", toString(r.mode)},
+         {"reference_points", r.points ? nlohmann::json(toString(*r.points)) : nlohmann::json()},
+         {"reference_cost", orNull(r.cost)}});
+  }
+  j["results"] = nlohmann::json::array();
+  for (const BenchmarkCell& cell : results.cells) {
+    const CellSummary s = summarize(cell);
+    nlohmann::json costs = nlohmann::json::array();
+    for (const BenchmarkRun& r : cell.runs) costs.push_back(r.final_cost);
+    j["results"].push_back({{"bal", cell.bal},
+                            {"points", toString(cell.points)},
+                            {"perturb_depth", cell.perturb_depth},
+                            {"mode", toString(cell.mode)},
+                            {"cheirality", toString(o.cheirality)},
+                            {"runs", s.runs},
+                            {"successes", s.successes},
+                            {"success_fraction", s.success_fraction},
+                            {"median_iterations", s.median_iterations},
+                            {"median_final_cost", s.median_final_cost},
+                            {"reference_cost", orNull(cell.reference_cost)},
+                            {"median_cpu_seconds_per_iteration",
+                             s.median_cpu_seconds_per_iteration},
+                            {"max_points_changed_side", s.max_points_changed_side},
+                            {"median_behind_camera_final", s.median_behind_camera_final},
+                            {"median_points_at_infinity_final",
+                             s.median_points_at_infinity_final},
+                            {"final_costs", std::move(costs)}});
+  }
+  return j;
+}
+
+void writeTable(const BenchmarkResults& results, std::ostream& out) {
+  const std::vector<std::vector<std::string>> rows = tableRows(results, false);
+  std::vector<std::size_t> width(rows.front().size(), 0);
+  for (const auto& row : rows) {
+    for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+  }
+  // Names left-aligned, figures right-aligned.
+  constexpr std::size_t kTextColumns = 3;
+  for (const auto& row : rows) {
+    std::string line;
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      const std::string pad(width[c] - row[c].size(), ' ');
+      if (c > 0) line += "  ";
+      line += c < kTextColumns ? row[c] + pad : pad + row[c];
+    }
+    line.erase(line.find_last_not_of(' ') + 1);
+    out << line << '\n';
+  }
+}
+
+void writeCsv(const BenchmarkResults& results, std::ostream& out) {
+  for (const auto& row : tableRows(results, true)) {
+    for (std::size_t c = 0; c < row.size(); ++c) out << (c > 0 ? "," : "") << csvField(row[c]);
+    out << '\n';
+  }
+}
+
+}  // namespace quatfeat::bundle_adjustment

@@ -1,0 +1,136 @@
+// The convergence benchmark of quatfeat-ba-benchmark: every BAL problem solved with every
+// point parameterization, from its own start and from seeded depth perturbations, in full
+// bundle adjustment and structure only, each run judged against the best unperturbed
+// solution that keeps every point on its side of the camera.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "bundle_adjustment/bal_problem.hpp"
+#include "bundle_adjustment/bundle_adjuster.hpp"
+
+namespace quatfeat::bundle_adjustment {
+
+/// full: cameras and points free; structure: cameras fixed, one joint solve over the points
+/// (StructureSolver::kJoint, so the shared trust region is what is measured).
+enum class BenchmarkMode { kFull, kStructure };
+
+/// "full", "structure"; parseBenchmarkMode throws std::invalid_argument.
+const char* toString(BenchmarkMode mode);
+BenchmarkMode parseBenchmarkMode(const std::string& name);
+/// The names of every BenchmarkMode, in enum order.
+const std::vector<std::string>& benchmarkModeNames();
+
+/// A run succeeds when its final cost is within this fraction of the reference cost.
+inline constexpr double kSuccessTolerance = 1e-3;
+
+/// A problem to benchmark; `name` labels it in the results (the path it was read from).
+struct BenchmarkProblem {
+  std::string name;
+  BalProblem problem;
+};
+
+struct BenchmarkOptions {
+  std::vector<PointModel> points = {PointModel::kCartesian, PointModel::kInverseDepth,
+                                    PointModel::kQuaternion, PointModel::kSphere};
+  /// Depth factors K > 0 (perturbDepth); K == 1 is the unperturbed start, one run.
+  std::vector<double> perturb_depths = {1.0, 10.0, 100.0};
+  std::vector<BenchmarkMode> modes = {BenchmarkMode::kFull, BenchmarkMode::kStructure};
+  int seeds = 3;            // perturbations per cell, seeded seed, seed + 1, ...
+  std::uint32_t seed = 1;
+  int max_iterations = 100;
+  int threads = 2;
+  Cheirality cheirality = Cheirality::kEnforce;
+};
+
+/// Throws std::invalid_argument naming the option: an empty or repeated list entry, a
+/// depth factor that is not finite and > 0, seeds outside 1..1000, max_iterations < 0 or
+/// threads < 1.
+void validate(const BenchmarkOptions& options);
+
+/// What a benchmark keeps of one solve.
+struct BenchmarkRun {
+  double final_cost = 0.0;
+  int iterations = 0;
+  double cpu_seconds_per_iteration = 0.0;
+  int points_changed_side = 0;
+  int behind_camera_final = 0;
+  int points_at_infinity_final = 0;
+};
+
+/// The reference of one problem and mode: the lowest unperturbed final cost among the
+/// parameterizations whose unperturbed solution has no point that changed side. Both
+/// fields are empty when no parameterization qualifies.
+struct BenchmarkReference {
+  std::string bal;
+  BenchmarkMode mode = BenchmarkMode::kFull;
+  std::optional<PointModel> points;
+  std::optional<double> cost;
+};
+
+/// One problem x parameterization x perturbation x mode.
+struct BenchmarkCell {
+  std::string bal;
+  PointModel points = PointModel::kQuaternion;
+  double perturb_depth = 1.0;
+  BenchmarkMode mode = BenchmarkMode::kFull;
+  std::optional<double> reference_cost;  // that of the cell's problem and mode
+  std::vector<BenchmarkRun> runs;        // one per seed; one for K == 1
+};
+
+/// |final - reference| <= kSuccessTolerance * reference and no point changed side; false
+/// without a reference.
+bool succeeded(const BenchmarkRun& run, const std::optional<double>& reference_cost);
+
+/// The figures of a cell over its runs (medians of an even count average the middle two).
+struct CellSummary {
+  int runs = 0;
+  int successes = 0;
+  double success_fraction = 0.0;
+  double median_iterations = 0.0;
+  double median_final_cost = 0.0;
+  double median_cpu_seconds_per_iteration = 0.0;
+  int max_points_changed_side = 0;
+  double median_behind_camera_final = 0.0;
+  double median_points_at_infinity_final = 0.0;
+};
+
+/// Throws std::invalid_argument for a cell without runs.
+CellSummary summarize(const BenchmarkCell& cell);
+
+struct BenchmarkResults {
+  BenchmarkOptions options;
+  std::vector<BenchmarkReference> references;  // per problem, then mode
+  std::vector<BenchmarkCell> cells;            // per problem, mode, points, then K
+};
+
+/// The number of solves runBenchmark makes for `num_problems` problems.
+int benchmarkSolveCount(int num_problems, const BenchmarkOptions& options);
+
+/// Runs the benchmark: per problem and mode first the unperturbed solve of every
+/// parameterization (the reference, and the K == 1 cells when 1 is asked for), then
+/// `seeds` perturbed solves per parameterization and K != 1. Calls on_solve (may be empty)
+/// after every solve. Throws std::invalid_argument for bad options (validate) and passes
+/// on what solveBundleAdjustment throws.
+BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
+                              const BenchmarkOptions& options,
+                              const std::function<void()>& on_solve = {});
+
+/// The options, the references and one entry per cell (keys as in the app's --json).
+nlohmann::json toJson(const BenchmarkResults& results);
+
+/// One row per cell, columns aligned: bal (file name only), mode, points, K, runs,
+/// successes/runs, median iterations, median final cost, reference ("-" when none), CPU
+/// s/iteration.
+void writeTable(const BenchmarkResults& results, std::ostream& out);
+/// The same table as CSV, numbers at full precision, the bal as named.
+void writeCsv(const BenchmarkResults& results, std::ostream& out);
+
+}  // namespace quatfeat::bundle_adjustment
