@@ -24,6 +24,8 @@ struct Flags {
   std::string points = "quaternion";
   std::string jacobians = "analytic";
   std::string cheirality = "enforce";
+  std::string structure_first = "on";
+  std::string hold_at_infinity = "on";
   std::optional<double> perturb_depth;
   bool fix_cameras = false;
   std::uint32_t seed = 1;
@@ -50,6 +52,8 @@ ba::SolveOptions solveOptions(const Flags& f) {
   o.points = ba::parsePointModel(f.points);
   o.jacobians = ba::parseJacobianMode(f.jacobians);
   o.cheirality = ba::parseCheirality(f.cheirality);
+  o.structure_first = f.structure_first == "on";
+  o.hold_at_infinity = f.hold_at_infinity == "on";
   o.fix_cameras = f.fix_cameras;
   o.max_iterations = f.max_iterations;
   o.threads = f.threads;
@@ -121,6 +125,16 @@ int main(int argc, char** argv) {
                  "enforce: homogeneous and inverse-depth points stop at infinity instead of "
                  "passing through it to the far side of their cameras; ignore: unconstrained")
       ->check(CLI::IsMember({"enforce", "ignore"}))
+      ->capture_default_str();
+  app.add_option("--structure-first", f.structure_first,
+                 "before the solve, re-triangulate every point from its observations with the "
+                 "cameras held, keeping it where that lowers its cost and keeps its side")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--hold-at-infinity", f.hold_at_infinity,
+                 "with --cheirality enforce and quaternion points: hold points at infinity "
+                 "while their cost pushes outward (the active set)")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--jacobians", f.jacobians, "analytic cost functions or Ceres autodiff")
       ->check(CLI::IsMember({"analytic", "autodiff"}))
@@ -242,6 +256,7 @@ int main(int argc, char** argv) {
     printRow("observations behind camera initial",
              std::to_string(r.behind_camera_initial));
     printRow("observations behind camera final", std::to_string(r.behind_camera_final));
+    printRow("points re-triangulated first", std::to_string(r.points_retriangulated));
     printRow("points at infinity final", std::to_string(r.points_at_infinity_final));
     printRow("points that changed side of camera", std::to_string(r.points_changed_side));
     printRow("  their share of the final cost", num(r.final_cost_changed_side));
@@ -262,6 +277,8 @@ int main(int argc, char** argv) {
       j["points"] = f.points;
       j["jacobians"] = f.jacobians;
       j["cheirality"] = f.cheirality;
+      j["structure_first"] = f.structure_first == "on";
+      j["hold_at_infinity"] = f.hold_at_infinity == "on";
       j["solver"] = f.solver;
       j["threads"] = f.threads;
       j["loss"] = f.loss;
@@ -289,6 +306,7 @@ int main(int argc, char** argv) {
       j["failed_projections_final"] = r.failed_projections_final;
       j["points_changed_side"] = r.points_changed_side;
       j["points_at_infinity_final"] = r.points_at_infinity_final;
+      j["points_retriangulated"] = r.points_retriangulated;
       j["final_cost_changed_side"] = r.final_cost_changed_side;
       if (reference) {
         j["reference_final_cost"] = reference_report->final_cost;

@@ -2,6 +2,7 @@
 // quatfeat/quatfeat.hpp.
 #pragma once
 
+#include "quatfeat/ceres/bal_inverse_depth.hpp"
 #include "quatfeat/ceres/bal_reprojection.hpp"
 #include "quatfeat/ceres/feature_quaternion_manifold.hpp"
 #include "quatfeat/ceres/feature_reprojection.hpp"

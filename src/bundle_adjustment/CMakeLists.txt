@@ -7,7 +7,7 @@ endif()
 # .bz2 BAL files are read with libbz2 (Debian: libbz2-dev).
 find_package(BZip2 REQUIRED)
 
-add_library(quatfeat_bundle_adjustment STATIC bal_problem.cpp benchmark.cpp bundle_adjuster.cpp)
+add_library(quatfeat_bundle_adjustment STATIC bal_problem.cpp benchmark.cpp bundle_adjuster.cpp triangulate.cpp)
 target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bundle_adjustment
   PUBLIC quatfeat::ceres nlohmann_json::nlohmann_json

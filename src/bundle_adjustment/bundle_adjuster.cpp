@@ -1,9 +1,12 @@
 #include "bundle_adjustment/bundle_adjuster.hpp"
 
+#include "bundle_adjustment/triangulate.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <ctime>
 #include <thread>
 #include <atomic>
@@ -13,6 +16,7 @@
 #include <ceres/ceres.h>
 
 #include "quatfeat/ceres.hpp"
+#include "quatfeat/ceres/bal_inverse_depth.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
 
 namespace quatfeat::bundle_adjustment {
@@ -50,13 +54,27 @@ std::unique_ptr<ceres::LossFunction> makeLoss(const std::string& name, double sc
   throw std::invalid_argument("unknown robust loss '" + name + "'");
 }
 
-ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObservation& o) {
-  const bool cartesian = model == PointModel::kCartesian;
-  if (mode == JacobianMode::kAutodiff) {
-    return cartesian ? BalCartesianReprojection::Create(o.x, o.y)
-                     : BalHomogeneousReprojection::Create(o.x, o.y);
+// The cost of observation o. Inverse-depth points: `anchored` says whether o is made by the
+// point's anchor camera (blocks anchor, q) or by another (blocks camera, anchor, q).
+ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObservation& o,
+                              bool anchored = false) {
+  const bool autodiff = mode == JacobianMode::kAutodiff;
+  switch (model) {
+    case PointModel::kCartesian:
+      if (autodiff) return BalCartesianReprojection::Create(o.x, o.y);
+      return new BalCartesianAnalyticCost(o.x, o.y);
+    case PointModel::kInverseDepth:
+      if (anchored) {
+        if (autodiff) return BalInverseDepthAnchorReprojection::Create(o.x, o.y);
+        return new BalInverseDepthAnchorAnalyticCost(o.x, o.y);
+      }
+      if (autodiff) return BalInverseDepthReprojection::Create(o.x, o.y);
+      return new BalInverseDepthAnalyticCost(o.x, o.y);
+    case PointModel::kQuaternion:
+    case PointModel::kSphere:
+      break;
   }
-  if (cartesian) return new BalCartesianAnalyticCost(o.x, o.y);
+  if (autodiff) return BalHomogeneousReprojection::Create(o.x, o.y);
   return new BalHomogeneousAnalyticCost(o.x, o.y);
 }
 
@@ -128,26 +146,38 @@ const std::vector<std::string>& lossNames() {
 
 namespace {
 
-// The points as parameter blocks of the chosen model: 3 numbers (cartesian) or a unit
-// homogeneous 4-vector (quaternion, sphere).
+// The points as parameter blocks of the chosen model: 3 numbers (cartesian; inverse depth
+// [alpha beta rho] in the anchor, the point's first observing camera) or a unit homogeneous
+// 4-vector (quaternion, sphere).
 struct PointBlocks {
+  PointModel model = PointModel::kQuaternion;
   int size = 4;
   std::vector<double> data;
+  std::vector<int> anchor;  // the first observing camera per point (-1: none)
   double* point(int j) { return data.data() + static_cast<std::ptrdiff_t>(size) * j; }
 };
 
 PointBlocks toPointBlocks(BalProblem* problem, PointModel model) {
   PointBlocks blocks;
-  blocks.size = model == PointModel::kCartesian ? 3 : 4;
+  blocks.model = model;
+  blocks.size = model == PointModel::kCartesian || model == PointModel::kInverseDepth ? 3 : 4;
   blocks.data.resize(static_cast<std::size_t>(blocks.size) * problem->points.size());
-  const std::vector<int> first_camera = firstObservingCamera(*problem);
+  blocks.anchor = firstObservingCamera(*problem);
   for (int j = 0; j < problem->numPoints(); ++j) {
     Eigen::Vector4d& X = problem->points[static_cast<std::size_t>(j)];
-    if (blocks.size == 3) {
+    const int anchor = blocks.anchor[static_cast<std::size_t>(j)];
+    if (model == PointModel::kInverseDepth) {
+      Eigen::Vector3d q(0.0, 0.0, 1.0);
+      if (anchor >= 0 && !inverseDepthFromHomogeneous(problem->camera(anchor), X, &q)) {
+        throw std::runtime_error("point " + std::to_string(j) +
+                                 " lies on the camera plane of its anchor camera " +
+                                 std::to_string(anchor) + ": no inverse depth");
+      }
+      Eigen::Map<Eigen::Vector3d>(blocks.point(j)) = q;
+    } else if (model == PointModel::kCartesian) {
       if (X(3) == 0.0) {
-        const int c = first_camera[static_cast<std::size_t>(j)];
         const Eigen::Vector3d centre =
-            c >= 0 ? cameraCentre(problem->camera(c)) : Eigen::Vector3d::Zero();
+            anchor >= 0 ? cameraCentre(problem->camera(anchor)) : Eigen::Vector3d::Zero();
         X << centre + kInfinitySurrogateDistance * X.head<3>().normalized(), 1.0;
       }
       Eigen::Map<Eigen::Vector3d> P(blocks.point(j));
@@ -163,32 +193,47 @@ PointBlocks toPointBlocks(BalProblem* problem, PointModel model) {
 void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
   for (int j = 0; j < problem->numPoints(); ++j) {
     const double* p = blocks.point(j);
-    problem->points[static_cast<std::size_t>(j)] << p[0], p[1], p[2], blocks.size == 3 ? 1.0 : p[3];
+    Eigen::Vector4d& X = problem->points[static_cast<std::size_t>(j)];
+    const int anchor = blocks.anchor[static_cast<std::size_t>(j)];
+    if (blocks.model == PointModel::kInverseDepth) {
+      if (anchor >= 0) X = homogeneousFromInverseDepth(problem->camera(anchor), Eigen::Vector3d(p));
+    } else {
+      X << p[0], p[1], p[2], blocks.size == 3 ? 1.0 : p[3];
+    }
   }
 }
 
-// One manifold object per model, shared by all blocks (the problems do not own them).
-ceres::Manifold* sharedManifold(const SolveOptions& options) {
-  static FeatureQuaternionManifold quaternion;
-  static CheiralFeatureQuaternionManifold cheiral_quaternion;
-  static ceres::SphereManifold<4> sphere;
-  if (options.points == PointModel::kQuaternion) {
-    if (options.cheirality == Cheirality::kEnforce) return &cheiral_quaternion;
-    return &quaternion;
+// Adds the residual of observation o to `problem`: the point block and the observing camera,
+// and for an inverse-depth point observed by another camera also the anchor camera.
+void addObservation(ceres::Problem* problem, const SolveOptions& options,
+                    const BalObservation& o, ceres::LossFunction* loss, double* camera,
+                    double* anchor_camera, double* point) {
+  const bool anchored = camera == anchor_camera;
+  ceres::CostFunction* cost = makeCost(options.points, options.jacobians, o, anchored);
+  if (options.points == PointModel::kInverseDepth && !anchored) {
+    problem->AddResidualBlock(cost, loss, camera, anchor_camera, point);
+  } else {
+    problem->AddResidualBlock(cost, loss, camera, point);
   }
-  if (options.points == PointModel::kSphere) return &sphere;
-  return nullptr;
 }
 
-// The points' manifolds of one Ceres problem. Cheiral quaternion points get one tracking
-// manifold each and the active set that holds points at infinity while their cost pushes
-// outward (docs/cheirality.md); the other models share sharedManifold().
+// The points' manifolds of one Ceres problem (the problem does not own them).
+// - quaternion: FeatureQuaternionManifold, or with cheirality enforced the cheiral one;
+// - inverse depth: Euclidean, or with cheirality enforced CheiralInverseDepthManifold on the
+//   side of its anchor the point starts on;
+// - sphere: ceres::SphereManifold<4>, plain Ceres (no cheirality);
+// - cartesian: Euclidean.
+// With cheirality enforced and hold_at_infinity every cheiral point gets its own tracking
+// manifold and CheiralityActiveSet holds points at infinity while their cost pushes outward
+// (docs/cheirality.md); otherwise the manifolds are shared, stateless objects.
 class PointManifolds {
  public:
   explicit PointManifolds(const SolveOptions& options)
       : options_(options),
-        active_set_(options.points == PointModel::kQuaternion &&
-                    options.cheirality == Cheirality::kEnforce && options.hold_at_infinity) {}
+        cheiral_(options.cheirality == Cheirality::kEnforce &&
+                 (options.points == PointModel::kQuaternion ||
+                  options.points == PointModel::kInverseDepth)),
+        active_set_(cheiral_ && options.hold_at_infinity) {}
 
   /// Problem options for a problem whose points this object will manage.
   ceres::Problem::Options problemOptions() {
@@ -201,22 +246,42 @@ class PointManifolds {
 
   /// Sets the manifold of point block p (already in *problem).
   void set(ceres::Problem* problem, double* p) {
+    static FeatureQuaternionManifold quaternion;
+    static CheiralFeatureQuaternionManifold cheiral_quaternion;
+    static CheiralInverseDepthManifold cheiral_inverse_depth[2] = {
+        CheiralInverseDepthManifold(1.0), CheiralInverseDepthManifold(-1.0)};
+    static ceres::SphereManifold<4> sphere;
+    const bool quaternion_points = options_.points == PointModel::kQuaternion;
+    const double side = !quaternion_points && p[2] < 0.0 ? -1.0 : 1.0;
     if (active_set_) {
       held_.watch(problem);
-      tracking_.push_back(std::make_unique<CheiralFeatureQuaternionManifold>(
-          CheiralFeatureQuaternionManifold::TrackBoundary{}));
-      problem->SetManifold(p, tracking_.back().get());
-      held_.add(p, tracking_.back().get());
-    } else if (ceres::Manifold* m = sharedManifold(options_)) {
-      problem->SetManifold(p, m);
+      if (quaternion_points) {
+        auto& m = quaternions_.emplace_back(CheiralBoundary::TrackBoundary{});
+        problem->SetManifold(p, &m);
+        held_.add(p, &m);
+      } else {
+        auto& m = inverse_depths_.emplace_back(side, CheiralBoundary::TrackBoundary{});
+        problem->SetManifold(p, &m);
+        held_.add(p, &m);
+      }
+    } else if (quaternion_points) {
+      problem->SetManifold(p, cheiral_ ? static_cast<ceres::Manifold*>(&cheiral_quaternion)
+                                       : &quaternion);
+    } else if (options_.points == PointModel::kSphere) {
+      problem->SetManifold(p, &sphere);
+    } else if (cheiral_) {
+      problem->SetManifold(p, &cheiral_inverse_depth[side < 0.0 ? 1 : 0]);
     }
   }
 
  private:
   const SolveOptions& options_;
+  bool cheiral_;
   bool active_set_;
   CheiralityActiveSet held_;
-  std::vector<std::unique_ptr<CheiralFeatureQuaternionManifold>> tracking_;
+  // Deques: the manifolds' addresses must not move as points are added.
+  std::deque<CheiralFeatureQuaternionManifold> quaternions_;
+  std::deque<CheiralInverseDepthManifold> inverse_depths_;
 };
 
 ceres::LinearSolverType parseLinearSolver(const std::string& name) {
@@ -239,8 +304,9 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   PointManifolds manifolds(options);
   ceres::Problem ceres_problem(manifolds.problemOptions());
   for (const auto& o : problem->observations) {
-    ceres_problem.AddResidualBlock(makeCost(options.points, options.jacobians, o), loss,
-                                   problem->camera(o.camera), points->point(o.point));
+    const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
+    addObservation(&ceres_problem, options, o, loss, problem->camera(o.camera),
+                   problem->camera(anchor), points->point(o.point));
   }
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int j = 0; j < problem->numPoints(); ++j) {
@@ -315,13 +381,23 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       cameras.resize(obs.size() * kBalCameraSize);
       PointManifolds manifolds(options);
       ceres::Problem local(manifolds.problemOptions());
+      const int anchor = points->anchor[static_cast<std::size_t>(j)];
+      double* anchor_copy = nullptr;
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
         std::copy_n(problem->camera(o.camera), kBalCameraSize, c);
-        local.AddResidualBlock(makeCost(options.points, options.jacobians, o), loss, c,
-                               points->point(j));
-        local.SetParameterBlockConstant(c);
+        if (o.camera == anchor && anchor_copy == nullptr) anchor_copy = c;
+      }
+      for (std::size_t k = 0; k < obs.size(); ++k) {
+        const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
+        double* c = cameras.data() + k * kBalCameraSize;
+        addObservation(&local, options, o, loss, o.camera == anchor ? anchor_copy : c,
+                       anchor_copy, points->point(j));
+      }
+      for (std::size_t k = 0; k < obs.size(); ++k) {
+        double* c = cameras.data() + k * kBalCameraSize;
+        if (local.HasParameterBlock(c)) local.SetParameterBlockConstant(c);
       }
       manifolds.set(&local, points->point(j));
       ceres::Solver::Options so;
@@ -393,10 +469,11 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.num_cameras = problem->numCameras();
   report.num_points = problem->numPoints();
   report.num_observations = problem->numObservations();
-  PointBlocks points = toPointBlocks(problem, options.points);
   const std::vector<bool> side_before = inFrontOfFirstCamera(*problem);
   report.initial_rms = rmsReprojectionError(*problem);
   report.behind_camera_initial = countBehindCamera(*problem);
+  if (options.structure_first) report.points_retriangulated = retriangulatePoints(problem);
+  PointBlocks points = toPointBlocks(problem, options.points);
 
   if (options.fix_cameras && options.structure_solver == StructureSolver::kPerPoint) {
     solvePerPoint(problem, &points, options, loss.get(), &report);

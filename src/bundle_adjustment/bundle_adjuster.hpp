@@ -47,6 +47,10 @@ struct SolveOptions {
   /// infinity while its cost pushes it outward (CheiralityActiveSet). Off: the cheiral
   /// manifold alone, whose unrealizable outward steps shrink the trust region.
   bool hold_at_infinity = true;
+  /// Structure-first pass before the solve: every point re-triangulated linearly from its
+  /// observations with the cameras as given, kept when it lowers the point's cost and keeps
+  /// its side of its first camera (retriangulatePoints).
+  bool structure_first = true;
   bool fix_cameras = false;
   int max_iterations = 50;
   int threads = 1;
@@ -71,7 +75,7 @@ struct IterationRecord {
 };
 
 struct SolveReport {
-  double initial_cost = 0.0;
+  double initial_cost = 0.0;  // Ceres' initial cost (after the structure-first pass)
   double final_cost = 0.0;
   double initial_rms = 0.0;  // pixels, no robust loss
   double final_rms = 0.0;
@@ -90,6 +94,7 @@ struct SolveReport {
   int behind_camera_final = 0;
   int failed_projections_final = 0;     // observations on a camera plane at the end
   int points_at_infinity_final = 0;     // points with w == 0 at the end (neither side)
+  int points_retriangulated = 0;        // replaced by the structure-first pass
   /// Points whose side of their first observing camera (in front / behind) differs between
   /// start and end: a homogeneous point gets there through infinity, a Cartesian one only
   /// by crossing the camera plane. final_cost_changed_side is their share of final_cost

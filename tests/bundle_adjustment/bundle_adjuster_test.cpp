@@ -12,8 +12,8 @@
 namespace quatfeat::bundle_adjustment {
 namespace {
 
-constexpr PointModel kModels[] = {PointModel::kCartesian, PointModel::kQuaternion,
-                                  PointModel::kSphere};
+constexpr PointModel kModels[] = {PointModel::kCartesian, PointModel::kInverseDepth,
+                                  PointModel::kQuaternion, PointModel::kSphere};
 
 TEST(BundleAdjustmentSolve, DubrovnikDecreasesCostWithEveryModelAndJacobian) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
@@ -71,6 +71,7 @@ TEST(BundleAdjustmentSolve, StructureOnlyQuaternionReturnsFromDepthTimesTen) {
   o.fix_cameras = true;
   o.max_iterations = 30;
   o.threads = 2;
+  o.structure_first = false;  // the per-point solver alone
   BalProblem reference = original;
   const SolveReport ref = solveBundleAdjustment(&reference, o);
   BalProblem perturbed = original;

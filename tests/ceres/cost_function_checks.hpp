@@ -10,6 +10,8 @@
 
 #include <ceres/cost_function.h>
 #include <ceres/manifold.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
 
 #include <Eigen/Core>
 
@@ -98,6 +100,19 @@ inline void expectTangentJacobiansMatchCentralDifferences(
     EXPECT_LE((analytic - numeric).norm(), tolerance * std::max(1.0, numeric.norm()))
         << "block " << k << "\nanalytic:\n" << analytic << "\nnumeric:\n" << numeric;
   }
+}
+
+/// Solves with tolerances tight enough that only the iteration limit (50) stops a
+/// converging run.
+inline ceres::Solver::Summary solveToConvergence(ceres::Problem* problem) {
+  ceres::Solver::Options options;
+  options.max_num_iterations = 50;
+  options.function_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, problem, &summary);
+  return summary;
 }
 
 }  // namespace quatfeat::testing

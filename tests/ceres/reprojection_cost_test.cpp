@@ -26,17 +26,6 @@ Eigen::Vector3d randomDirection(std::mt19937& rng) {
   return v / v.norm();
 }
 
-// Solves with tolerances tight enough that only the iteration limit stops a converging run.
-ceres::Solver::Summary solveToConvergence(ceres::Problem* problem) {
-  ceres::Solver::Options options;
-  options.max_num_iterations = 50;
-  options.function_tolerance = 1e-16;
-  options.parameter_tolerance = 1e-16;
-  options.gradient_tolerance = 1e-16;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, problem, &summary);
-  return summary;
-}
 
 // ---------------------------------------------------------------- BAL model ---------
 
@@ -182,7 +171,7 @@ TEST(CeresBalReprojection, TinyProblemWithPointAtInfinitySolves) {
     problem.SetParameterBlockConstant(camera.data());
   }
   problem.SetManifold(X.data(), new FeatureQuaternionManifold);
-  const ceres::Solver::Summary summary = solveToConvergence(&problem);
+  const ceres::Solver::Summary summary = testing::solveToConvergence(&problem);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
   EXPECT_NEAR(X.norm(), 1.0, 1e-12);
   EXPECT_LT(std::abs(X(3)), 1e-8);  // at infinity
@@ -281,7 +270,7 @@ TEST(CeresFeatureReprojection, TinyProblemWithPointAtInfinitySolves) {
     problem.SetParameterBlockConstant(cam.p.data());
   }
   problem.SetManifold(f.data(), new FeatureQuaternionManifold);
-  const ceres::Solver::Summary summary = solveToConvergence(&problem);
+  const ceres::Solver::Summary summary = testing::solveToConvergence(&problem);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
   EXPECT_LT(std::abs(f(3)), 1e-8);
   EXPECT_GT(std::abs(f.head<3>().normalized().dot(direction)), 1.0 - 1e-12);

@@ -21,6 +21,40 @@
 
 namespace quatfeat {
 
+/// What the cheiral manifolds share: the inequality sign * x[k] >= 0 on one ambient
+/// coordinate k (the quaternion's b, the inverse depth's rho), and, in tracking mode, the
+/// flag with which CheiralityActiveSet holds a point on the boundary x[k] = 0.
+class CheiralBoundary {
+ public:
+  struct TrackBoundary {};
+
+  /// The constrained coordinate k and its sign: the domain is sign * x[k] >= 0.
+  int boundaryCoordinate() const { return coordinate_; }
+  double boundarySign() const { return sign_; }
+  /// Tracking mode only (one object per parameter block): whether the point is held while it
+  /// is on the boundary. A stateless (shared) object ignores setPinned.
+  bool tracking() const { return tracking_; }
+  bool pinned() const { return pinned_.load(std::memory_order_relaxed); }
+  void setPinned(bool pinned) const {
+    if (tracking_) pinned_.store(pinned, std::memory_order_relaxed);
+  }
+
+ protected:
+  CheiralBoundary(int coordinate, double sign, bool tracking)
+      : coordinate_(coordinate), sign_(sign), tracking_(tracking) {}
+  ~CheiralBoundary() = default;
+  /// Held: tracking, pinned and exactly on the boundary.
+  bool held(const double* x) const {
+    return tracking_ && x[coordinate_] == 0.0 && pinned_.load(std::memory_order_relaxed);
+  }
+
+ private:
+  int coordinate_;
+  double sign_;
+  bool tracking_;
+  mutable std::atomic<bool> pinned_{false};
+};
+
 /// FeatureQuaternionManifold restricted to the closed hemisphere b >= 0.
 ///
 /// A homogeneous point changes side of every camera at once when its weight b passes
@@ -56,14 +90,12 @@ namespace quatfeat {
 /// Invariants inside the domain (not pinned): Plus(x, 0) = x; Plus(x, Minus(y, x)) = y for
 /// every unit y with b_y >= 0; Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
 /// b >= 0. For a stopped step Minus(Plus(x, d), x) is the step to the boundary point.
-class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
+class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public CheiralBoundary {
  public:
-  struct TrackBoundary {};
-
   /// Stateless: may be shared by any number of parameter blocks.
-  CheiralFeatureQuaternionManifold() = default;
-  /// Remembers when its point is stopped at infinity: one object per parameter block.
-  explicit CheiralFeatureQuaternionManifold(TrackBoundary) : tracking_(true) {}
+  CheiralFeatureQuaternionManifold() : CheiralBoundary(3, 1.0, false) {}
+  /// Can be held at infinity by CheiralityActiveSet: one object per parameter block.
+  explicit CheiralFeatureQuaternionManifold(TrackBoundary) : CheiralBoundary(3, 1.0, true) {}
 
   int AmbientSize() const override { return 4; }
   int TangentSize() const override { return 3; }
@@ -72,7 +104,7 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
     const Eigen::Vector4d start = cheiralRepresentative(Eigen::Map<const Eigen::Vector4d>(x));
     const Eigen::Map<const Eigen::Vector3d> d(delta);
     Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
-    if (heldAtInfinity(start)) {
+    if (held(start.data())) {
       // Held: only the direction moves (the component along v, which changes b, is dropped
       // as in Ceres' model, whose PlusJacobian has no b row here).
       const Eigen::Vector3d along = d - d.dot(start.head<3>()) * start.head<3>();
@@ -87,7 +119,7 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
 
   bool PlusJacobian(const double* x, double* jacobian) const override {
     base_.PlusJacobian(x, jacobian);
-    if (heldAtInfinity(Eigen::Map<const Eigen::Vector4d>(x))) {
+    if (held(x)) {
       jacobian[9] = jacobian[10] = jacobian[11] = 0.0;
     }
     return true;
@@ -96,7 +128,7 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   bool RightMultiplyByPlusJacobian(const double* x, const int num_rows,
                                    const double* ambient_matrix,
                                    double* tangent_matrix) const override {
-    if (!heldAtInfinity(Eigen::Map<const Eigen::Vector4d>(x))) {
+    if (!held(x)) {
       return base_.RightMultiplyByPlusJacobian(x, num_rows, ambient_matrix, tangent_matrix);
     }
     // A F with F's last row zero: row i is a_xyz [v x] = (a_xyz x v)^T... written out.
@@ -118,22 +150,61 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
     return base_.MinusJacobian(x, jacobian);
   }
 
-  /// Tracking mode only: whether the point is held at infinity (when also at b = 0).
-  bool pinned() const { return pinned_.load(std::memory_order_relaxed); }
-  void setPinned(bool pinned) const {
-    if (tracking_) pinned_.store(pinned, std::memory_order_relaxed);
-  }
-  bool tracking() const { return tracking_; }
 
  private:
-  template <typename Derived>
-  bool heldAtInfinity(const Eigen::MatrixBase<Derived>& x) const {
-    return tracking_ && x(3) == 0.0 && pinned_.load(std::memory_order_relaxed);
-  }
-
   FeatureQuaternionManifold base_;
-  bool tracking_ = false;
-  mutable std::atomic<bool> pinned_{false};
+};
+
+/// Anchored inverse depth q = [alpha, beta, rho] (bal_inverse_depth.hpp) restricted to the
+/// side of its anchor camera it starts on: side * rho >= 0 (side = +1 in front, -1 behind;
+/// rho = 0 is the point at infinity along the anchor's ray [alpha, beta, -1]). The block is
+/// Euclidean; Plus(x, d) = x + d with rho clamped to 0 when the step would carry it past,
+/// so alpha and beta (the ray) take the whole step and the point stops at infinity on its
+/// ray. This is the projection Ceres' own bounds perform; in tracking mode the active set
+/// additionally holds rho = 0 (PlusJacobian's rho column zero, the step's rho dropped)
+/// while the cost pushes the point outward, which Ceres' bounds cannot do.
+class CheiralInverseDepthManifold final : public ceres::Manifold, public CheiralBoundary {
+ public:
+  /// Stateless, for points with side * rho >= 0 (side +1 or -1).
+  explicit CheiralInverseDepthManifold(double side = 1.0)
+      : CheiralBoundary(2, side < 0.0 ? -1.0 : 1.0, false) {}
+  CheiralInverseDepthManifold(double side, TrackBoundary)
+      : CheiralBoundary(2, side < 0.0 ? -1.0 : 1.0, true) {}
+
+  int AmbientSize() const override { return 3; }
+  int TangentSize() const override { return 3; }
+
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    const bool hold = held(x);
+    x_plus_delta[0] = x[0] + delta[0];
+    x_plus_delta[1] = x[1] + delta[1];
+    const double rho = hold ? 0.0 : x[2] + delta[2];
+    x_plus_delta[2] = boundarySign() * rho < 0.0 ? 0.0 : rho;
+    return true;
+  }
+  bool PlusJacobian(const double* x, double* jacobian) const override {
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(jacobian);
+    J.setIdentity();
+    if (held(x)) J(2, 2) = 0.0;
+    return true;
+  }
+  bool RightMultiplyByPlusJacobian(const double* x, const int num_rows,
+                                   const double* ambient_matrix,
+                                   double* tangent_matrix) const override {
+    const bool hold = held(x);
+    for (int i = 0; i < 3 * num_rows; ++i) {
+      tangent_matrix[i] = hold && i % 3 == 2 ? 0.0 : ambient_matrix[i];
+    }
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    for (int i = 0; i < 3; ++i) y_minus_x[i] = y[i] - x[i];
+    return true;
+  }
+  bool MinusJacobian(const double*, double* jacobian) const override {
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(jacobian).setIdentity();
+    return true;
+  }
 };
 
 /// Decides, before every Jacobian evaluation, which points at infinity are held there: a
@@ -141,12 +212,14 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
 /// released as soon as it would (a ceres::EvaluationCallback, so the decision is made at
 /// the point being linearized and Ceres' model and Plus agree at every step).
 ///
-/// Use: give every point block its own CheiralFeatureQuaternionManifold(TrackBoundary{}),
-/// set Problem::Options::evaluation_callback to this object before constructing the
-/// problem, then watch(&problem) and add(block, manifold) for each point. For each point
-/// with b = 0 it computes the gradient g of the point's cost (robust losses included) in
-/// the full tangent space and holds the point when g . v <= 0 (the inward step d = -v would
-/// not lower the cost). The work is proportional to the observations of the points at
+/// Use: give every point block its own tracking manifold (CheiralFeatureQuaternionManifold
+/// or CheiralInverseDepthManifold constructed with TrackBoundary{}), set
+/// Problem::Options::evaluation_callback to this object before constructing the problem,
+/// then watch(&problem) and add(block, manifold) for each point. For each point on its
+/// boundary (x[k] = 0) it computes the ambient gradient g of the point's cost (robust losses
+/// included) and holds the point when sign * g[k] >= 0, i.e. when moving inward would not
+/// lower the cost. For the quaternion (k = b) this is the tangent-space test g_t . v <= 0,
+/// the inward step being d = -v: F v = [0; -1] at b = 0, so g_t . v = -g[3]. The work is proportional to the observations of the points at
 /// infinity only. Not compatible with Solver::Options::use_inner_iterations (Ceres forbids
 /// an evaluation callback there).
 class CheiralityActiveSet final : public ceres::EvaluationCallback {
@@ -158,8 +231,8 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   }
 
   /// Registers a point block and its (tracking) manifold; both must outlive the solve.
-  void add(double* point, const CheiralFeatureQuaternionManifold* manifold) {
-    points_.push_back({point, manifold, {}});
+  void add(double* point, const CheiralBoundary* manifold) {
+    points_.push_back({point, manifold, 0, {}});
     indexed_ = false;
   }
 
@@ -168,7 +241,7 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     if (!indexed_) index();
     held_ = 0;
     for (Point& p : points_) {
-      if (p.block[3] != 0.0) continue;  // finite: nothing to decide
+      if (p.block[p.manifold->boundaryCoordinate()] != 0.0) continue;  // inside: nothing to decide
       const bool hold = !inwardLowersCost(p);
       p.manifold->setPinned(hold);
       held_ += hold ? 1 : 0;
@@ -181,7 +254,8 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
  private:
   struct Point {
     double* block;
-    const CheiralFeatureQuaternionManifold* manifold;
+    const CheiralBoundary* manifold;
+    int size;  // ambient size of the block
     std::vector<ceres::ResidualBlockId> residuals;
   };
 
@@ -189,6 +263,7 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     std::unordered_map<const double*, std::size_t> of;
     for (std::size_t k = 0; k < points_.size(); ++k) {
       of[points_[k].block] = k;
+      points_[k].size = problem_->ParameterBlockSize(points_[k].block);
       points_[k].residuals.clear();
     }
     std::vector<ceres::ResidualBlockId> ids;
@@ -204,11 +279,12 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     indexed_ = true;
   }
 
-  // g . v > 0 with g = F^T sum_k rho'(s_k) J_k^T r_k, F the full PlusJacobian at b = 0.
+  // sign * dC/dx[k] < 0: the derivative of the point's cost along its constrained
+  // coordinate, from each residual block's ambient Jacobian column k.
   bool inwardLowersCost(const Point& p) const {
-    Eigen::Vector4d ambient_gradient = Eigen::Vector4d::Zero();
+    const int k = p.manifold->boundaryCoordinate();
+    double derivative = 0.0;
     std::vector<double*> blocks;
-    std::vector<const double*> values;
     std::vector<double*> jacobians;
     std::vector<double> residual, jacobian;
     for (ceres::ResidualBlockId id : p.residuals) {
@@ -216,27 +292,28 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
       problem_->GetParameterBlocksForResidualBlock(id, &blocks);
       const int m = cost->num_residuals();
       residual.resize(static_cast<std::size_t>(m));
-      jacobian.resize(static_cast<std::size_t>(4 * m));
-      values.assign(blocks.begin(), blocks.end());
+      jacobian.resize(static_cast<std::size_t>(p.size * m));
       jacobians.assign(blocks.size(), nullptr);
       for (std::size_t i = 0; i < blocks.size(); ++i) {
         if (blocks[i] == p.block) jacobians[i] = jacobian.data();
       }
-      if (!cost->Evaluate(values.data(), residual.data(), jacobians.data())) continue;
-      const Eigen::Map<const Eigen::VectorXd> r(residual.data(), m);
-      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> J(
-          jacobian.data(), m, 4);
+      if (!cost->Evaluate(blocks.data(), residual.data(), jacobians.data())) continue;
       double weight = 1.0;
       if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(id)) {
+        double squared = 0.0;
+        for (const double r : residual) squared += r * r;
         double rho[3];
-        loss->Evaluate(r.squaredNorm(), rho);
+        loss->Evaluate(squared, rho);
         weight = rho[1];
       }
-      ambient_gradient += weight * (J.transpose() * r);
+      double column_dot_r = 0.0;  // row-major m x size Jacobian, column k
+      for (int i = 0; i < m; ++i) {
+        column_dot_r += jacobian[static_cast<std::size_t>(i * p.size + k)] *
+                        residual[static_cast<std::size_t>(i)];
+      }
+      derivative += weight * column_dot_r;
     }
-    // Tangent gradient with the full F = [[v x]; -v^T] at b = 0: g . v = -(grad_w) |v|^2
-    // ([v x] v = 0), so moving inward lowers the cost exactly when d cost / d w < 0.
-    return ambient_gradient(3) < 0.0;
+    return p.manifold->boundarySign() * derivative < 0.0;
   }
 
   const ceres::Problem* problem_ = nullptr;

@@ -1,0 +1,119 @@
+#include "bundle_adjustment/triangulate.hpp"
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <ceres/rotation.h>
+
+#include <Eigen/SVD>
+
+namespace quatfeat::bundle_adjustment {
+namespace {
+
+// 0.5 sum |r|^2 of one point over the given observations, with X in place of its position;
+// +infinity when an observation cannot be projected.
+double pointCost(const BalProblem& problem, const std::vector<int>& observations,
+                 const Eigen::Vector4d& X) {
+  double cost = 0.0;
+  for (const int k : observations) {
+    const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
+    double u[2];
+    if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) {
+      return std::numeric_limits<double>::infinity();
+    }
+    cost += 0.5 * ((u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y));
+  }
+  return cost;
+}
+
+}  // namespace
+
+std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, double u_y) {
+  const double f = camera[6], k1 = camera[7], k2 = camera[8];
+  if (!(std::isfinite(f) && f > 0.0)) return std::nullopt;
+  const Eigen::Vector2d pd(u_x / f, u_y / f);  // distorted normalized point
+  const double rd = pd.norm();
+  if (rd == 0.0) return Eigen::Vector2d::Zero();
+  // Solve g(r) = r (1 + k1 r^2 + k2 r^4) - rd = 0 from r = rd.
+  double r = rd;
+  for (int i = 0; i < 20; ++i) {
+    const double r2 = r * r;
+    const double g = r * (1.0 + r2 * (k1 + k2 * r2)) - rd;
+    const double dg = 1.0 + r2 * (3.0 * k1 + 5.0 * k2 * r2);
+    if (!(dg > 0.0)) return std::nullopt;  // past the fold of the polynomial
+    const double step = g / dg;
+    r -= step;
+    if (std::abs(step) <= 1e-15 * rd) break;
+  }
+  const double r2 = r * r;
+  if (!(r > 0.0) || std::abs(r * (1.0 + r2 * (k1 + k2 * r2)) - rd) > 1e-9 * rd) {
+    return std::nullopt;
+  }
+  return Eigen::Vector2d(pd * (r / rd));
+}
+
+std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
+                                              const std::vector<int>& observations,
+                                              int side_camera, const Eigen::Vector4d& side_of) {
+  Eigen::Matrix<double, Eigen::Dynamic, 4> A(2 * observations.size(), 4);
+  int rows = 0;
+  for (const int k : observations) {
+    const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
+    const double* camera = problem.camera(o.camera);
+    const std::optional<Eigen::Vector2d> p = undistortBal(camera, o.x, o.y);
+    if (!p) continue;
+    // [R t] as a 3x4 map of X: P = R x + t w.
+    Eigen::Matrix<double, 3, 4> M;
+    for (int c = 0; c < 3; ++c) {
+      Eigen::Vector4d e = Eigen::Vector4d::Zero();
+      e(c) = 1.0;
+      double P[3];
+      ceres::AngleAxisRotatePoint(camera, e.data(), P);
+      M.col(c) = Eigen::Vector3d(P[0], P[1], P[2]);
+    }
+    M.col(3) = Eigen::Vector3d(camera[3], camera[4], camera[5]);
+    // p = -P_xy / P_z  <=>  P_xy + p P_z = 0, each row scaled to unit norm.
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::RowVector4d row = M.row(i) + (*p)(i) * M.row(2);
+      const double n = row.norm();
+      if (n > 0.0) A.row(rows++) = row / n;
+    }
+  }
+  if (rows < 4) return std::nullopt;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A.topRows(rows), Eigen::ComputeFullV);
+  const Eigen::Vector4d s = svd.matrixV().col(3);
+  if (!s.allFinite() || s.norm() == 0.0) return std::nullopt;
+  Eigen::Vector4d X = s / s.norm();
+  if (inFront(problem.camera(side_camera), X) != inFront(problem.camera(side_camera), side_of)) {
+    X = -X;
+    // -X is the same projective point; for w != 0 inFront is sign-invariant, so the side
+    // can only be changed at infinity (where -X is the opposite direction).
+    if (X(3) != 0.0) return std::nullopt;
+  }
+  return X;
+}
+
+int retriangulatePoints(BalProblem* problem) {
+  std::vector<std::vector<int>> observations_of(problem->points.size());
+  for (int k = 0; k < problem->numObservations(); ++k) {
+    observations_of[static_cast<std::size_t>(problem->observations[static_cast<std::size_t>(k)].point)]
+        .push_back(k);
+  }
+  int replaced = 0;
+  for (std::size_t j = 0; j < problem->points.size(); ++j) {
+    const std::vector<int>& obs = observations_of[j];
+    if (obs.size() < 2) continue;
+    const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
+    const Eigen::Vector4d& start = problem->points[j];
+    const std::optional<Eigen::Vector4d> X = triangulateBal(*problem, obs, anchor, start);
+    if (!X) continue;
+    if (pointCost(*problem, obs, *X) < pointCost(*problem, obs, start)) {
+      problem->points[j] = *X;
+      ++replaced;
+    }
+  }
+  return replaced;
+}
+
+}  // namespace quatfeat::bundle_adjustment

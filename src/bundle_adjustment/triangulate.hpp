@@ -1,0 +1,36 @@
+// The structure-first pass of the bundle adjuster: every point re-triangulated from its
+// observations with the cameras held (linear, homogeneous, so far points and points at
+// infinity come out as they are), kept when it fits its observations better than the start.
+#pragma once
+
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "bundle_adjustment/bal_problem.hpp"
+
+namespace quatfeat::bundle_adjustment {
+
+/// The normalized image point p (p = -P/P_z) of a BAL pixel u, undistorting
+/// u = f (1 + k1 |p|^2 + k2 |p|^4) p by Newton's method on |p|. Empty when f is not a finite
+/// positive number, or when the distortion cannot be inverted (no root near the pixel's
+/// radius: the polynomial folds back before it).
+std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, double u_y);
+
+/// The homogeneous point X (unit norm) that best satisfies p_k P_z + P_xy = 0,
+/// P = R x + t w, for the observations `observations` (indices into problem.observations,
+/// at least two, all of one point): the right singular vector of the smallest singular value
+/// of the 2n x 4 system. Its sign is chosen so that X lies on the same side of camera
+/// `side_camera` as `side_of` (a point at infinity takes the side of its direction). Empty
+/// when fewer than two observations undistort, or the system is degenerate.
+std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
+                                              const std::vector<int>& observations,
+                                              int side_camera, const Eigen::Vector4d& side_of);
+
+/// The structure-first pass: for every point with two or more observations, the
+/// triangulated candidate replaces the start when it lowers the point's reprojection cost
+/// (0.5 sum |r|^2) and keeps its side of the point's first observing camera. Returns the
+/// number of points replaced.
+int retriangulatePoints(BalProblem* problem);
+
+}  // namespace quatfeat::bundle_adjustment
