@@ -112,6 +112,90 @@ TEST(BundleAdjustmentSolve, RejectsBadOptions) {
   o.loss_scale = 0.0;
   EXPECT_THROW(solveBundleAdjustment(&p, o), std::invalid_argument);
   EXPECT_THROW(parsePointModel("polar"), std::invalid_argument);
+  EXPECT_THROW(parseCheirality("maybe"), std::invalid_argument);
+  EXPECT_EQ(parsePointModel("inverse_depth"), PointModel::kInverseDepth);
+  EXPECT_EQ(parseCheirality("ignore"), Cheirality::kIgnore);
+}
+
+// problem-49-7776-pre: far points that an unconstrained homogeneous solve sends through
+// infinity (docs/cheirality.md). Full BA, the app's budget; each solve takes about a second.
+SolveOptions problem49Options(PointModel model) {
+  SolveOptions o;
+  o.points = model;
+  o.max_iterations = 100;
+  o.threads = 2;
+  return o;
+}
+
+TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
+  const BalProblem original = readBalFile(path);
+  BalProblem cartesian = original;
+  const SolveReport c = solveBundleAdjustment(&cartesian, problem49Options(PointModel::kCartesian));
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
+    SCOPED_TRACE(toString(model));
+    BalProblem p = original;
+    const SolveReport r = solveBundleAdjustment(&p, problem49Options(model));
+    EXPECT_EQ(r.points_changed_side, 0);
+    EXPECT_LE(r.behind_camera_final, r.behind_camera_initial);
+    EXPECT_LE(r.final_cost, c.final_cost);
+    EXPECT_EQ(r.termination, "CONVERGENCE");
+    EXPECT_GT(r.points_at_infinity_final, 0);  // held there by the active set
+    if (model == PointModel::kQuaternion) {  // on the hemisphere b >= 0
+      for (const Eigen::Vector4d& X : p.points) ASSERT_GE(X(3), 0.0);
+    }
+  }
+  // Without cheirality the quaternion solve passes points through infinity.
+  BalProblem free = original;
+  SolveOptions o = problem49Options(PointModel::kQuaternion);
+  o.cheirality = Cheirality::kIgnore;
+  const SolveReport r = solveBundleAdjustment(&free, o);
+  EXPECT_GT(r.points_changed_side, 10);
+  EXPECT_GT(r.behind_camera_final, 3 * r.behind_camera_initial);
+}
+
+TEST(BundleAdjustmentCheirality, Problem49WithoutTheActiveSetStallsAbove) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
+  const BalProblem original = readBalFile(path);
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
+    SCOPED_TRACE(toString(model));
+    SolveOptions o = problem49Options(model);
+    BalProblem held = original;
+    const SolveReport with = solveBundleAdjustment(&held, o);
+    o.hold_at_infinity = false;
+    BalProblem clamped = original;
+    const SolveReport without = solveBundleAdjustment(&clamped, o);
+    EXPECT_EQ(without.points_changed_side, 0);
+    EXPECT_GT(without.final_cost, 1.02 * with.final_cost);
+  }
+}
+
+TEST(BundleAdjustmentCheirality, Problem49StructureFirstRecoversBadDepths) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
+  const BalProblem original = readBalFile(path);
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
+    SCOPED_TRACE(toString(model));
+    // Full BA from depths x10 reaches the unperturbed optimum.
+    BalProblem unperturbed = original;
+    const SolveReport reference = solveBundleAdjustment(&unperturbed, problem49Options(model));
+    BalProblem far = original;
+    perturbDepth(&far, 10.0, 4);
+    const SolveReport full = solveBundleAdjustment(&far, problem49Options(model));
+    EXPECT_NEAR(full.final_cost, reference.final_cost, 1e-3 * reference.final_cost);
+    EXPECT_EQ(full.points_changed_side, 0);
+    // One joint structure-only solve from depths x100 reaches the structure optimum.
+    SolveOptions o = problem49Options(model);
+    o.fix_cameras = true;
+    BalProblem structure = original;
+    const SolveReport optimum = solveBundleAdjustment(&structure, o);
+    o.structure_solver = StructureSolver::kJoint;
+    BalProblem farther = original;
+    perturbDepth(&farther, 100.0, 4);
+    const SolveReport joint = solveBundleAdjustment(&farther, o);
+    EXPECT_NEAR(joint.final_cost, optimum.final_cost, 1e-3 * optimum.final_cost);
+    EXPECT_EQ(joint.points_changed_side, 0);
+    EXPECT_GT(joint.points_retriangulated, 7000);
+  }
 }
 
 }  // namespace
