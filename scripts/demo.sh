@@ -17,7 +17,8 @@ mkdir -p "$out"
 
 tri_plot=()
 init_plot=()
-if python3 -c 'import matplotlib' >/dev/null 2>&1; then
+# The apps look for matplotlib in python3 on PATH and in /usr/bin/python3 (Debian's package).
+if python3 -c 'import matplotlib' >/dev/null 2>&1 || /usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1; then
   tri_plot=(--plot)
   init_plot=(--plot --plot-file "$out/fig5_init_bound.png")
 else

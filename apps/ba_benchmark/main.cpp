@@ -26,11 +26,15 @@ namespace {
 
 constexpr const char* kName = "quatfeat-ba-benchmark";
 
+const char* onOff(bool on) { return on ? "on" : "off"; }
+
 struct Flags {
   std::vector<std::string> bal;
   std::vector<std::string> points;
   std::vector<std::string> modes;
   std::string cheirality;
+  std::string structure_first;   // on, off
+  std::string hold_at_infinity;  // on, off
   std::string json;
   std::string csv;
   std::string plot;
@@ -68,6 +72,8 @@ int main(int argc, char** argv) {
   for (const ba::PointModel p : options.points) f.points.push_back(ba::toString(p));
   for (const ba::BenchmarkMode m : options.modes) f.modes.push_back(ba::toString(m));
   f.cheirality = ba::toString(options.cheirality);
+  f.structure_first = onOff(options.structure_first);
+  f.hold_at_infinity = onOff(options.hold_at_infinity);
 
   CLI::App app("Convergence of bundle adjustment with every point parameterization: each BAL "
                "problem solved from its own start and from seeded depth perturbations, in full "
@@ -99,9 +105,20 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   app.add_option("--cheirality", f.cheirality,
-                 "enforce: homogeneous points cannot pass through infinity; ignore: "
-                 "unconstrained")
+                 "enforce: homogeneous and inverse-depth points cannot pass through infinity "
+                 "to the far side of their cameras; ignore: unconstrained")
       ->check(CLI::IsMember({"enforce", "ignore"}))
+      ->capture_default_str();
+  app.add_option("--structure-first", f.structure_first,
+                 "before every solve, re-triangulate each point from its observations with the "
+                 "cameras as given, kept where that lowers its cost and keeps its side (on: "
+                 "most perturbed points are replaced so before the solve starts)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--hold-at-infinity", f.hold_at_infinity,
+                 "with --cheirality enforce and quaternion points: hold points at infinity "
+                 "while their cost pushes outward (the active set)")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--json", f.json, "write the results as JSON to this path");
   app.add_option("--csv", f.csv, "write the table as CSV to this path");
@@ -119,6 +136,8 @@ int main(int argc, char** argv) {
     options.modes.clear();
     for (const std::string& m : f.modes) options.modes.push_back(ba::parseBenchmarkMode(m));
     options.cheirality = ba::parseCheirality(f.cheirality);
+    options.structure_first = f.structure_first == "on";
+    options.hold_at_infinity = f.hold_at_infinity == "on";
     ba::validate(options);
     checkOutputPath("--json", f.json);
     checkOutputPath("--csv", f.csv);
@@ -142,11 +161,12 @@ int main(int argc, char** argv) {
   }
 
   std::printf("%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
-              "cheirality %s\n  success: final cost within %g (relative) of the reference, "
-              "no point changed side\n\n",
+              "cheirality %s, structure-first %s, hold-at-infinity %s\n  success: final cost "
+              "within %g (relative) of the reference, no point changed side\n\n",
               kName, problems.size(), options.max_iterations, options.seeds,
               static_cast<unsigned>(options.seed), options.threads,
-              ba::toString(options.cheirality), ba::kSuccessTolerance);
+              ba::toString(options.cheirality), onOff(options.structure_first),
+              onOff(options.hold_at_infinity), ba::kSuccessTolerance);
   ba::writeTable(results, std::cout);
   std::cout << "\n";
   for (const ba::BenchmarkReference& r : results.references) {

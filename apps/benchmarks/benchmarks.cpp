@@ -15,6 +15,7 @@
 #include <ceres/ceres.h>
 
 #include "quatfeat/ceres.hpp"
+#include "quatfeat/ceres/cheiral_manifold.hpp"
 #include "quatfeat/quatfeat.hpp"
 
 namespace {
@@ -47,6 +48,17 @@ std::vector<Eigen::Matrix<Scalar, 3, 1>> tangentPool(std::uint32_t seed, double 
 struct Quaternion {
   static std::unique_ptr<ceres::Manifold> make() {
     return std::make_unique<quatfeat::FeatureQuaternionManifold>();
+  }
+};
+struct CheiralQuaternion {
+  static std::unique_ptr<ceres::Manifold> make() {
+    return std::make_unique<quatfeat::CheiralFeatureQuaternionManifold>();
+  }
+};
+struct CheiralQuaternionTracking {  // as the bundle adjuster uses it, nothing held
+  static std::unique_ptr<ceres::Manifold> make() {
+    return std::make_unique<quatfeat::CheiralFeatureQuaternionManifold>(
+        quatfeat::CheiralBoundary::TrackBoundary{});
   }
 };
 struct Sphere {
@@ -85,10 +97,12 @@ void BM_Manifold(benchmark::State& state) {
   }
 }
 
-// Each operation for the three manifolds side by side.
-#define QUATFEAT_BENCHMARK_MANIFOLDS(op)                 \
-  BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, op);       \
-  BENCHMARK_TEMPLATE(BM_Manifold, Sphere, op);           \
+// Each operation for the manifolds side by side.
+#define QUATFEAT_BENCHMARK_MANIFOLDS(op)                          \
+  BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, op);                \
+  BENCHMARK_TEMPLATE(BM_Manifold, CheiralQuaternion, op);         \
+  BENCHMARK_TEMPLATE(BM_Manifold, CheiralQuaternionTracking, op); \
+  BENCHMARK_TEMPLATE(BM_Manifold, Sphere, op);                    \
   BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, op)
 QUATFEAT_BENCHMARK_MANIFOLDS(kPlus);
 QUATFEAT_BENCHMARK_MANIFOLDS(kPlusJacobian);

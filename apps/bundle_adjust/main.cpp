@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--hold-at-infinity", f.hold_at_infinity,
-                 "with --cheirality enforce and quaternion points: hold points at infinity "
+                 "with --cheirality enforce and quaternion or inverse-depth points: hold points at infinity "
                  "while their cost pushes outward (the active set)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();

@@ -48,14 +48,16 @@ def main():
                                         for k in depths], fontsize="x-small")
             for x, k in zip(xs, depths):
                 c = by_depth[k]
-                if c["reference_cost"] is None:
+                # No reference, or one of 0 (an exact fit): no ratio to draw. A cost that
+                # was not finite is null in the JSON.
+                ref = c["reference_cost"]
+                if ref is None or not ref > 0:
                     continue
-                ratios = [v / c["reference_cost"] for v in c["final_costs"]
-                          if v is not None and v > 0]
+                ratios = [v / ref for v in c["final_costs"] if v is not None and v > 0]
                 bottom.scatter([x] * len(ratios), ratios, s=12, color=colours[p], alpha=0.4)
-                if c["median_final_cost"] > 0:
-                    bottom.scatter([x], [c["median_final_cost"] / c["reference_cost"]], s=60,
-                                   marker="D", color=colours[p])
+                median = c["median_final_cost"]
+                if median is not None and median > 0:
+                    bottom.scatter([x], [median / ref], s=60, marker="D", color=colours[p])
         title = f"{os.path.basename(bal)}: {mode}"
         top.set(title=title, ylabel="success fraction", ylim=(0, 1.3), yticks=[0, 0.5, 1],
                 xticks=range(len(depths)), xticklabels=[f"K = {k:g}" for k in depths])
@@ -66,6 +68,10 @@ def main():
             bottom.text(0.5, 0.5, "no reference: every unperturbed solution\n"
                         "moved a point to the other side of its camera",
                         ha="center", va="center", transform=bottom.transAxes)
+        elif not reference["reference_cost"] > 0:
+            bottom.text(0.5, 0.5, f"reference {reference['reference_points']}: cost 0,\n"
+                        "no cost ratios to draw",
+                        ha="center", va="center", transform=bottom.transAxes)
         else:
             bottom.set_yscale("log")
             bottom.axhline(1.0, color="black", linewidth=0.8, linestyle="--")
@@ -74,9 +80,14 @@ def main():
         top.grid(True, axis="y", alpha=0.3)
         bottom.grid(True, which="both", axis="y", alpha=0.3)
         top.legend(fontsize="small", loc="upper center", ncol=len(points))
+    # The solver's switches (absent from files written before the app had them).
+    switches = "".join(f", {name} {'on' if data[key] else 'off'}"
+                       for name, key in (("structure-first", "structure_first"),
+                                         ("hold-at-infinity", "hold_at_infinity"))
+                       if key in data)
     fig.suptitle(f"quatfeat-ba-benchmark: {data['seeds']} seed(s), "
-                 f"{data['max_iterations']} iterations, cheirality {data['cheirality']}, "
-                 f"success within {data['success_tolerance']:g} of the reference")
+                 f"{data['max_iterations']} iterations, cheirality {data['cheirality']}"
+                 f"{switches}\nsuccess within {data['success_tolerance']:g} of the reference")
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)
 

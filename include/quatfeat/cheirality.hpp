@@ -84,7 +84,10 @@ Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(const Eigen::Matri
   const Scalar theta = sqrt(theta2);
   const Vector3 u = d / theta;
   const auto v = x.template head<3>();
-  const Scalar s_star = atan2(x(3), u.dot(v));
+  const Scalar c = u.dot(v);
+  // At infinity a step with u . v >= 0 (+0 and -0 alike: exactly along the boundary) leaves
+  // at once: s* = 0.
+  const Scalar s_star = x(3) == Scalar(0) && !(c < Scalar(0)) ? Scalar(0) : atan2(x(3), c);
   if (s_star > Scalar(0)) {
     if (theta <= s_star) {  // the step ended at b < 0 only by rounding: onto the boundary
       r(3) = Scalar(0);

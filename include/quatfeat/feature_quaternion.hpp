@@ -17,7 +17,7 @@ namespace quatfeat {
 /// - Storage [x y z w] = [v; b], vector part first, as Eigen::Quaternion::coeffs().
 ///   Always unit norm. The Cartesian point is p = v / b (eq. 2); b = 0 is a point at
 ///   infinity in direction +-v. f and -f are the same point.
-/// - Products are JPL (eq. 8-9, MATH.md section 1): see jplProduct().
+/// - Products are JPL (eq. 8-9, docs/math.md section 1): see jplProduct().
 /// - Error state: a 3-vector d, with the error quaternion on the LEFT (eq. 8):
 ///   boxplus(f, d) = Exp(d) (x)JPL f, Exp(d) = [sin|d| d/|d|; cos|d|].
 ///   boxminus(y, x) = Log(y (x)JPL x^-1), so boxplus(x, boxminus(y, x)) == y exactly.
@@ -163,13 +163,13 @@ class FeatureQuaternion {
   /// f^-1 = [-v; b] as coefficients (a quaternion, not a point: the JPL inverse).
   Vector4 inverseCoeffs() const { return quaternionInverse(coeffs_); }
 
-  /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, MATH.md section 2). Defined for every finite d
+  /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, docs/math.md section 2). Defined for every finite d
   /// (a non-finite d gives non-finite coefficients: estimators must not pass one).
   FeatureQuaternion boxplus(const Vector3& delta) const {
     return FeatureQuaternion(boxplusCoeffs(coeffs_, delta));
   }
 
-  /// y.boxminus(x) = Log(y (x)JPL x^-1) (MATH.md section 2): the d with
+  /// y.boxminus(x) = Log(y (x)JPL x^-1) (docs/math.md section 2): the d with
   /// x.boxplus(d) == y. |d| <= pi; it does not identify y with -y (see shortestBoxminus).
   Vector3 boxminus(const FeatureQuaternion& x) const {
     return logMap(jplProduct(coeffs_, x.inverseCoeffs()));
@@ -188,7 +188,7 @@ class FeatureQuaternion {
   /// F^T F = I and F^T f = 0.
   Matrix43 plusJacobian() const { return plusJacobianOf(coeffs_); }
 
-  /// d boxminus(y, f) / d y at y = f, = F^T (3x4, MATH.md section 2).
+  /// d boxminus(y, f) / d y at y = f, = F^T (3x4, docs/math.md section 2).
   Matrix34 minusJacobian() const { return plusJacobian().transpose(); }
 
   /// F for any unit [v; b] (eq. 16); used for G of a transformed quaternion too.

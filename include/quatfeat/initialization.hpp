@@ -1,5 +1,5 @@
 // quatfeat: undelayed initialization of a feature quaternion from one bearing
-// (paper eq. 29-36, MATH.md section 5).
+// (paper eq. 29-36, docs/math.md section 5).
 #pragma once
 
 #include <Eigen/Core>
@@ -27,7 +27,7 @@ FeatureQuaternion<Scalar> initializeFromBearing(const Eigen::Matrix<Scalar, 3, 1
 inline constexpr double kInitialVectorPartVariance = 5.0 / 18.0;
 
 /// E[d0 d0^T] = 0.53168525188796... I for d0 = shortestBoxminus(f, f0), the error in
-/// quatfeat's own chart (MATH.md sections 2 and 5), under the same assumptions as
+/// quatfeat's own chart (docs/math.md sections 2 and 5), under the same assumptions as
 /// kInitialVectorPartVariance. With x = |sin phi cos theta| (theta the angle between u and
 /// u0), |d0| = arccos(x), so the variance is E[arccos^2(|sin phi| c)] / 3 with
 /// c ~ U[0, 1]; the constant is that double integral evaluated to 1e-14 and is checked by

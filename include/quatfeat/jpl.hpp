@@ -1,7 +1,7 @@
 // quatfeat: the JPL quaternion product, the exponential chart on S^3 and small helpers.
 //
 // Storage everywhere is [x y z w] = [vector; scalar], the order of
-// Eigen::Quaternion::coeffs(). The product is the JPL one (MATH.md section 1):
+// Eigen::Quaternion::coeffs(). The product is the JPL one (docs/math.md section 1):
 //
 //   p (x)JPL q = [ p_w q_v + q_w p_v - p_v x q_v ;  p_w q_w - p_v . q_v ]
 //
@@ -29,7 +29,7 @@ Eigen::Matrix<typename Derived::Scalar, 3, 3> skew(const Eigen::MatrixBase<Deriv
   return m;
 }
 
-/// JPL quaternion product p (x)JPL q of two [x y z w] 4-vectors (MATH.md section 1).
+/// JPL quaternion product p (x)JPL q of two [x y z w] 4-vectors (docs/math.md section 1).
 template <typename DerivedP, typename DerivedQ>
 Eigen::Matrix<typename DerivedP::Scalar, 4, 1> jplProduct(const Eigen::MatrixBase<DerivedP>& p,
                                                           const Eigen::MatrixBase<DerivedQ>& q) {
@@ -107,7 +107,7 @@ Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> scaledNor
 }
 }  // namespace internal
 
-/// Exponential chart (MATH.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
+/// Exponential chart (docs/math.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
 /// Defined for every finite d; |d| is the half-angle of the equivalent rotation.
 template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 4, 1> expMap(const Eigen::MatrixBase<Derived>& d) {
@@ -130,7 +130,7 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> expMap(const Eigen::MatrixBase<Der
   return q;
 }
 
-/// Logarithm of the chart (MATH.md section 2): Log(q) = atan2(|q_v|, q_w) q_v / |q_v|.
+/// Logarithm of the chart (docs/math.md section 2): Log(q) = atan2(|q_v|, q_w) q_v / |q_v|.
 /// The angle is taken over [0, pi] with no sign flip, so expMap(logMap(q)) == q for every
 /// unit q, including q_w < 0. At q = [0 0 0 -1] (|d| = pi, any axis) it returns [pi 0 0].
 /// For a unit q the result has |d| <= pi.
@@ -162,7 +162,7 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> logMap(const Eigen::MatrixBase<Der
   return (atan2(n, w) / n) * qv;
 }
 
-/// boxplus on coefficients: Exp(d) (x)JPL q (eq. 8, MATH.md section 2) for a unit q, the one
+/// boxplus on coefficients: Exp(d) (x)JPL q (eq. 8, docs/math.md section 2) for a unit q, the one
 /// implementation behind FeatureQuaternion::boxplus and FeatureQuaternionManifold::Plus.
 /// The product of two unit quaternions is unit to rounding; one Newton step for 1/|r|,
 /// r (3 - |r|^2) / 2, removes that rounding drift without a square root or a division

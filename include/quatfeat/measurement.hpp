@@ -1,5 +1,5 @@
 // quatfeat: camera measurement models of a feature quaternion in the camera frame
-// (paper eq. 5, 24-28; MATH.md section 4).
+// (paper eq. 5, 24-28; docs/math.md section 4).
 #pragma once
 
 #include <cmath>
@@ -41,7 +41,7 @@ Eigen::Matrix<Scalar, 2, 3> perspectiveJacobian(const Eigen::Matrix<Scalar, 3, 1
   return D;
 }
 
-/// Cheirality of a homogeneous point [w; c] in the camera frame (MATH.md section 4).
+/// Cheirality of a homogeneous point [w; c] in the camera frame (docs/math.md section 4).
 /// For c != 0 the point is in front when w_z / c > 0. At c = 0 (infinity), f and -f are the
 /// same point; quatfeat's convention is in front when w_z > 0, the sign FromBearing() gives
 /// a bearing that the camera sees.
@@ -129,7 +129,7 @@ class PinholeCamera {
 /// Defined for every g (also at infinity and for omnidirectional cameras). Rank 2.
 /// u^ is expected to be unit: the residual and its Jacobians scale with |u^|.
 /// - J_y_g (3x3) = [u^ x] (c I + [w x])                      (eq. 26)
-/// - J_y_alpha (3x3) = -[w x][u^ x], for u = (I - [alpha x]) u^ (MATH.md section 4; the
+/// - J_y_alpha (3x3) = -[w x][u^ x], for u = (I - [alpha x]) u^ (docs/math.md section 4; the
 ///   paper's eq. 27 prints -[u^ x][w x], equal only where w is parallel to u^).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> unitVectorResidual(

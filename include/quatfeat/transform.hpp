@@ -1,4 +1,4 @@
-// quatfeat: moving a feature quaternion between frames (paper eq. 14-23, MATH.md section 3).
+// quatfeat: moving a feature quaternion between frames (paper eq. 14-23, docs/math.md section 3).
 #pragma once
 
 #include <cstddef>
@@ -26,7 +26,7 @@ Eigen::Matrix<Scalar, 4, 1> transformHomogeneous(const Eigen::MatrixBase<Derived
 /// K's origin in J-coordinates. Defined for every unit f and rotation R_KJ (T is
 /// invertible, so |T f| > 0).
 ///
-/// Jacobians (optional, computed only when asked for; MATH.md section 3):
+/// Jacobians (optional, computed only when asked for; docs/math.md section 3):
 /// - J_g_f (3x3): d g~ / d f~ = (1/s) G^T T F, s = |T f| (eq. 22 with c/b written 1/s,
 ///   which has no 0/0 at b = 0).
 /// - J_g_pose (3x6): d g~ / d [theta~; p~], with the pose error R_KJ = (I - [theta~ x]) R^,

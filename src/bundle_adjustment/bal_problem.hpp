@@ -1,6 +1,6 @@
 // A BAL (Bundle Adjustment in the Large) problem: reading it (plain text or .bz2), a
 // synthetic problem with far and at-infinity points, and the depth perturbation of the
-// convergence experiments (MATH.md section 9).
+// convergence experiments (docs/math.md section 9).
 #pragma once
 
 #include <cstdint>
@@ -57,7 +57,7 @@ Eigen::Vector3d cameraCentre(const double* camera);
 
 /// True when the observation's point lies in front of its camera: BAL cameras look down
 /// -z, so -P_z w > 0 with P = R x + t w (for w = 0, P_z < 0). Scale-invariant up to the
-/// sign of X, the homogeneous convention of MATH.md section 4.
+/// sign of X, the homogeneous convention of docs/math.md section 4.
 bool inFront(const double* camera, const Eigen::Vector4d& X);
 
 /// The number of observations whose point is behind (or on the plane of) its camera.

@@ -34,19 +34,6 @@ double medianOf(const std::vector<BenchmarkRun>& runs, F field) {
   return median(std::move(values));
 }
 
-SolveOptions solveOptions(const BenchmarkOptions& options, PointModel points, BenchmarkMode mode) {
-  SolveOptions o;
-  o.points = points;
-  o.cheirality = options.cheirality;
-  o.max_iterations = options.max_iterations;
-  o.threads = options.threads;
-  if (mode == BenchmarkMode::kStructure) {
-    o.fix_cameras = true;
-    o.structure_solver = StructureSolver::kJoint;
-  }
-  return o;
-}
-
 nlohmann::json orNull(const std::optional<double>& value) {
   return value ? nlohmann::json(*value) : nlohmann::json();
 }
@@ -63,10 +50,10 @@ std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results,
   if (precise) {
     rows.push_back({"bal", "mode", "points", "perturb_depth", "runs", "successes",
                     "success_fraction", "median_iterations", "median_final_cost",
-                    "reference_cost", "median_cpu_seconds_per_iteration"});
+                    "reference_cost", "median_cpu_seconds_per_iteration", "median_seconds"});
   } else {
     rows.push_back({"bal", "mode", "points", "K", "runs", "success", "median it.",
-                    "median final cost", "reference", "CPU s/it."});
+                    "median final cost", "reference", "CPU s/it.", "median s"});
   }
   const char* cost = precise ? "%.17g" : "%.6e";
   for (const BenchmarkCell& cell : results.cells) {
@@ -87,6 +74,7 @@ std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results,
     row.push_back(format(cost, s.median_final_cost));
     row.push_back(reference);
     row.push_back(format(precise ? "%.6g" : "%.3e", s.median_cpu_seconds_per_iteration));
+    row.push_back(format(precise ? "%.6g" : "%.3e", s.median_seconds));
     rows.push_back(std::move(row));
   }
   return rows;
@@ -100,6 +88,22 @@ std::string csvField(const std::string& field) {
 }
 
 }  // namespace
+
+SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel points,
+                                   BenchmarkMode mode) {
+  SolveOptions o;
+  o.points = points;
+  o.cheirality = options.cheirality;
+  o.structure_first = options.structure_first;
+  o.hold_at_infinity = options.hold_at_infinity;
+  o.max_iterations = options.max_iterations;
+  o.threads = options.threads;
+  if (mode == BenchmarkMode::kStructure) {
+    o.fix_cameras = true;
+    o.structure_solver = StructureSolver::kJoint;
+  }
+  return o;
+}
 
 const char* toString(BenchmarkMode mode) {
   return mode == BenchmarkMode::kFull ? "full" : "structure";
@@ -151,6 +155,7 @@ CellSummary summarize(const BenchmarkCell& cell) {
   s.median_final_cost = medianOf(cell.runs, [](const BenchmarkRun& r) { return r.final_cost; });
   s.median_cpu_seconds_per_iteration =
       medianOf(cell.runs, [](const BenchmarkRun& r) { return r.cpu_seconds_per_iteration; });
+  s.median_seconds = medianOf(cell.runs, [](const BenchmarkRun& r) { return r.solve_seconds; });
   s.median_behind_camera_final =
       medianOf(cell.runs, [](const BenchmarkRun& r) { return r.behind_camera_final; });
   s.median_points_at_infinity_final =
@@ -178,10 +183,18 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
                          std::optional<double> K, std::uint32_t seed) {
     BalProblem p = start;
     if (K) perturbDepth(&p, *K, seed);
-    const SolveReport r = solveBundleAdjustment(&p, solveOptions(options, points, mode));
+    const SolveReport r =
+        solveBundleAdjustment(&p, benchmarkSolveOptions(options, points, mode));
     if (on_solve) on_solve();
-    return BenchmarkRun{r.final_cost,          r.iterations,          r.cpu_seconds_per_iteration,
-                        r.points_changed_side, r.behind_camera_final, r.points_at_infinity_final};
+    BenchmarkRun run;
+    run.final_cost = r.final_cost;
+    run.iterations = r.iterations;
+    run.cpu_seconds_per_iteration = r.cpu_seconds_per_iteration;
+    run.solve_seconds = r.solve_seconds;
+    run.points_changed_side = r.points_changed_side;
+    run.behind_camera_final = r.behind_camera_final;
+    run.points_at_infinity_final = r.points_at_infinity_final;
+    return run;
   };
 
   for (const BenchmarkProblem& problem : problems) {
@@ -231,6 +244,8 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["seed"] = o.seed;
   j["threads"] = o.threads;
   j["cheirality"] = toString(o.cheirality);
+  j["structure_first"] = o.structure_first;
+  j["hold_at_infinity"] = o.hold_at_infinity;
   j["success_tolerance"] = kSuccessTolerance;
   j["references"] = nlohmann::json::array();
   for (const BenchmarkReference& r : results.references) {
@@ -258,6 +273,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
                             {"reference_cost", orNull(cell.reference_cost)},
                             {"median_cpu_seconds_per_iteration",
                              s.median_cpu_seconds_per_iteration},
+                            {"median_seconds", s.median_seconds},
                             {"max_points_changed_side", s.max_points_changed_side},
                             {"median_behind_camera_final", s.median_behind_camera_final},
                             {"median_points_at_infinity_final",

@@ -48,7 +48,20 @@ struct BenchmarkOptions {
   int max_iterations = 100;
   int threads = 2;
   Cheirality cheirality = Cheirality::kEnforce;
+  /// SolveOptions::structure_first of every solve: each point re-triangulated linearly
+  /// before the solve where that lowers its cost and keeps its side. A perturbed point is
+  /// mostly replaced so, and the perturbed starts end up close to one another.
+  bool structure_first = true;
+  /// SolveOptions::hold_at_infinity of every solve (quaternion points with cheirality
+  /// enforced: the active set at infinity).
+  bool hold_at_infinity = true;
 };
+
+/// The SolveOptions of every solve of `points` in `mode`: the options' cheirality,
+/// structure_first, hold_at_infinity, max_iterations and threads; structure: cameras fixed,
+/// StructureSolver::kJoint.
+SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel points,
+                                   BenchmarkMode mode);
 
 /// Throws std::invalid_argument naming the option: an empty or repeated list entry, a
 /// depth factor that is not finite and > 0, seeds outside 1..1000, max_iterations < 0 or
@@ -60,6 +73,9 @@ struct BenchmarkRun {
   double final_cost = 0.0;
   int iterations = 0;
   double cpu_seconds_per_iteration = 0.0;
+  /// Wall clock, SolveReport::solve_seconds (Ceres' total time; the structure-first pass
+  /// before it is not included).
+  double solve_seconds = 0.0;
   int points_changed_side = 0;
   int behind_camera_final = 0;
   int points_at_infinity_final = 0;
@@ -97,6 +113,7 @@ struct CellSummary {
   double median_iterations = 0.0;
   double median_final_cost = 0.0;
   double median_cpu_seconds_per_iteration = 0.0;
+  double median_seconds = 0.0;  // of BenchmarkRun::solve_seconds
   int max_points_changed_side = 0;
   double median_behind_camera_final = 0.0;
   double median_points_at_infinity_final = 0.0;
@@ -123,12 +140,13 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
                               const BenchmarkOptions& options,
                               const std::function<void()>& on_solve = {});
 
-/// The options, the references and one entry per cell (keys as in the app's --json).
+/// The options (structure_first and hold_at_infinity as booleans), the references and one
+/// entry per cell (keys as in the app's --json).
 nlohmann::json toJson(const BenchmarkResults& results);
 
 /// One row per cell, columns aligned: bal (file name only), mode, points, K, runs,
 /// successes/runs, median iterations, median final cost, reference ("-" when none), CPU
-/// s/iteration.
+/// s/iteration, median wall-clock seconds of the solves.
 void writeTable(const BenchmarkResults& results, std::ostream& out);
 /// The same table as CSV, numbers at full precision, the bal as named.
 void writeCsv(const BenchmarkResults& results, std::ostream& out);

@@ -530,7 +530,7 @@ double fractionOfPointsAt(const BalProblem& solution, const BalProblem& referenc
     const Eigen::Vector4d& R = reference.points[j];
     const Eigen::Vector4d& S = solution.points[j];
     if (R(3) == 0.0 || S(3) == 0.0) {
-      // Directions (sign fixed by the homogeneous weight, MATH.md section 1).
+      // Directions (sign fixed by the homogeneous weight, docs/math.md section 1).
       const Eigen::Vector3d dr = (R(3) < 0.0 ? -1.0 : 1.0) * R.head<3>().normalized();
       const Eigen::Vector3d ds = (S(3) < 0.0 ? -1.0 : 1.0) * S.head<3>().normalized();
       if (R(3) == 0.0 && std::acos(std::clamp(dr.dot(ds), -1.0, 1.0)) <= tolerance) ++reached;

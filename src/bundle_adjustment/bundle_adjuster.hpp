@@ -43,9 +43,9 @@ struct SolveOptions {
   PointModel points = PointModel::kQuaternion;
   JacobianMode jacobians = JacobianMode::kAnalytic;
   Cheirality cheirality = Cheirality::kEnforce;
-  /// With cheirality enforced on quaternion points: the active set that holds a point at
-  /// infinity while its cost pushes it outward (CheiralityActiveSet). Off: the cheiral
-  /// manifold alone, whose unrealizable outward steps shrink the trust region.
+  /// With cheirality enforced on quaternion and inverse-depth points: the active set that
+  /// holds a point at infinity while its cost pushes it outward (CheiralityActiveSet). Off:
+  /// the cheiral manifolds alone, whose unrealizable outward steps shrink the trust region.
   bool hold_at_infinity = true;
   /// Structure-first pass before the solve: every point re-triangulated linearly from its
   /// observations with the cameras as given, kept when it lowers the point's cost and keeps

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 namespace quatfeat::apps {
 namespace {
@@ -28,20 +29,33 @@ std::string plotScriptDir() {
   return "share/quatfeat/plots";
 }
 
-bool matplotlibAvailable() {
-  return std::system("python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+std::string plotPython() {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("QUATFEAT_PYTHON")) candidates.emplace_back(env);
+  // python3 on PATH first; the system interpreter too, since a PATH python3 (pyenv, a venv)
+  // does not see Debian's python3-matplotlib.
+  candidates.emplace_back("python3");
+  candidates.emplace_back("/usr/bin/python3");
+  for (const std::string& python : candidates) {
+    const std::string probe = shellQuote(python) + " -c 'import matplotlib' >/dev/null 2>&1";
+    if (std::system(probe.c_str()) == 0) return python;
+  }
+  return "";
 }
 
+bool matplotlibAvailable() { return !plotPython().empty(); }
+
 bool runPlotScript(const std::string& script, const std::vector<std::string>& args) {
-  if (!matplotlibAvailable()) {
+  const std::string python = plotPython();
+  if (python.empty()) {
     std::cerr << "--plot: python3 with matplotlib is needed to draw the figures and was not "
-                 "found. Install it with 'python3 -m pip install matplotlib numpy' (or "
-                 "'apt-get install python3-matplotlib'), then run the same command again. "
-                 "The CSV files were written.\n";
+                 "found. Install it with 'apt-get install python3-matplotlib python3-numpy' "
+                 "(scripts/install-deps.sh does) or 'python3 -m pip install matplotlib numpy', "
+                 "then run the same command again. The other outputs were written.\n";
     return false;
   }
   std::ostringstream cmd;
-  cmd << "python3 " << shellQuote((std::filesystem::path(plotScriptDir()) / script).string());
+  cmd << shellQuote(python) << ' ' << shellQuote((std::filesystem::path(plotScriptDir()) / script).string());
   for (const auto& a : args) cmd << ' ' << shellQuote(a);
   const int rc = std::system(cmd.str().c_str());
   if (rc != 0) {

@@ -10,7 +10,11 @@ namespace quatfeat::apps {
 /// apps/plots (compiled in), else the installed share/quatfeat/plots beside the binary.
 std::string plotScriptDir();
 
-/// True when `python3 -c "import matplotlib"` succeeds.
+/// The first of $QUATFEAT_PYTHON, python3 (PATH) and /usr/bin/python3 that imports
+/// matplotlib, or "" when none does.
+std::string plotPython();
+
+/// True when plotPython() found an interpreter.
 bool matplotlibAvailable();
 
 /// Runs python3 <plotScriptDir()>/<script> <args...>. When python3 or matplotlib is

@@ -1,4 +1,4 @@
-// Test 1 of the paper (section IV-A, MATH.md section 6.1): triangulating one feature from
+// Test 1 of the paper (section IV-A, docs/math.md section 6.1): triangulating one feature from
 // two cameras with each point parameterization, many noisy trials per depth.
 #pragma once
 

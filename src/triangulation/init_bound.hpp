@@ -1,4 +1,4 @@
-// Test 2 of the paper (section IV-B, MATH.md sections 5 and 6.2): the error of a feature
+// Test 2 of the paper (section IV-B, docs/math.md sections 5 and 6.2): the error of a feature
 // quaternion initialized without depth, f^0 = [u0; 0] (eq. 29), is bounded by the unit
 // sphere (eq. 36) and has covariance 5/18 I (eq. 30-31) in the paper's vector-part error.
 #pragma once

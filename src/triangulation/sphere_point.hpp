@@ -3,7 +3,7 @@
 // parameterization interface of include/quatfeat/parameterizations.hpp so that the one
 // Levenberg-Marquardt template serves it too. Only with Ceres (QUATFEAT_TRIANGULATION_HAVE_SPHERE).
 //
-// Tangent scaling (MATH.md section 8): Ceres 2.1's Plus rotates by |delta|/2, 2.2's by
+// Tangent scaling (docs/math.md section 8): Ceres 2.1's Plus rotates by |delta|/2, 2.2's by
 // |delta|. Everything here (update, Jacobian, native error) goes through the same installed
 // SphereManifold, so the estimator is self-consistent either way, but native errors and
 // covariances of this parameterization must not be compared across Ceres versions.

@@ -209,7 +209,7 @@ void Ekf<Model>::flushPropagation() {
   const RelativeMotion rel = relativeMotion(x_anchor_, x_, sensors_.R_CB, Model::kGlobalAxes);
   const Eigen::Matrix<double, 6, kImuDim> C = rel.A + rel.B * Phi_acc_;
 
-  // Move every feature once with the composed motion (MATH.md section 10 over the whole
+  // Move every feature once with the composed motion (docs/math.md section 10 over the whole
   // interval); drop the few that cannot be represented afterwards (inverse depth only).
   const int n0 = numFeatures();
   std::vector<Eigen::Matrix3d> J_f(n0);

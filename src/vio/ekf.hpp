@@ -1,5 +1,5 @@
 // The VIO filter: an error-state EKF over the IMU state [q, b_g, v, b_a, p] (imu_state.hpp)
-// and robocentric point features (paper IV-C, MATH.md section 10), written once against the
+// and robocentric point features (paper IV-C, docs/math.md section 10), written once against the
 // feature-model policies of ekf_models.hpp and instantiated for the three variants.
 //
 // Sequence per image (docs/vio.md "How the filter works" has the derivations):

@@ -1,6 +1,6 @@
 // The three feature parameterizations of the VIO filter (paper IV-C), as policies of the one
 // filter core in ekf.hpp. Each policy says where its features live, how a feature moves
-// when the body moves (MATH.md section 10) and how it is initialized (eq. 29-36).
+// when the body moves (docs/math.md section 10) and how it is initialized (eq. 29-36).
 //
 // Interface of a policy M:
 //   using Feature;                 a quatfeat parameterization (boxplus, homogeneous, ...)
@@ -31,7 +31,7 @@ struct FeatureInitOptions {
   /// horizon (50 / sin 50 deg = 65 m).
   double inverse_depth_rho0 = 0.005;
   double inverse_depth_sigma_rho = 0.005;
-  /// Quaternions: the chart whose covariance is used (MATH.md section 5). The filter updates
+  /// Quaternions: the chart whose covariance is used (docs/math.md section 5). The filter updates
   /// with boxplus, so the Log chart's 0.5317 I is the covariance of its error.
   InitialErrorChart quaternion_chart = InitialErrorChart::kLogChart;
   /// Quaternions: true (default) keeps initialCovariance()'s variance along the measured
@@ -39,7 +39,7 @@ struct FeatureInitOptions {
   /// bearing noise across it (and, in global axes, the attitude error with its
   /// correlations), because the bearing has just been measured; false gives the paper's
   /// isotropic initialCovariance(), which assumes the true bearing independent of u0
-  /// (MATH.md section 5). docs/vio.md "Initialization" compares the two.
+  /// (docs/math.md section 5). docs/vio.md "Initialization" compares the two.
   bool quaternion_measured_bearing = true;
 };
 
@@ -103,7 +103,7 @@ namespace internal {
 /// The two quaternion models share everything but their axes.
 struct QuaternionModelBase {
   using Feature = FeatureQuaternion<double>;
-  /// quatfeat::transform with its J_g_f and J_g_pose (eq. 15-23, MATH.md section 3).
+  /// quatfeat::transform with its J_g_f and J_g_pose (eq. 15-23, docs/math.md section 3).
   static bool move(const Feature& f, const Eigen::Matrix3d& R_KJ, const Eigen::Vector3d& p_J_K,
                    Feature* g, Eigen::Matrix3d* J_g_f, Eigen::Matrix<double, 3, 6>* J_g_pose) {
     *g = transform(f, R_KJ, p_J_K, J_g_f, J_g_pose);

@@ -1,5 +1,5 @@
 // The simulated IMU: true body rate and specific force plus white noise, a bias random walk
-// and a turn-on bias (MATH.md section 7; higher-order errors off, as in the paper, IV-C).
+// and a turn-on bias (docs/math.md section 7; higher-order errors off, as in the paper, IV-C).
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // The IMU (body) state of the VIO filter and its discrete propagation (paper IV-C,
-// MATH.md sections 1 and 10).
+// docs/math.md sections 1 and 10).
 //
 // State x_B = [q, b_g, v, b_a, p] with the JPL attitude quaternion q = ^B_G q, stored as the
 // rotation matrix R_BG = C(q) (G-coordinates to B-coordinates). Error state (15), in this

@@ -53,7 +53,7 @@ struct ImuNoise {
   double accel_turn_on_sigma = 0.0;   // m/s^2, initial bias 1 sigma
 
   /// The ADIS16448 as the paper simulates it (IV-C: the datasheet's noise and bias
-  /// repeatability, higher-order errors off). Values and sources, MATH.md section 7:
+  /// repeatability, higher-order errors off). Values and sources, docs/math.md section 7:
   /// - white noise: datasheet densities, gyro 0.0135 deg/s/sqrt(Hz) (quoted in kalibr
   ///   issue 63), accel 0.23 mg/sqrt(Hz);
   /// - bias random walk: the datasheet gives only in-run stability (14.5 deg/h), so the walk

@@ -6,7 +6,7 @@ endif()
 find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
-  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp
+  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp triangulate_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.
@@ -39,6 +39,12 @@ if(TARGET quatfeat-ba-benchmark)
            COMMAND ${expect} 2 "--perturb-depth" ${app} --bal ${sample} --perturb-depth -1)
   add_test(NAME BundleAdjustmentBenchmarkApp.UnknownPoints
            COMMAND ${expect} 2 "--points: bogus" ${app} --bal ${sample} --points bogus)
+  add_test(NAME BundleAdjustmentBenchmarkApp.BadStructureFirst
+           COMMAND ${expect} 2 "--structure-first: maybe" ${app} --bal ${sample}
+                   --structure-first maybe)
+  add_test(NAME BundleAdjustmentBenchmarkApp.BadHoldAtInfinity
+           COMMAND ${expect} 2 "--hold-at-infinity: 1" ${app} --bal ${sample}
+                   --hold-at-infinity 1)
   add_test(NAME BundleAdjustmentBenchmarkApp.MissingBal
            COMMAND ${expect} 2 "--bal is required" ${app} --seeds 1)
   add_test(NAME BundleAdjustmentBenchmarkApp.MalformedFile
@@ -49,4 +55,14 @@ if(TARGET quatfeat-ba-benchmark)
                    ${app} --quiet --bal ${sample} --points cartesian quaternion
                    --perturb-depth 1 10 --seeds 1 --max-iterations 20
                    --json ${CMAKE_CURRENT_BINARY_DIR}/ba_benchmark.json)
+  # The switches reach the header line; the table's last column is the median wall time.
+  add_test(NAME BundleAdjustmentBenchmarkApp.SwitchesOff
+           COMMAND ${expect} 0 "cheirality enforce, structure-first off, hold-at-infinity off$"
+                   ${app} --quiet --bal ${sample} --points quaternion --perturb-depth 10
+                   --seeds 1 --modes structure --max-iterations 5 --structure-first off
+                   --hold-at-infinity off)
+  add_test(NAME BundleAdjustmentBenchmarkApp.MedianSecondsColumn
+           COMMAND ${expect} 0 "^bal .* CPU s/it\\. +median s$"
+                   ${app} --quiet --bal ${sample} --points quaternion --perturb-depth 1
+                   --modes structure --max-iterations 5)
 endif()

@@ -105,10 +105,13 @@ TEST(BundleAdjustmentBenchmark, JsonHasTheKeys) {
   const BenchmarkResults results = runBenchmark(syntheticProblems(), smallOptions());
   const nlohmann::json j = toJson(results);
   for (const char* key : {"max_iterations", "seeds", "seed", "threads", "cheirality",
-                          "success_tolerance", "points", "perturb_depth", "modes", "references",
-                          "results"}) {
+                          "structure_first", "hold_at_infinity", "success_tolerance", "points",
+                          "perturb_depth", "modes", "references", "results"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
+  // The solver's switches, as booleans, at their defaults.
+  EXPECT_EQ(j["structure_first"], true);
+  EXPECT_EQ(j["hold_at_infinity"], true);
   EXPECT_EQ(j["max_iterations"], 15);
   EXPECT_EQ(j["seeds"], 2);
   EXPECT_EQ(j["seed"], 7);
@@ -127,12 +130,106 @@ TEST(BundleAdjustmentBenchmark, JsonHasTheKeys) {
           "median_iterations", "median_final_cost", "reference_cost",
           "median_cpu_seconds_per_iteration", "successes", "max_points_changed_side",
           "median_behind_camera_final", "median_points_at_infinity_final", "final_costs",
-          "cheirality"}) {
+          "cheirality", "median_seconds"}) {
       EXPECT_TRUE(cell.contains(key)) << key;
     }
     EXPECT_EQ(cell["final_costs"].size(), cell["runs"].get<std::size_t>());
     EXPECT_EQ(cell["runs"], cell["perturb_depth"] == 1.0 ? 1 : 2);
+    // The solver's switches stay top-level only.
+    EXPECT_FALSE(cell.contains("structure_first"));
+    EXPECT_FALSE(cell.contains("hold_at_infinity"));
   }
+  // median_seconds: the median of the solves' wall-clock times, each measured (> 0).
+  for (std::size_t i = 0; i < results.cells.size(); ++i) {
+    const BenchmarkCell& cell = results.cells[i];
+    std::vector<double> seconds;
+    for (const BenchmarkRun& run : cell.runs) {
+      EXPECT_GT(run.solve_seconds, 0.0);
+      seconds.push_back(run.solve_seconds);
+    }
+    const double expected =
+        seconds.size() == 1 ? seconds[0] : 0.5 * (seconds[0] + seconds[1]);
+    ASSERT_TRUE(j["results"][i]["median_seconds"].is_number());
+    EXPECT_DOUBLE_EQ(j["results"][i]["median_seconds"].get<double>(), expected);
+    EXPECT_DOUBLE_EQ(summarize(cell).median_seconds, expected);
+  }
+}
+
+// Every solve gets the benchmark's solver options; structure mode fixes the cameras.
+TEST(BundleAdjustmentBenchmark, SolveOptionsCarryTheSwitches) {
+  BenchmarkOptions options = smallOptions();
+  for (const bool structure_first : {true, false}) {
+    for (const bool hold_at_infinity : {true, false}) {
+      options.structure_first = structure_first;
+      options.hold_at_infinity = hold_at_infinity;
+      options.cheirality = structure_first ? Cheirality::kEnforce : Cheirality::kIgnore;
+      for (const BenchmarkMode mode : {BenchmarkMode::kFull, BenchmarkMode::kStructure}) {
+        const SolveOptions o = benchmarkSolveOptions(options, PointModel::kSphere, mode);
+        EXPECT_EQ(o.structure_first, structure_first);
+        EXPECT_EQ(o.hold_at_infinity, hold_at_infinity);
+        EXPECT_EQ(o.cheirality, options.cheirality);
+        EXPECT_EQ(o.points, PointModel::kSphere);
+        EXPECT_EQ(o.max_iterations, options.max_iterations);
+        EXPECT_EQ(o.threads, options.threads);
+        EXPECT_EQ(o.fix_cameras, mode == BenchmarkMode::kStructure);
+        if (mode == BenchmarkMode::kStructure) {
+          EXPECT_EQ(o.structure_solver, StructureSolver::kJoint);
+        }
+      }
+    }
+  }
+}
+
+// The structure-first pass re-triangulates the perturbed points before the solve: with it
+// every perturbed cell of the synthetic problem ends far lower than without it, and the
+// JSON says which was used.
+TEST(BundleAdjustmentBenchmark, StructureFirstReachesTheSolver) {
+  BenchmarkOptions options = smallOptions();
+  const BenchmarkResults on = runBenchmark(syntheticProblems(), options);
+  options.structure_first = false;
+  const BenchmarkResults off = runBenchmark(syntheticProblems(), options);
+  EXPECT_EQ(toJson(on)["structure_first"], true);
+  EXPECT_EQ(toJson(off)["structure_first"], false);
+  ASSERT_EQ(on.cells.size(), off.cells.size());
+  int perturbed = 0;
+  for (std::size_t i = 0; i < on.cells.size(); ++i) {
+    const BenchmarkCell& a = on.cells[i];
+    const BenchmarkCell& b = off.cells[i];
+    SCOPED_TRACE(std::string(toString(a.mode)) + " " + toString(a.points) + " K " +
+                 std::to_string(a.perturb_depth));
+    ASSERT_EQ(a.points, b.points);
+    ASSERT_EQ(a.mode, b.mode);
+    ASSERT_EQ(a.perturb_depth, b.perturb_depth);
+    if (a.perturb_depth == 1.0) continue;
+    ++perturbed;
+    // Seeds from K = 10 start orders of magnitude above the optimum; the triangulated
+    // start is close to it.
+    EXPECT_LT(10.0 * summarize(a).median_final_cost, summarize(b).median_final_cost);
+  }
+  EXPECT_EQ(perturbed, 4);
+}
+
+// With the structure-first pass off, quaternion points pushed outward by the K = 10
+// perturbations reach infinity; holding them there or not changes where the solves end.
+TEST(BundleAdjustmentBenchmark, HoldAtInfinityReachesTheSolver) {
+  BenchmarkOptions options = smallOptions();
+  options.points = {PointModel::kQuaternion};
+  options.perturb_depths = {10.0};
+  options.structure_first = false;
+  const BenchmarkResults held = runBenchmark(syntheticProblems(), options);
+  options.hold_at_infinity = false;
+  const BenchmarkResults unheld = runBenchmark(syntheticProblems(), options);
+  EXPECT_EQ(toJson(held)["hold_at_infinity"], true);
+  EXPECT_EQ(toJson(unheld)["hold_at_infinity"], false);
+  ASSERT_EQ(held.cells.size(), unheld.cells.size());
+  int differing = 0;
+  for (std::size_t i = 0; i < held.cells.size(); ++i) {
+    ASSERT_EQ(held.cells[i].runs.size(), unheld.cells[i].runs.size());
+    for (std::size_t r = 0; r < held.cells[i].runs.size(); ++r) {
+      differing += held.cells[i].runs[r].final_cost != unheld.cells[i].runs[r].final_cost;
+    }
+  }
+  EXPECT_GT(differing, 0);
 }
 
 TEST(BundleAdjustmentBenchmark, ReferenceWithoutUnperturbedCells) {
@@ -184,6 +281,7 @@ TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {
     r.final_cost = cost;
     r.iterations = iterations;
     r.cpu_seconds_per_iteration = 0.01 * iterations;
+    r.solve_seconds = 0.1 * iterations + 0.5;
     r.points_changed_side = changed;
     r.behind_camera_final = behind;
     r.points_at_infinity_final = infinity;
@@ -198,6 +296,7 @@ TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {
   EXPECT_DOUBLE_EQ(s.median_iterations, 7.0);
   EXPECT_DOUBLE_EQ(s.median_final_cost, 0.5 * (10.001 + 10.005));
   EXPECT_DOUBLE_EQ(s.median_cpu_seconds_per_iteration, 0.07);
+  EXPECT_DOUBLE_EQ(s.median_seconds, 0.5 * (1.0 + 1.4));  // of 0.9, 1.0, 1.4, 2.5
   EXPECT_EQ(s.max_points_changed_side, 3);
   EXPECT_DOUBLE_EQ(s.median_behind_camera_final, 0.5);
   EXPECT_DOUBLE_EQ(s.median_points_at_infinity_final, 0.5);
@@ -213,7 +312,10 @@ TEST(BundleAdjustmentBenchmark, TableAndCsvHaveARowPerCell) {
   results.references.push_back({"dir/a.txt", BenchmarkMode::kFull, std::nullopt, std::nullopt});
   BenchmarkCell cell;
   cell.bal = "dir/a.txt";
-  cell.runs = {BenchmarkRun{}};
+  BenchmarkRun run;
+  run.cpu_seconds_per_iteration = 0.25;
+  run.solve_seconds = 1.5;
+  cell.runs = {run};
   results.cells = {cell, cell};
   std::ostringstream table;
   writeTable(results, table);
@@ -221,12 +323,18 @@ TEST(BundleAdjustmentBenchmark, TableAndCsvHaveARowPerCell) {
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3);
   EXPECT_EQ(text.find("dir/"), std::string::npos);  // the file name only
   EXPECT_NE(text.find("a.txt  full  quaternion"), std::string::npos);
+  // "median s" is the last column, after "CPU s/it.", each right-aligned.
+  const std::string header = text.substr(0, text.find('\n'));
+  EXPECT_NE(header.find("CPU s/it.   median s"), std::string::npos) << header;
+  EXPECT_EQ(header.size() - header.rfind("median s"), std::string("median s").size());
+  EXPECT_NE(text.find("  2.500e-01  1.500e+00\n"), std::string::npos) << text;
   std::ostringstream csv;
   writeCsv(results, csv);
   EXPECT_EQ(csv.str().substr(0, csv.str().find('\n')),
             "bal,mode,points,perturb_depth,runs,successes,success_fraction,median_iterations,"
-            "median_final_cost,reference_cost,median_cpu_seconds_per_iteration");
+            "median_final_cost,reference_cost,median_cpu_seconds_per_iteration,median_seconds");
   EXPECT_NE(csv.str().find("\ndir/a.txt,full,quaternion,1,1,0,0,"), std::string::npos);
+  EXPECT_NE(csv.str().find(",,0.25,1.5\n"), std::string::npos) << csv.str();
 }
 
 TEST(BundleAdjustmentBenchmark, RejectsBadOptions) {

@@ -14,3 +14,8 @@ quatfeat_add_test(quatfeat_ceres_cost_test
 quatfeat_add_test(quatfeat_ceres_cheiral_test
   SOURCES cheiral_manifold_test.cpp
   LIBS quatfeat::ceres GTest::gmock)
+
+# Its own executable: ceres/manifold_test_utils.h may be included in one file per program.
+quatfeat_add_test(quatfeat_ceres_cheiral_inverse_depth_test
+  SOURCES cheiral_inverse_depth_test.cpp
+  LIBS quatfeat::ceres GTest::gmock)

@@ -1,4 +1,4 @@
-// FeatureQuaternionManifold against Ceres' own invariant matchers (MATH.md section 8) and
+// FeatureQuaternionManifold against Ceres' own invariant matchers (docs/math.md section 8) and
 // against the library's boxplus/boxminus/F, which it must reproduce exactly.
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 // FeatureQuaternion: conversions, the chart (boxplus/boxminus), F, eq. 10-12 and every
-// throwing factory (paper eq. 2-13, MATH.md sections 1-2).
+// throwing factory (paper eq. 2-13, docs/math.md sections 1-2).
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -234,7 +234,7 @@ TYPED_TEST(CoreFeatureQuaternionTest, FactoriesThrowOnBadInput) {
   EXPECT_TRUE(FQ::FromBearingDepth(ok, Scalar(0)).isApprox(FQ()));
 }
 
-// boxplus(x, boxminus(y, x)) == y for every pair (MATH.md section 2, Ceres' invariant),
+// boxplus(x, boxminus(y, x)) == y for every pair (docs/math.md section 2, Ceres' invariant),
 // and boxminus(boxplus(x, d), x) == d for |d| < pi.
 TYPED_TEST(CoreFeatureQuaternionTest, BoxplusBoxminusInverse) {
   using Scalar = TypeParam;

@@ -1,4 +1,4 @@
-// Undelayed initialization (eq. 29-36, MATH.md section 5): the error of f0 = [u0; 0],
+// Undelayed initialization (eq. 29-36, docs/math.md section 5): the error of f0 = [u0; 0],
 // the eq. 36 bound, and Monte Carlo checks of Test 2's covariances (5/18 I for the
 // vector part, kInitialLogChartVariance I for the library's chart).
 #include <cmath>
@@ -17,7 +17,7 @@ using test::Random;
 template <typename Scalar>
 class CoreInitializationTest : public test::TypedFixture<Scalar> {
  protected:
-  /// One draw of Test 2 (MATH.md section 6.2): u, u0 uniform on the sphere, phi uniform
+  /// One draw of Test 2 (docs/math.md section 6.2): u, u0 uniform on the sphere, phi uniform
   /// in [-2 pi, 2 pi]; f = [u sin phi; cos phi], f0 = initializeFromBearing(u0).
   struct Draw {
     Eigen::Vector3d u, u0;
@@ -104,7 +104,7 @@ void expectIsotropic(const CovarianceEstimate& est, double expected, const char*
   }
 }
 
-// Test 2 (MATH.md section 6.2) with 2e5 draws: E[v~0 v~0^T] = 5/18 I (the paper's 0.277 I)
+// Test 2 (docs/math.md section 6.2) with 2e5 draws: E[v~0 v~0^T] = 5/18 I (the paper's 0.277 I)
 // and E[d0 d0^T] = kInitialLogChartVariance I for d0 = shortestBoxminus(f, f0).
 TYPED_TEST(CoreInitializationTest, MonteCarloCovariances) {
   Random rng(72);

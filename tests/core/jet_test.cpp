@@ -88,7 +88,7 @@ TEST(CoreJetTest, BoxplusAtOrdinaryDelta) {
 }
 
 // transform: d g~ / d [f~; theta~; p~] by autodiff through boxplus, so3Exp(-theta) R^,
-// p^ + p~ and boxminus equals [J_g_f, J_g_pose] (eq. 22-23, MATH.md section 3), at
+// p^ + p~ and boxminus equals [J_g_f, J_g_pose] (eq. 22-23, docs/math.md section 3), at
 // ordinary points, at infinity and b < 0.
 TEST(CoreJetTest, TransformJacobians) {
   using J9 = Jet<9>;

@@ -1,4 +1,4 @@
-// The JPL product, the exponential chart and so3Exp (MATH.md sections 1-2).
+// The JPL product, the exponential chart and so3Exp (docs/math.md sections 1-2).
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -17,7 +17,7 @@ template <typename Scalar>
 class CoreJplTest : public ::testing::Test {};
 TYPED_TEST_SUITE(CoreJplTest, test::ScalarTypes);
 
-// MATH.md section 1: p (x)JPL q == q *Hamilton p, the form that gives eq. 9.
+// docs/math.md section 1: p (x)JPL q == q *Hamilton p, the form that gives eq. 9.
 TYPED_TEST(CoreJplTest, ProductIsReversedHamilton) {
   using Scalar = TypeParam;
   Random rng(11);
@@ -27,7 +27,7 @@ TYPED_TEST(CoreJplTest, ProductIsReversedHamilton) {
     const Eigen::Quaternion<Scalar> hp(p), hq(q);  // Eigen takes coeffs in [x y z w] order
     const Eigen::Matrix<Scalar, 4, 1> expected = (hq * hp).coeffs();
     EXPECT_LT((jplProduct(p, q) - expected).norm(), 4 * test::valueTolerance<Scalar>());
-    // Not the Hamilton product itself (that would be the silent mix-up MATH.md warns of).
+    // Not the Hamilton product itself (that would be the silent mix-up docs/math.md warns of).
     EXPECT_GT((jplProduct(p, q) - (hp * hq).coeffs()).norm(), Scalar(1e-3));
   }
 }

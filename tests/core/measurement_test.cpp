@@ -1,4 +1,4 @@
-// Measurement models (eq. 5, 24-28; MATH.md section 4): pinhole projection with its
+// Measurement models (eq. 5, 24-28; docs/math.md section 4): pinhole projection with its
 // validity flag and Jacobian, the printed eq. 24, PinholeCamera, the unit-vector residual
 // (eq. 25-27) and its rank-2 reduction (eq. 28).
 #include <cmath>
@@ -66,7 +66,7 @@ TYPED_TEST(CoreMeasurementTest, ProjectNormalizedValueAndJacobian) {
   }
 }
 
-// Cheirality and the principal plane (MATH.md section 4): for c != 0 in front iff w_z/c > 0;
+// Cheirality and the principal plane (docs/math.md section 4): for c != 0 in front iff w_z/c > 0;
 // at c = 0 the convention is w_z > 0; |w_z| <= tolerance is kOnPrincipalPlane with y = 0 and
 // the Jacobian left untouched. y is always finite.
 TYPED_TEST(CoreMeasurementTest, ProjectionValidityFlags) {
@@ -108,7 +108,7 @@ TYPED_TEST(CoreMeasurementTest, ProjectionValidityFlags) {
 
 // Eq. 24 as printed, f [[(c wz + wx wy)/wz^2, -wx^2/wz^2 - 1, -(c wx - wy wz)/wz^2],
 // [wy^2/wz^2 + 1, (c wz - wx wy)/wz^2, -(c wy + wx wz)/wz^2]], equals the library's
-// pixel Jacobian (MATH.md section 4: correct as printed).
+// pixel Jacobian (docs/math.md section 4: correct as printed).
 TYPED_TEST(CoreMeasurementTest, Equation24AsPrinted) {
   using Scalar = TypeParam;
   using FQ = typename TestFixture::FQ;

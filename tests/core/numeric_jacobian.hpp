@@ -3,7 +3,7 @@
 //
 // The numeric Jacobian of y = fn(x) at x is, column by column,
 //   J(:, k) = (minus(fn(plus(x, +h e_k)), y0) - minus(fn(plus(x, -h e_k)), y0)) / (2 h),
-// with plus the input's boxplus and minus the output's boxminus (MATH.md section 2), so it
+// with plus the input's boxplus and minus the output's boxminus (docs/math.md section 2), so it
 // is the derivative the library's Jacobians claim to be: d y~ / d x~ of the error states.
 // Manifold<T> says how to take those steps for Eigen vectors (additive) and for every type
 // with boxplus()/boxminus()/kTangentSize (FeatureQuaternion, CartesianPoint,

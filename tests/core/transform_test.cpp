@@ -1,5 +1,5 @@
 // transform(): g = T f / |T f| (eq. 15) and its Jacobians J_g_f (eq. 22) and J_g_pose
-// (eq. 23 as re-derived in MATH.md section 3), against Cartesian geometry and central
+// (eq. 23 as re-derived in docs/math.md section 3), against Cartesian geometry and central
 // differences through boxplus/boxminus.
 #include <cmath>
 #include <vector>
@@ -26,7 +26,7 @@ class CoreTransformTest : public test::TypedFixture<Scalar> {
   using Base::tol;
 
   /// Checks G's identities and both Jacobians of transform(f, R, p) against central
-  /// differences; the pose error is R = so3Exp(-theta) R^, p = p^ + p~ (MATH.md section 3).
+  /// differences; the pose error is R = so3Exp(-theta) R^, p = p^ + p~ (docs/math.md section 3).
   /// `scale` (>= 1) is the geometry's curvature scale, about |p| when the baseline is long
   /// against the point: the step shrinks by it and the tolerance grows by it (rounding).
   static void checkJacobians(const FQ& f, const M3& R, const V3& p, const std::string& what,

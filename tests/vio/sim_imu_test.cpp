@@ -1,4 +1,4 @@
-// The simulated ADIS16448 (MATH.md section 7): the factory's figures, the discretization,
+// The simulated ADIS16448 (docs/math.md section 7): the factory's figures, the discretization,
 // and Allan variances of long static records against the configured densities.
 #include <cmath>
 #include <vector>
@@ -14,7 +14,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 TEST(VioSimImu, Adis16448FactoryHasTheDatasheetFigures) {
   const ImuNoise n = ImuNoise::Adis16448();
-  // MATH.md section 7, to the digits printed there.
+  // docs/math.md section 7, to the digits printed there.
   EXPECT_NEAR(n.gyro_noise_density, 2.356e-4, 0.001e-4);
   EXPECT_NEAR(n.accel_noise_density, 2.26e-3, 0.01e-3);
   EXPECT_DOUBLE_EQ(n.gyro_bias_walk, 3.8785e-5);

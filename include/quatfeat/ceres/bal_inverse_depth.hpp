@@ -1,6 +1,6 @@
 // quatfeat: the BAL reprojection error of an anchored inverse-depth point, autodiff functors
 // and analytic cost functions, and the conversions to and from homogeneous points. The
-// camera model is the one of bal_reprojection.hpp (MATH.md section 9).
+// camera model is the one of bal_reprojection.hpp (docs/math.md section 9).
 #pragma once
 
 #include <cmath>
@@ -36,11 +36,13 @@ inline constexpr int kBalInverseDepthSize = 3;
 ///
 /// Cheirality. For the X above -P_a,z w = rho, so with respect to its anchor the point is
 /// in front when rho > 0, behind when rho < 0, and at infinity (on neither side) when
-/// rho = 0. The admissible set is therefore the half-space rho >= 0, which a solver
-/// enforces with a bound on the third coordinate:
-///   problem.SetParameterLowerBound(q, 2, 0.0);
-/// (no manifold is needed: the block is Euclidean). The bound says nothing about the other
-/// cameras; a point in front of the anchor can still be behind camera i (-P_i,z w < 0).
+/// rho = 0. The admissible set of a point in front is therefore the half-space rho >= 0.
+/// CheiralInverseDepthManifold (cheiral_manifold.hpp) keeps it, together with
+/// CheiralityActiveSet, which holds rho = 0 while the cost pushes outward; a plain bound,
+/// problem.SetParameterLowerBound(q, 2, 0.0), keeps the domain too but lets the trust
+/// region shrink while points rest on it (docs/cheirality.md). Neither says anything about
+/// the other cameras: a point in front of the anchor can still be behind camera i
+/// (-P_i,z w < 0).
 ///
 /// Ceres rejects a residual block that lists one parameter block twice, so the anchor's own
 /// observation must use BalInverseDepthAnchorReprojection / BalInverseDepthAnchorAnalyticCost

@@ -1,6 +1,6 @@
 // quatfeat: the BAL (Bundle Adjustment in the Large) reprojection error for Cartesian and
 // homogeneous / feature-quaternion points, autodiff functors and analytic cost functions
-// (MATH.md section 9).
+// (docs/math.md section 9).
 #pragma once
 
 #include <cmath>
@@ -19,7 +19,7 @@ namespace quatfeat {
 /// The BAL camera block: [angle-axis (3), translation (3), f, k1, k2].
 inline constexpr int kBalCameraSize = 9;
 
-/// The BAL model (MATH.md section 9) for a homogeneous point X = [x; w] (w = 1 for a
+/// The BAL model (docs/math.md section 9) for a homogeneous point X = [x; w] (w = 1 for a
 /// Cartesian point, w = b for a feature quaternion):
 ///   P = R x + t w,  p = -P / P_z,  u = f (1 + k1 |p|^2 + k2 |p|^4) p,  r = u - u_obs.
 /// p is invariant to the scale of X, sign included, so X and -X are the same point and a

@@ -88,7 +88,8 @@ class CheiralBoundary {
 ///   one inequality b >= 0.
 ///
 /// Invariants inside the domain (not pinned): Plus(x, 0) = x; Plus(x, Minus(y, x)) = y for
-/// every unit y with b_y >= 0; Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
+/// every unit y with b_y >= 0 other than y = -x (|Minus| = pi: the geodesic may leave the
+/// hemisphere); Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
 /// b >= 0. For a stopped step Minus(Plus(x, d), x) is the step to the boundary point.
 class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public CheiralBoundary {
  public:

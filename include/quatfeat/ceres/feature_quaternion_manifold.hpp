@@ -1,4 +1,4 @@
-// quatfeat: the feature quaternion as a ceres::Manifold (MATH.md sections 2 and 8).
+// quatfeat: the feature quaternion as a ceres::Manifold (docs/math.md sections 2 and 8).
 #pragma once
 
 #include <ceres/manifold.h>
@@ -21,7 +21,7 @@ namespace quatfeat {
 ///   Plus(x, d)  = Exp(d) (x)JPL x            == FeatureQuaternion::boxplus   (bit for bit)
 ///   Minus(y, x) = Log(y (x)JPL x^-1)         == FeatureQuaternion::boxminus  (bit for bit)
 ///   PlusJacobian(x)  = F  = [b I + [v x]; -v^T]  (4x3, row-major, eq. 16)
-///   MinusJacobian(x) = F^T                        (3x4, row-major, MATH.md section 2)
+///   MinusJacobian(x) = F^T                        (3x4, row-major, docs/math.md section 2)
 ///
 /// Invariants (checked with Ceres' own matchers): Plus(x, 0) = x, Minus(x, x) = 0,
 /// Minus(Plus(x, d), x) = d for |d| < pi, Plus(x, Minus(y, x)) = y for every unit y,
@@ -74,7 +74,7 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
   }
 
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
-    // FeatureQuaternion::boxminus: Log(y (x)JPL x^-1) (MATH.md section 2: atan2 over
+    // FeatureQuaternion::boxminus: Log(y (x)JPL x^-1) (docs/math.md section 2: atan2 over
     // [0, pi], no sign flip, so Plus(x, Minus(y, x)) == y), the product written out as in
     // Plus.
     const Eigen::Map<const Eigen::Vector4d> p(y);

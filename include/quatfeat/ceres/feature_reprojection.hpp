@@ -1,6 +1,6 @@
 // quatfeat: reprojection of a feature-quaternion point through a posed pinhole camera, as
 // an autodiff functor and as an analytic cost function built from the library's Jacobians
-// (paper eq. 4-5, 22-24; MATH.md sections 3-4).
+// (paper eq. 4-5, 22-24; docs/math.md sections 3-4).
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>

@@ -1,0 +1,383 @@
+// The structure-first pass: undistortion of the BAL model, linear homogeneous triangulation
+// of finite, far and at-infinity points (and its choice of side), and retriangulatePoints on
+// depth-perturbed synthetic problems and the Dubrovnik sample.
+#include "bundle_adjustment/triangulate.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "bal_test_data.hpp"
+#include "bundle_adjustment/bundle_adjuster.hpp"
+
+namespace quatfeat::bundle_adjustment {
+namespace {
+
+// A BAL camera [omega, t, f, k1, k2] with no rotation, centre `centre` (t = -centre).
+std::vector<double> balCamera(const Eigen::Vector3d& centre, double f, double k1, double k2) {
+  return {0.0, 0.0, 0.0, -centre.x(), -centre.y(), -centre.z(), f, k1, k2};
+}
+
+// Replaces every observation's pixel by the exact projection of its point.
+void makeObservationsExact(BalProblem* problem) {
+  for (BalObservation& o : problem->observations) {
+    const Eigen::Vector4d& X = problem->points[static_cast<std::size_t>(o.point)];
+    double u[2];
+    ASSERT_TRUE(balProjectHomogeneous(problem->camera(o.camera), X.data(), X(3), u));
+    o.x = u[0];
+    o.y = u[1];
+  }
+}
+
+// The synthetic geometry (6 cameras on an arc, 60 points: 48 in a cloud, 6 far, 6 at
+// infinity) with some radial distortion, its far points moved out to 1e6 and every
+// observation exact.
+BalProblem exactSyntheticProblem(std::uint32_t seed) {
+  BalProblem p = makeSyntheticProblem(6, 60, 0.0, seed);
+  for (int i = 0; i < p.numCameras(); ++i) {
+    p.camera(i)[7] = 0.04 * (i % 3 - 1);  // k1 in {-0.04, 0, 0.04}
+    p.camera(i)[8] = 0.01 * (i % 2);      // k2 in {0, 0.01}
+  }
+  for (Eigen::Vector4d& X : p.points) {
+    if (X(3) != 0.0 && X.head<3>().norm() > 1e3) X.head<3>() *= 1e6 / X.head<3>().norm();
+  }
+  makeObservationsExact(&p);
+  return p;
+}
+
+// The indices into problem.observations of each point's observations.
+std::vector<std::vector<int>> observationsOf(const BalProblem& problem) {
+  std::vector<std::vector<int>> of(problem.points.size());
+  for (int k = 0; k < problem.numObservations(); ++k) {
+    of[static_cast<std::size_t>(problem.observations[static_cast<std::size_t>(k)].point)]
+        .push_back(k);
+  }
+  return of;
+}
+
+int firstCamera(const BalProblem& problem, const std::vector<int>& observations) {
+  return problem.observations[static_cast<std::size_t>(observations.front())].camera;
+}
+
+double totalCost(const BalProblem& problem) {
+  const std::vector<double> costs = pointCosts(problem);
+  return std::accumulate(costs.begin(), costs.end(), 0.0);
+}
+
+// The BAL distortion u = f (1 + k1 r^2 + k2 r^4) p of a normalized point p.
+Eigen::Vector2d distort(const double* camera, const Eigen::Vector2d& p) {
+  const double r2 = p.squaredNorm();
+  return camera[6] * (1.0 + r2 * (camera[7] + camera[8] * r2)) * p;
+}
+
+// Whether r (1 + k1 r^2 + k2 r^4) is strictly increasing on [0, r_max] (its derivative
+// 1 + 3 k1 s + 5 k2 s^2, s = r^2, stays above `margin`): the distortion is invertible there.
+bool monotoneUpTo(double k1, double k2, double r_max, double margin) {
+  for (int i = 0; i <= 1000; ++i) {
+    const double s = r_max * r_max * i / 1000.0;
+    if (1.0 + s * (3.0 * k1 + 5.0 * k2 * s) <= margin) return false;
+  }
+  return true;
+}
+
+TEST(BundleAdjustmentTriangulate, UndistortInvertsTheBalDistortion) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> focal(500.0, 1500.0), k1s(-0.3, 0.3), k2s(-0.1, 0.1);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), angle(-M_PI, M_PI);
+  int checked = 0;
+  for (int i = 0; i < 20000 && checked < 5000; ++i) {
+    const double f = focal(rng), k1 = k1s(rng), k2 = k2s(rng);
+    const double r = std::sqrt(unit(rng));  // uniform in the unit disk
+    const double a = angle(rng);
+    const Eigen::Vector2d p(r * std::cos(a), r * std::sin(a));
+    // Only where the distortion is invertible: increasing from 0 past the point's radius.
+    if (!monotoneUpTo(k1, k2, 1.05 * r, 0.05)) continue;
+    const double camera[kBalCameraSize] = {0.1, -0.2, 0.3, 1.0, 2.0, 3.0, f, k1, k2};
+    const Eigen::Vector2d u = distort(camera, p);
+    const std::optional<Eigen::Vector2d> q = undistortBal(camera, u.x(), u.y());
+    ASSERT_TRUE(q.has_value()) << "f " << f << " k1 " << k1 << " k2 " << k2 << " p "
+                               << p.transpose();
+    EXPECT_LE((*q - p).norm(), 1e-12)
+        << "f " << f << " k1 " << k1 << " k2 " << k2 << " p " << p.transpose();
+    ++checked;
+  }
+  EXPECT_EQ(checked, 5000);
+  // The centre of the image is the centre.
+  const double camera[kBalCameraSize] = {0, 0, 0, 0, 0, 0, 800.0, -0.2, 0.05};
+  const std::optional<Eigen::Vector2d> centre = undistortBal(camera, 0.0, 0.0);
+  ASSERT_TRUE(centre.has_value());
+  EXPECT_EQ(*centre, Eigen::Vector2d::Zero());
+}
+
+TEST(BundleAdjustmentTriangulate, UndistortWithoutDistortionDividesByTheFocalLength) {
+  const double camera[kBalCameraSize] = {0, 0, 0, 0, 0, 0, 1000.0, 0.0, 0.0};
+  const std::optional<Eigen::Vector2d> q = undistortBal(camera, 250.0, -500.0);
+  ASSERT_TRUE(q.has_value());
+  EXPECT_NEAR((*q)(0), 0.25, 1e-15);
+  EXPECT_NEAR((*q)(1), -0.5, 1e-15);
+}
+
+TEST(BundleAdjustmentTriangulate, UndistortRejectsABadFocalLength) {
+  for (const double f : {0.0, -0.0, -500.0, std::numeric_limits<double>::quiet_NaN(),
+                         std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity()}) {
+    const double camera[kBalCameraSize] = {0, 0, 0, 0, 0, 0, f, 0.0, 0.0};
+    EXPECT_FALSE(undistortBal(camera, 100.0, 50.0).has_value()) << "f = " << f;
+    EXPECT_FALSE(undistortBal(camera, 0.0, 0.0).has_value()) << "f = " << f;
+  }
+}
+
+TEST(BundleAdjustmentTriangulate, UndistortRejectsAPixelBeyondTheFold) {
+  // k1 = -1: r (1 - r^2) rises to its maximum 2 / (3 sqrt 3) ~ 0.385 at r = 1/sqrt 3 and
+  // folds back; no normalized point is distorted to a radius beyond it.
+  const double camera[kBalCameraSize] = {0, 0, 0, 0, 0, 0, 1000.0, -1.0, 0.0};
+  for (const double rd : {0.39, 0.5, 1.0, 2.0, 10.0}) {
+    EXPECT_FALSE(undistortBal(camera, 0.6 * 1000.0 * rd, -0.8 * 1000.0 * rd).has_value())
+        << "rd = " << rd;
+  }
+  // k1 = -1, k2 = 0.3: r (1 - r^2 + 0.3 r^4) rises to ~0.41 at r ~ 0.65, falls and rises again
+  // past r ~ 1.26; the pixel at 0.5 is beyond the first fold (its only preimage, r ~ 1.55, is
+  // on the far branch).
+  const double refolding[kBalCameraSize] = {0, 0, 0, 0, 0, 0, 1000.0, -1.0, 0.3};
+  EXPECT_FALSE(undistortBal(refolding, 300.0, 400.0).has_value());
+  // Below the fold the first camera is inverted.
+  const Eigen::Vector2d p(0.18, -0.24);  // r = 0.3
+  const Eigen::Vector2d u = distort(camera, p);
+  const std::optional<Eigen::Vector2d> q = undistortBal(camera, u.x(), u.y());
+  ASSERT_TRUE(q.has_value());
+  EXPECT_LE((*q - p).norm(), 1e-12);
+}
+
+TEST(BundleAdjustmentTriangulate, RecoversFiniteAndFarPointsFromExactObservations) {
+  const BalProblem problem = exactSyntheticProblem(3);
+  const std::vector<std::vector<int>> of = observationsOf(problem);
+  int finite = 0, far = 0;
+  for (std::size_t j = 0; j < problem.points.size(); ++j) {
+    const Eigen::Vector4d& truth = problem.points[j];
+    if (truth(3) == 0.0) continue;  // points at infinity: see KeepsTheSideOfTheGivenCamera
+    ASSERT_EQ(of[j].size(), 6u);
+    SCOPED_TRACE("point " + std::to_string(j));
+    const int side_camera = firstCamera(problem, of[j]);
+    const std::optional<Eigen::Vector4d> X = triangulateBal(problem, of[j], side_camera, truth);
+    ASSERT_TRUE(X.has_value());
+    EXPECT_NEAR(X->norm(), 1.0, 1e-12);
+    EXPECT_EQ(inFront(problem.camera(side_camera), *X),
+              inFront(problem.camera(side_camera), truth));
+    const Eigen::Vector3d p = X->head<3>() / (*X)(3);
+    const Eigen::Vector3d p_true = truth.head<3>() / truth(3);
+    EXPECT_LE((p - p_true).norm(), 1e-9 * p_true.norm())
+        << p.transpose() << " vs " << p_true.transpose();
+    ++(p_true.norm() > 1e5 ? far : finite);
+  }
+  EXPECT_EQ(finite, 48);
+  EXPECT_EQ(far, 6);  // at 1e6
+}
+
+TEST(BundleAdjustmentTriangulate, KeepsTheSideOfTheGivenCamera) {
+  // Three cameras on the x axis looking down -z, one with distortion.
+  BalProblem problem;
+  for (const double x : {-1.0, 0.0, 1.0}) {
+    const std::vector<double> c = balCamera({x, 0.0, 0.0}, 600.0, x * 0.05, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  const Eigen::Vector4d behind(0.5, -0.3, 12.0, 1.0);    // z > 0: behind all three
+  const Eigen::Vector4d in_front(0.5, -0.3, -12.0, 1.0);
+  const Eigen::Vector4d away(0.2, 0.1, 1.0, 0.0);        // at infinity, behind
+  const Eigen::Vector4d toward(-0.2, -0.1, -1.0, 0.0);   // the same point, in front
+  problem.points = {behind, in_front, away};
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) problem.observations.push_back({i, j, 0.0, 0.0});
+  }
+  makeObservationsExact(&problem);
+  const std::vector<std::vector<int>> of = observationsOf(problem);
+  const double* camera0 = problem.camera(0);
+  ASSERT_FALSE(inFront(camera0, behind));
+  ASSERT_TRUE(inFront(camera0, in_front));
+  ASSERT_FALSE(inFront(camera0, away));
+  ASSERT_TRUE(inFront(camera0, toward));
+
+  // A point that starts (and truly is) behind its camera comes out behind it.
+  const Eigen::Vector4d start_behind(0.6, -0.2, 30.0, 1.0);
+  ASSERT_FALSE(inFront(camera0, start_behind));
+  std::optional<Eigen::Vector4d> X = triangulateBal(problem, of[0], 0, start_behind);
+  ASSERT_TRUE(X.has_value());
+  EXPECT_FALSE(inFront(camera0, *X));
+  EXPECT_LE((X->head<3>() / (*X)(3) - behind.head<3>()).norm(), 1e-9 * behind.norm());
+  // The same with the side asked of another camera.
+  X = triangulateBal(problem, of[0], 2, start_behind);
+  ASSERT_TRUE(X.has_value());
+  EXPECT_FALSE(inFront(problem.camera(2), *X));
+
+  // A point in front, started in front.
+  X = triangulateBal(problem, of[1], 0, Eigen::Vector4d(0.0, 0.0, -5.0, 1.0));
+  ASSERT_TRUE(X.has_value());
+  EXPECT_TRUE(inFront(camera0, *X));
+  EXPECT_LE((X->head<3>() / (*X)(3) - in_front.head<3>()).norm(), 1e-9 * in_front.norm());
+
+  // A finite point cannot change side by a sign: never returned on the other side.
+  X = triangulateBal(problem, of[1], 0, start_behind);
+  EXPECT_FALSE(X && inFront(camera0, *X));
+  X = triangulateBal(problem, of[0], 0, Eigen::Vector4d(0.0, 0.0, -5.0, 1.0));
+  EXPECT_FALSE(X && !inFront(camera0, *X));
+
+  // A point at infinity fits its observations with either sign: the side of the start
+  // decides, for a start at infinity as for a finite start. (With these cameras, unrotated
+  // and translated along x only, the singular vector's w comes out exactly 0.)
+  for (const Eigen::Vector4d& start : {away, Eigen::Vector4d(0.0, 0.0, 30.0, 1.0)}) {
+    X = triangulateBal(problem, of[2], 0, start);
+    ASSERT_TRUE(X.has_value());
+    EXPECT_FALSE(inFront(camera0, *X));
+    EXPECT_LE((X->head<3>().normalized() - away.head<3>().normalized()).norm(), 1e-9);
+    EXPECT_LE(std::abs((*X)(3)), 1e-12);
+  }
+  for (const Eigen::Vector4d& start : {toward, Eigen::Vector4d(0.0, 0.0, -30.0, 1.0)}) {
+    X = triangulateBal(problem, of[2], 0, start);
+    ASSERT_TRUE(X.has_value());
+    EXPECT_TRUE(inFront(camera0, *X));
+    EXPECT_LE((X->head<3>().normalized() - toward.head<3>().normalized()).norm(), 1e-9);
+    EXPECT_LE(std::abs((*X)(3)), 1e-12);
+  }
+}
+
+TEST(BundleAdjustmentTriangulate, NeedsTwoUsableObservations) {
+  BalProblem problem;
+  for (const double x : {-1.0, 1.0}) {
+    const std::vector<double> c = balCamera({x, 0.0, 0.0}, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  problem.camera(1)[7] = -1.0;  // folds back at a normalized radius of 0.385
+  problem.points = {Eigen::Vector4d(0.2, 0.1, -10.0, 1.0)};
+  problem.observations = {{0, 0, 0.0, 0.0}, {1, 0, 0.0, 0.0}};
+  makeObservationsExact(&problem);
+  const Eigen::Vector4d start = problem.points[0];
+  EXPECT_TRUE(triangulateBal(problem, {0, 1}, 0, start).has_value());
+  EXPECT_FALSE(triangulateBal(problem, {}, 0, start).has_value());
+  EXPECT_FALSE(triangulateBal(problem, {0}, 0, start).has_value());
+  EXPECT_FALSE(triangulateBal(problem, {1}, 0, start).has_value());
+  // Camera 1's pixel moved beyond the fold: only camera 0's observation undistorts.
+  problem.observations[1].x = 300.0;
+  problem.observations[1].y = 0.0;
+  ASSERT_FALSE(undistortBal(problem.camera(1), 300.0, 0.0).has_value());
+  EXPECT_FALSE(triangulateBal(problem, {0, 1}, 0, start).has_value());
+  // So is a camera without a focal length.
+  makeObservationsExact(&problem);
+  problem.camera(1)[6] = 0.0;
+  EXPECT_FALSE(triangulateBal(problem, {0, 1}, 0, start).has_value());
+}
+
+TEST(BundleAdjustmentRetriangulate, UndoesADepthPerturbation) {
+  const BalProblem truth = exactSyntheticProblem(7);
+  BalProblem problem = truth;
+  perturbDepth(&problem, 100.0, 21);
+  const std::vector<double> cost_before = pointCosts(problem);
+  const std::vector<bool> side_before = inFrontOfFirstCamera(problem);
+  int perturbed = 0;
+  for (std::size_t j = 0; j < problem.points.size(); ++j) {
+    if (problem.points[j] != truth.points[j]) ++perturbed;
+  }
+  ASSERT_EQ(perturbed, 54);  // every finite point (points at infinity stay)
+
+  const int replaced = retriangulatePoints(&problem);
+  EXPECT_GE(replaced, perturbed);
+  EXPECT_LE(replaced, problem.numPoints());
+  const std::vector<double> cost_after = pointCosts(problem);
+  EXPECT_EQ(inFrontOfFirstCamera(problem), side_before);
+  for (std::size_t j = 0; j < problem.points.size(); ++j) {
+    SCOPED_TRACE("point " + std::to_string(j));
+    EXPECT_LE(cost_after[j], cost_before[j]);
+    EXPECT_LT(cost_after[j], 1e-12);
+    const Eigen::Vector4d& X = problem.points[j];
+    const Eigen::Vector4d& T = truth.points[j];
+    if (T(3) != 0.0) {
+      const Eigen::Vector3d p_true = T.head<3>() / T(3);
+      EXPECT_LE((X.head<3>() / X(3) - p_true).norm(), 1e-9 * p_true.norm());
+    }
+  }
+  EXPECT_EQ(countBehindCamera(problem), 0);
+}
+
+TEST(BundleAdjustmentRetriangulate, NeverIncreasesAPointsCostUnderNoise) {
+  // The synthetic start: cameras and points perturbed, observations with 2 px noise; the
+  // linear triangulation is not the least-squares point, so some starts must be kept.
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    BalProblem problem = makeSyntheticProblem(5, 80, 2.0, seed);
+    const std::vector<double> cost_before = pointCosts(problem);
+    const std::vector<bool> side_before = inFrontOfFirstCamera(problem);
+    const int replaced = retriangulatePoints(&problem);
+    EXPECT_GT(replaced, 0);
+    const std::vector<double> cost_after = pointCosts(problem);
+    EXPECT_EQ(inFrontOfFirstCamera(problem), side_before);
+    for (std::size_t j = 0; j < cost_before.size(); ++j) {
+      EXPECT_LE(cost_after[j], cost_before[j]) << "seed " << seed << " point " << j;
+    }
+  }
+}
+
+TEST(BundleAdjustmentRetriangulate, LeavesPointsWithOneObservation) {
+  BalProblem problem = exactSyntheticProblem(5);
+  perturbDepth(&problem, 10.0, 4);
+  // Point 0 keeps only its first observation.
+  std::vector<BalObservation> kept;
+  bool seen = false;
+  for (const BalObservation& o : problem.observations) {
+    if (o.point == 0) {
+      if (seen) continue;
+      seen = true;
+    }
+    kept.push_back(o);
+  }
+  problem.observations = kept;
+  const Eigen::Vector4d before = problem.points[0];
+  retriangulatePoints(&problem);
+  EXPECT_EQ(problem.points[0], before);
+  EXPECT_LT(pointCosts(problem)[1], 1e-12);
+}
+
+TEST(BundleAdjustmentRetriangulate, KeepsTheSideOfThePointsFirstObservingCamera) {
+  // Camera 0 sees nothing; cameras 1 and 2 see the point at z = -10, in front of all three.
+  // The start, pulled in along camera 1's ray to z = -3, is in front of cameras 1 and 2 but
+  // behind camera 0 (at z = -5): the triangulated point keeps its side of camera 1, the first
+  // observer, so it replaces the start.
+  BalProblem problem;
+  for (const Eigen::Vector3d& c : {Eigen::Vector3d(0.0, 0.0, -5.0), Eigen::Vector3d(0.0, 0.0, 0.0),
+                                   Eigen::Vector3d(1.0, 0.0, 0.0)}) {
+    const std::vector<double> camera = balCamera(c, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), camera.begin(), camera.end());
+  }
+  const Eigen::Vector4d truth(0.2, 0.1, -10.0, 1.0);
+  problem.points = {truth};
+  problem.observations = {{1, 0, 0.0, 0.0}, {2, 0, 0.0, 0.0}};
+  makeObservationsExact(&problem);
+  problem.points[0] << 0.3 * truth.head<3>(), 1.0;
+  ASSERT_FALSE(inFront(problem.camera(0), problem.points[0]));
+  ASSERT_TRUE(inFront(problem.camera(1), problem.points[0]));
+  ASSERT_GT(pointCosts(problem)[0], 1.0);
+  EXPECT_EQ(retriangulatePoints(&problem), 1);
+  const Eigen::Vector4d& X = problem.points[0];
+  EXPECT_LE((X.head<3>() / X(3) - truth.head<3>()).norm(), 1e-9 * truth.norm());
+  EXPECT_LT(pointCosts(problem)[0], 1e-12);
+}
+
+TEST(BundleAdjustmentRetriangulate, DubrovnikCostDoesNotIncrease) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
+  BalProblem problem = readBalFile(path);
+  const double before = totalCost(problem);
+  const std::vector<double> point_before = pointCosts(problem);
+  const std::vector<bool> side_before = inFrontOfFirstCamera(problem);
+  retriangulatePoints(&problem);
+  EXPECT_LE(totalCost(problem), before);
+  const std::vector<double> point_after = pointCosts(problem);
+  for (std::size_t j = 0; j < point_before.size(); ++j) {
+    EXPECT_LE(point_after[j], point_before[j]) << "point " << j;
+  }
+  EXPECT_EQ(inFrontOfFirstCamera(problem), side_before);
+  for (const Eigen::Vector4d& X : problem.points) EXPECT_TRUE(X.allFinite());
+}
+
+}  // namespace
+}  // namespace quatfeat::bundle_adjustment
