@@ -162,11 +162,12 @@ int main(int argc, char** argv) {
 
   std::printf("%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
               "cheirality %s, structure-first %s, hold-at-infinity %s\n  success: final cost "
-              "within %g (relative) of the reference, no point changed side\n\n",
+              "within %g (relative) or %g (absolute) of the reference, no point changed "
+              "side\n\n",
               kName, problems.size(), options.max_iterations, options.seeds,
               static_cast<unsigned>(options.seed), options.threads,
               ba::toString(options.cheirality), onOff(options.structure_first),
-              onOff(options.hold_at_infinity), ba::kSuccessTolerance);
+              onOff(options.hold_at_infinity), ba::kSuccessTolerance, ba::kSuccessFloor);
   ba::writeTable(results, std::cout);
   std::cout << "\n";
   for (const ba::BenchmarkReference& r : results.references) {

@@ -139,7 +139,8 @@ void validate(const BenchmarkOptions& options) {
 
 bool succeeded(const BenchmarkRun& run, const std::optional<double>& reference_cost) {
   return reference_cost && run.points_changed_side == 0 &&
-         std::abs(run.final_cost - *reference_cost) <= kSuccessTolerance * *reference_cost;
+         std::abs(run.final_cost - *reference_cost) <=
+             std::max(kSuccessTolerance * *reference_cost, kSuccessFloor);
 }
 
 CellSummary summarize(const BenchmarkCell& cell) {
@@ -247,6 +248,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["structure_first"] = o.structure_first;
   j["hold_at_infinity"] = o.hold_at_infinity;
   j["success_tolerance"] = kSuccessTolerance;
+  j["success_floor"] = kSuccessFloor;
   j["references"] = nlohmann::json::array();
   for (const BenchmarkReference& r : results.references) {
     j["references"].push_back(

@@ -28,8 +28,12 @@ BenchmarkMode parseBenchmarkMode(const std::string& name);
 /// The names of every BenchmarkMode, in enum order.
 const std::vector<std::string>& benchmarkModeNames();
 
-/// A run succeeds when its final cost is within this fraction of the reference cost.
+/// A run succeeds when its final cost is within this fraction of the reference cost...
 inline constexpr double kSuccessTolerance = 1e-3;
+/// ...or within this absolute cost (px^2, 0.5 sum |r|^2) of it: below it a problem is
+/// fitted exactly (an under-determined one such as dubrovnik-3-7 in full BA ends anywhere
+/// from 1e-20 to 1e-16, rounding), and a relative test of two zeros means nothing.
+inline constexpr double kSuccessFloor = 1e-8;
 
 /// A problem to benchmark; `name` labels it in the results (the path it was read from).
 struct BenchmarkProblem {
@@ -101,8 +105,8 @@ struct BenchmarkCell {
   std::vector<BenchmarkRun> runs;        // one per seed; one for K == 1
 };
 
-/// |final - reference| <= kSuccessTolerance * reference and no point changed side; false
-/// without a reference.
+/// |final - reference| <= max(kSuccessTolerance * reference, kSuccessFloor) and no point
+/// changed side; false without a reference.
 bool succeeded(const BenchmarkRun& run, const std::optional<double>& reference_cost);
 
 /// The figures of a cell over its runs (medians of an even count average the middle two).

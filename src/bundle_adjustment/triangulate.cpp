@@ -85,6 +85,11 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
   const Eigen::Vector4d s = svd.matrixV().col(3);
   if (!s.allFinite() || s.norm() == 0.0) return std::nullopt;
   Eigen::Vector4d X = s / s.norm();
+  // A weight at rounding level is a point at infinity (the SVD returns w ~ 1e-17, whose sign
+  // would otherwise decide the side of a point 1e17 away).
+  if (std::abs(X(3)) <= 16.0 * std::numeric_limits<double>::epsilon() * X.head<3>().norm()) {
+    X(3) = 0.0;
+  }
   if (inFront(problem.camera(side_camera), X) != inFront(problem.camera(side_camera), side_of)) {
     X = -X;
     // -X is the same projective point; for w != 0 inFront is sign-invariant, so the side

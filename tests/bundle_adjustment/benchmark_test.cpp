@@ -271,6 +271,12 @@ TEST(BundleAdjustmentBenchmark, SuccessRule) {
   EXPECT_FALSE(succeeded(run, reference));
   run.points_changed_side = 0;
   EXPECT_FALSE(succeeded(run, std::nullopt));  // no reference: no success
+  // An exactly fitted problem: costs at rounding level agree whatever their ratio.
+  const std::optional<double> zero = 2e-20;
+  run.final_cost = 1e-16;
+  EXPECT_TRUE(succeeded(run, zero));
+  run.final_cost = 2e-8;
+  EXPECT_FALSE(succeeded(run, zero));
 }
 
 TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {

@@ -244,6 +244,33 @@ TEST(BundleAdjustmentTriangulate, KeepsTheSideOfTheGivenCamera) {
   }
 }
 
+TEST(BundleAdjustmentTriangulate, PointAtInfinitySeenByRotatedCamerasKeepsItsSide) {
+  // The synthetic problem's cameras are rotated, so the singular vector's weight comes out at
+  // rounding level (1e-17) rather than 0; it must be taken as 0 and the side kept from the
+  // direction, whichever side the start is on.
+  int checked = 0;
+  for (const std::uint32_t seed : {3u, 5u, 7u}) {
+    const BalProblem problem = exactSyntheticProblem(seed);
+    const std::vector<std::vector<int>> obs = observationsOf(problem);
+    for (int j = 0; j < problem.numPoints(); ++j) {
+      const Eigen::Vector4d& truth = problem.points[static_cast<std::size_t>(j)];
+      if (truth(3) != 0.0 || obs[static_cast<std::size_t>(j)].size() < 2) continue;
+      const int c = firstCamera(problem, obs[static_cast<std::size_t>(j)]);
+      for (const double sign : {1.0, -1.0}) {
+        const Eigen::Vector4d start = sign * truth;
+        const std::optional<Eigen::Vector4d> X =
+            triangulateBal(problem, obs[static_cast<std::size_t>(j)], c, start);
+        ASSERT_TRUE(X.has_value()) << "seed " << seed << " point " << j;
+        EXPECT_EQ((*X)(3), 0.0);
+        EXPECT_EQ(inFront(problem.camera(c), *X), inFront(problem.camera(c), start));
+        EXPECT_LE((X->head<3>() - start.head<3>().normalized()).norm(), 1e-9);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 10);
+}
+
 TEST(BundleAdjustmentTriangulate, NeedsTwoUsableObservations) {
   BalProblem problem;
   for (const double x : {-1.0, 1.0}) {
