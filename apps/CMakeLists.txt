@@ -1,10 +1,14 @@
 # The apps: thin mains over src/. Each app lives in its own folder.
-foreach(app triangulation init_bound bundle_adjust ba_benchmark vio benchmarks demo)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${app}/CMakeLists.txt)
-    add_subdirectory(${app})
+if(QUATFEAT_BUILD_APPS)
+  add_subdirectory(triangulation)
+  add_subdirectory(init_bound)
+  add_subdirectory(bundle_adjust)  # needs Ceres
+  add_subdirectory(ba_benchmark)   # needs Ceres
+  add_subdirectory(vio)
+  if(QUATFEAT_INSTALL)
+    install(DIRECTORY plots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quatfeat/plots
+            FILES_MATCHING PATTERN "*.py")
   endif()
-endforeach()
-if(QUATFEAT_INSTALL AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plots)
-  install(DIRECTORY plots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quatfeat/plots
-          FILES_MATCHING PATTERN "*.py")
 endif()
+# The Google Benchmark micro-benchmarks (QUATFEAT_BUILD_BENCHMARKS, need Ceres).
+add_subdirectory(benchmarks)

@@ -5,8 +5,6 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(common)
-foreach(topic triangulation bundle_adjustment vio)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
-    add_subdirectory(${topic})
-  endif()
-endforeach()
+add_subdirectory(triangulation)
+add_subdirectory(bundle_adjustment)  # needs Ceres: returns early without it
+add_subdirectory(vio)

@@ -13,8 +13,10 @@ function(quatfeat_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(topic common core ceres triangulation bundle_adjustment vio consumer)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
-    add_subdirectory(${topic})
-  endif()
-endforeach()
+add_subdirectory(common)
+add_subdirectory(core)
+add_subdirectory(ceres)              # quatfeat::ceres only
+add_subdirectory(triangulation)
+add_subdirectory(bundle_adjustment)  # quatfeat_bundle_adjustment (Ceres) only
+add_subdirectory(vio)
+add_subdirectory(consumer)           # QUATFEAT_INSTALL only

@@ -80,7 +80,9 @@ template <typename M, ManifoldOp Op>
 void BM_Manifold(benchmark::State& state) {
   const std::unique_ptr<ceres::Manifold> owned = M::make();
   const ceres::Manifold& m = *owned;
-  const auto x = unitPool<double>(1);
+  // Points with b >= 0: the cheiral manifolds' domain (the others do not mind the sign).
+  std::vector<Eigen::Vector4d> x = unitPool<double>(1);
+  for (Eigen::Vector4d& p : x) p = quatfeat::cheiralRepresentative(p);
   const auto d = tangentPool<double>(2, 0.1);
   std::vector<Eigen::Vector4d> y(kPool);
   for (int k = 0; k < kPool; ++k) m.Plus(x[k].data(), d[k].data(), y[k].data());

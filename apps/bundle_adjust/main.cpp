@@ -240,7 +240,8 @@ int main(int argc, char** argv) {
                 f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
                 f.fix_cameras ? "yes" : "no");
     printRow("quantity", "value");
-    printRow("initial cost", num(r.initial_cost));
+    printRow(f.structure_first == "on" ? "initial cost (after structure-first)" : "initial cost",
+             num(r.initial_cost));
     printRow("final cost", num(r.final_cost));
     printRow("initial RMS reprojection error [px]", num(r.initial_rms, "%.6f"));
     printRow("final RMS reprojection error [px]", num(r.final_rms, "%.6f"));

@@ -29,14 +29,19 @@ def main():
 
     points = data["points"]
     depths = data["perturb_depth"]
-    # One column per problem and mode, in the order of the references.
+    # One column per mode; per problem a row of success fractions and a row of cost errors.
+    problems = list(dict.fromkeys(r["bal"] for r in data["references"]))
+    modes = list(dict.fromkeys(r["mode"] for r in data["references"]))
     panels = [(r["bal"], r["mode"]) for r in data["references"]]
     colours = {p: plt.get_cmap("tab10")(i) for i, p in enumerate(points)}
     width = 0.8 / len(points)
+    floor = 1e-9  # relative errors below it are drawn on it
 
-    fig, axes = plt.subplots(2, len(panels), figsize=(5.5 * len(panels), 7.5), squeeze=False)
-    for col, (bal, mode) in enumerate(panels):
-        top, bottom = axes[0][col], axes[1][col]
+    fig, axes = plt.subplots(2 * len(problems), len(modes),
+                             figsize=(6.5 * len(modes), 3.6 * 2 * len(problems)), squeeze=False)
+    for bal, mode in panels:
+        row, col = 2 * problems.index(bal), modes.index(mode)
+        top, bottom = axes[row][col], axes[row + 1][col]
         for i, p in enumerate(points):
             by_depth = {c["perturb_depth"]: c for c in cells
                         if c["bal"] == bal and c["mode"] == mode and c["points"] == p}
@@ -53,15 +58,13 @@ def main():
                 ref = c["reference_cost"]
                 if ref is None or not ref > 0:
                     continue
-                ratios = [v / ref for v in c["final_costs"] if v is not None and v > 0]
-                bottom.scatter([x] * len(ratios), ratios, s=12, color=colours[p], alpha=0.4)
-                median = c["median_final_cost"]
-                if median is not None and median > 0:
-                    bottom.scatter([x], [median / ref], s=60, marker="D", color=colours[p])
+                errors = [max(abs(v / ref - 1.0), floor) for v in c["final_costs"]
+                          if v is not None]
+                bottom.scatter([x] * len(errors), errors, s=16, color=colours[p], alpha=0.6)
         title = f"{os.path.basename(bal)}: {mode}"
         top.set(title=title, ylabel="success fraction", ylim=(0, 1.3), yticks=[0, 0.5, 1],
                 xticks=range(len(depths)), xticklabels=[f"K = {k:g}" for k in depths])
-        bottom.set(ylabel="final cost / reference", xticks=range(len(depths)),
+        bottom.set(ylabel="|final cost / reference - 1|", xticks=range(len(depths)),
                    xticklabels=[f"K = {k:g}" for k in depths])
         reference = next(r for r in data["references"] if r["bal"] == bal and r["mode"] == mode)
         if reference["reference_cost"] is None:
@@ -74,9 +77,14 @@ def main():
                         ha="center", va="center", transform=bottom.transAxes)
         else:
             bottom.set_yscale("log")
-            bottom.axhline(1.0, color="black", linewidth=0.8, linestyle="--")
+            bottom.set_ylim(floor / 3, max(10 * data["success_tolerance"],
+                                           3 * bottom.get_ylim()[1]))
+            bottom.axhline(data["success_tolerance"], color="black", linewidth=0.8,
+                           linestyle="--", label="success tolerance")
+            bottom.legend(fontsize="x-small", loc="upper right")
             bottom.set_title(f"reference {reference['reference_points']}: "
-                             f"{reference['reference_cost']:.4g}  (diamond: median)")
+                             f"{reference['reference_cost']:.7g}; every run, "
+                             f"{floor:g} = at or below", fontsize="small")
         top.grid(True, axis="y", alpha=0.3)
         bottom.grid(True, which="both", axis="y", alpha=0.3)
         top.legend(fontsize="small", loc="upper center", ncol=len(points))
@@ -87,8 +95,9 @@ def main():
                        if key in data)
     fig.suptitle(f"quatfeat-ba-benchmark: {data['seeds']} seed(s), "
                  f"{data['max_iterations']} iterations, cheirality {data['cheirality']}"
-                 f"{switches}\nsuccess within {data['success_tolerance']:g} of the reference")
-    fig.tight_layout()
+                 f"{switches}\nsuccess: within {data['success_tolerance']:g} (relative) of the "
+                 f"reference, or {data.get('success_floor', 0):g} px^2, no point changed side")
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     fig.savefig(args.out, dpi=110)
 
 

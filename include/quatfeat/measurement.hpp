@@ -18,8 +18,6 @@ enum class ProjectionStatus {
   /// |w_z| <= tolerance: the point is on the camera's principal plane (the plane through
   /// the centre parallel to the image), where the projection is undefined (y is set to 0).
   kOnPrincipalPlane,
-  /// The earlier name of kOnPrincipalPlane (the same value), kept for existing code.
-  kOnImagePlane [[deprecated("renamed kOnPrincipalPlane")]] = kOnPrincipalPlane,
 };
 
 /// A projection with its validity flag. y is always finite.

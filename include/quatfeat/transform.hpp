@@ -1,20 +1,24 @@
 // quatfeat: moving a feature quaternion between frames (paper eq. 14-23, docs/math.md section 3).
 #pragma once
 
-#include <cstddef>
-
 #include <Eigen/Core>
 
 #include "quatfeat/feature_quaternion.hpp"
+#include "quatfeat/jpl.hpp"
 
 namespace quatfeat {
 
 /// The homogeneous transformation of eq. 15 applied to a homogeneous 4-vector h = [v; b]:
 /// T h = [R_KJ (v - b p_J_K); b]. Not normalized.
-template <typename Scalar, typename Derived>
-Eigen::Matrix<Scalar, 4, 1> transformHomogeneous(const Eigen::MatrixBase<Derived>& h,
-                                                 const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
-                                                 const Eigen::Matrix<Scalar, 3, 1>& p_J_K) {
+/// Scalar is h's alone: R_KJ and p_J_K are in non-deduced contexts, so any Eigen
+/// expression of that Scalar (Matrix3d::Identity(), R.transpose(), -R * t) is accepted and
+/// evaluated once into a temporary.
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 4, 1> transformHomogeneous(
+    const Eigen::MatrixBase<Derived>& h,
+    const internal::NonDeducedT<Eigen::Matrix<typename Derived::Scalar, 3, 3>>& R_KJ,
+    const internal::NonDeducedT<Eigen::Matrix<typename Derived::Scalar, 3, 1>>& p_J_K) {
+  using Scalar = typename Derived::Scalar;
   Eigen::Matrix<Scalar, 4, 1> th;
   th.template head<3>() = R_KJ * (h.template head<3>() - h(3) * p_J_K);
   th(3) = h(3);
@@ -32,12 +36,19 @@ Eigen::Matrix<Scalar, 4, 1> transformHomogeneous(const Eigen::MatrixBase<Derived
 /// - J_g_pose (3x6): d g~ / d [theta~; p~], with the pose error R_KJ = (I - [theta~ x]) R^,
 ///   p_J_K = p^ + p~: (1/s) G^T [[R^ (v - b p^)] x, -b R^; 0, 0] (eq. 23 as re-derived).
 /// Here f~, g~ are the boxplus errors of f and g.
+///
+/// Scalar is deduced from f alone: R_KJ, p_J_K and the Jacobian outputs are in
+/// non-deduced contexts (internal::NonDeducedT), so R_KJ and p_J_K can be any Eigen
+/// expression of that Scalar (Matrix3d::Identity(), Vector3d::Zero(), R.transpose(),
+/// -R * t; each is evaluated once into a temporary), and a literal nullptr can be passed
+/// for either Jacobian.
 template <typename Scalar>
-FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
-                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
-                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K,
-                                    Eigen::Matrix<Scalar, 3, 3>* J_g_f = nullptr,
-                                    Eigen::Matrix<Scalar, 3, 6>* J_g_pose = nullptr) {
+FeatureQuaternion<Scalar> transform(
+    const FeatureQuaternion<Scalar>& f,
+    const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 3>>& R_KJ,
+    const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& p_J_K,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 3>>* J_g_f = nullptr,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 6>>* J_g_pose = nullptr) {
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
   const Vector4& fc = f.coeffs();
@@ -69,31 +80,6 @@ FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
     }
   }
   return FeatureQuaternion<Scalar>::FromUnitCoeffsUnchecked(gc);
-}
-
-// The overloads below only let callers pass a literal nullptr for either Jacobian, e.g.
-// transform(f, R, p, nullptr, &J_g_pose): nullptr alone cannot deduce Scalar in the
-// signature above, which is kept exactly as issue 2 spells it.
-template <typename Scalar>
-FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
-                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
-                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K, std::nullptr_t,
-                                    Eigen::Matrix<Scalar, 3, 6>* J_g_pose) {
-  return transform(f, R_KJ, p_J_K, static_cast<Eigen::Matrix<Scalar, 3, 3>*>(nullptr), J_g_pose);
-}
-template <typename Scalar>
-FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
-                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
-                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K,
-                                    Eigen::Matrix<Scalar, 3, 3>* J_g_f, std::nullptr_t) {
-  return transform(f, R_KJ, p_J_K, J_g_f, static_cast<Eigen::Matrix<Scalar, 3, 6>*>(nullptr));
-}
-template <typename Scalar>
-FeatureQuaternion<Scalar> transform(const FeatureQuaternion<Scalar>& f,
-                                    const Eigen::Matrix<Scalar, 3, 3>& R_KJ,
-                                    const Eigen::Matrix<Scalar, 3, 1>& p_J_K, std::nullptr_t,
-                                    std::nullptr_t = nullptr) {
-  return transform(f, R_KJ, p_J_K);
 }
 
 }  // namespace quatfeat

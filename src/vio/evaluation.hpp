@@ -1,5 +1,5 @@
 // Scoring the VIO filters against the simulator's truth: the run loop, errors, NEES and
-// their chi^2 bands, summaries, CSV and TUM output (issue 5, section 3).
+// their chi^2 bands, summaries, CSV and TUM output (the paper's Test 3; docs/vio.md).
 #pragma once
 
 #include <cstdint>

@@ -54,8 +54,8 @@ struct ImuNoise {
 
   /// The ADIS16448 as the paper simulates it (IV-C: the datasheet's noise and bias
   /// repeatability, higher-order errors off). Values and sources, docs/math.md section 7:
-  /// - white noise: datasheet densities, gyro 0.0135 deg/s/sqrt(Hz) (quoted in kalibr
-  ///   issue 63), accel 0.23 mg/sqrt(Hz);
+  /// - white noise: datasheet densities, gyro 0.0135 deg/s/sqrt(Hz) (quoted in
+  ///   github.com/ethz-asl/kalibr/issues/63), accel 0.23 mg/sqrt(Hz);
   /// - bias random walk: the datasheet gives only in-run stability (14.5 deg/h), so the walk
   ///   densities are rotors_simulator's ADIS16448 defaults (gazebo_imu_plugin.h), gyro
   ///   3.8785e-5 rad/s^2/sqrt(Hz), accel 6e-3 m/s^3/sqrt(Hz), as a pure random walk (its

@@ -1,4 +1,4 @@
-// The VIO simulator (paper IV-C; issue 5 section 1): a quadcopter flying a random waypoint
+// The VIO simulator (paper IV-C; docs/vio_simulator.md): a quadcopter flying a random waypoint
 // path, an ADIS16448 IMU and a downward-pitched monocular camera over a ground plane of
 // point features. simulate() returns everything in the SimRun contract of sim_types.hpp.
 //

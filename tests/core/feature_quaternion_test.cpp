@@ -193,7 +193,7 @@ TYPED_TEST(CoreFeatureQuaternionTest, CastAndIsApprox) {
   }
 }
 
-// Every throwing factory of the class (issue 2: every throws path).
+// Every throwing factory of the class, each of its documented throws.
 TYPED_TEST(CoreFeatureQuaternionTest, FactoriesThrowOnBadInput) {
   using Scalar = TypeParam;
   using FQ = typename TestFixture::FQ;

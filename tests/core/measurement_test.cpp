@@ -310,14 +310,3 @@ TYPED_TEST(CoreMeasurementTest, ReducedUnitVectorResidual) {
 
 }  // namespace
 }  // namespace quatfeat
-
-namespace quatfeat {
-namespace {
-// The old name of kOnPrincipalPlane still compiles (with a deprecation warning) and is the
-// same value, so code written against it keeps working.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
-static_assert(ProjectionStatus::kOnImagePlane == ProjectionStatus::kOnPrincipalPlane);
-#pragma GCC diagnostic pop
-}  // namespace
-}  // namespace quatfeat

@@ -83,7 +83,7 @@ class Random {
   std::mt19937 gen_;
 };
 
-/// The depths every conversion and Jacobian is checked at (issue 2: 1e-3 to 1e9).
+/// The depths every conversion and Jacobian is checked at (1e-3 to 1e9; docs/math.md).
 inline const double kDepths[] = {1e-3, 1e-2, 0.1, 1.0, 10.0, 1e2, 1e3, 1e5, 1e7, 1e9};
 
 }  // namespace test

@@ -2,6 +2,8 @@
 // (eq. 23 as re-derived in docs/math.md section 3), against Cartesian geometry and central
 // differences through boxplus/boxminus.
 #include <cmath>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -56,7 +58,7 @@ class CoreTransformTest : public test::TypedFixture<Scalar> {
     EXPECT_TRUE(test::jacobianNear(J_g_f, test::numericJacobian(by_f, f, h), jtol));
     const auto by_pose = [&](const V6& t) {
       const M3 Rt = so3Exp(V3(-t.template head<3>())) * R;
-      return transform(f, Rt, V3(p + t.template tail<3>()));
+      return transform(f, Rt, p + t.template tail<3>());
     };
     const auto pose_num = test::numericJacobianWith<3, 6, Scalar>(
         by_pose, V6(V6::Zero()), [](const V6& a, const V6& d) { return V6(a + d); },
@@ -79,7 +81,7 @@ TYPED_TEST(CoreTransformTest, MatchesCartesianTransform) {
       const Eigen::Vector3d pK = rng.gaussian3();
       const Eigen::Vector3d x = depth * rng.unitVector();
       const FQ f = FQ::FromPoint(x.cast<Scalar>());
-      const FQ g = transform(f, R.cast<Scalar>().eval(), V3(pK.cast<Scalar>()));
+      const FQ g = transform(f, R.cast<Scalar>(), pK.cast<Scalar>());
       const Eigen::Vector3d expected = R * (x - pK);
       // f stores x with relative error ~ulp, i.e. absolute ~ulp * depth.
       EXPECT_LT((g.point().template cast<double>() - expected).norm(),
@@ -92,7 +94,7 @@ TYPED_TEST(CoreTransformTest, MatchesCartesianTransform) {
   const Eigen::Matrix3d R = rng.rotation();
   const Eigen::Vector3d u = rng.unitVector();
   const FQ f_inf = FQ::FromBearing(u.cast<Scalar>());
-  const FQ g_inf = transform(f_inf, R.cast<Scalar>().eval(), V3(Scalar(100), Scalar(-50), Scalar(7)));
+  const FQ g_inf = transform(f_inf, R.cast<Scalar>(), V3(Scalar(100), Scalar(-50), Scalar(7)));
   EXPECT_EQ(g_inf.w(), Scalar(0));
   EXPECT_LT((g_inf.vec().template cast<double>() - R * u).norm(), 8 * TestFixture::tol());
   // b < 0: the same point as -f, transformed.
@@ -100,7 +102,7 @@ TYPED_TEST(CoreTransformTest, MatchesCartesianTransform) {
   if (c(3) > 0) c = -c;
   const FQ f_neg = FQ::FromCoeffs(c.cast<Scalar>());
   const Eigen::Vector3d pK(0.3, -0.2, 0.5);
-  const FQ g_neg = transform(f_neg, R.cast<Scalar>().eval(), V3(pK.cast<Scalar>()));
+  const FQ g_neg = transform(f_neg, R.cast<Scalar>(), pK.cast<Scalar>());
   EXPECT_LT(g_neg.w(), Scalar(0));
   EXPECT_LT((g_neg.point().template cast<double>() - R * (c.head<3>() / c(3) - pK)).norm(),
             64 * TestFixture::tol() * (1 + std::abs(1 / c(3))));
@@ -115,17 +117,17 @@ TYPED_TEST(CoreTransformTest, GroupStructure) {
   Random rng(42);
   for (int i = 0; i < 30; ++i) {
     const FQ f = rng.feature<Scalar>();
-    EXPECT_LT((transform(f, M3(M3::Identity()), V3(V3::Zero())).coeffs() - f.coeffs()).norm(),
+    EXPECT_LT((transform(f, M3::Identity(), V3::Zero()).coeffs() - f.coeffs()).norm(),
               4 * TestFixture::tol());
     const M3 R1 = rng.rotation<Scalar>(), R2 = rng.rotation<Scalar>();
     const V3 p1 = rng.gaussian3().cast<Scalar>(), p2 = rng.gaussian3().cast<Scalar>();
     const FQ g = transform(f, R1, p1);
     // Back: R_JK = R1^T, p_K_J = -R1 p1.
-    const FQ back = transform(g, M3(R1.transpose()), V3(-R1 * p1));
+    const FQ back = transform(g, R1.transpose(), -R1 * p1);
     EXPECT_LT((back.coeffs() - f.coeffs()).norm(), 64 * TestFixture::tol()) << i;
     // Composition: L <- K <- J is R2 R1 and p1 + R1^T p2.
     const FQ h = transform(g, R2, p2);
-    const FQ h_direct = transform(f, M3(R2 * R1), V3(p1 + R1.transpose() * p2));
+    const FQ h_direct = transform(f, R2 * R1, p1 + R1.transpose() * p2);
     EXPECT_LT((h.coeffs() - h_direct.coeffs()).norm(), 64 * TestFixture::tol()) << i;
   }
 }
@@ -176,7 +178,7 @@ TYPED_TEST(CoreTransformTest, JacobiansAgainstCentralDifferences) {
 }
 
 // The Jacobians are only computed when asked for, either can be asked for alone, and a
-// literal nullptr works in either place (the nullptr_t overloads).
+// literal nullptr works in either place (the outputs are non-deduced pointers).
 TYPED_TEST(CoreTransformTest, OptionalOutputs) {
   using Scalar = TypeParam;
   using V3 = typename TestFixture::V3;
@@ -199,6 +201,165 @@ TYPED_TEST(CoreTransformTest, OptionalOutputs) {
   EXPECT_EQ(g0.coeffs(), g3.coeffs());
   EXPECT_EQ(A, A2);
   EXPECT_EQ(B, B2);
+}
+
+// Scalar is deduced from the feature alone: R_KJ, p_J_K and the Jacobian outputs are
+// non-deduced, so expressions (Identity(), Zero(), products, transposes) and nullptr are
+// accepted without .eval() or casts. There is exactly one transform() template (the
+// nullptr_t overloads are gone), so &transform<Scalar> names a single function.
+template <typename Scalar>
+using TransformFn = FeatureQuaternion<Scalar> (*)(const FeatureQuaternion<Scalar>&,
+                                                  const Eigen::Matrix<Scalar, 3, 3>&,
+                                                  const Eigen::Matrix<Scalar, 3, 1>&,
+                                                  Eigen::Matrix<Scalar, 3, 3>*,
+                                                  Eigen::Matrix<Scalar, 3, 6>*);
+static_assert(std::is_same<decltype(&transform<double>), TransformFn<double>>::value,
+              "transform<double> is a single function with Matrix parameters");
+static_assert(std::is_same<decltype(&transform<float>), TransformFn<float>>::value,
+              "transform<float> is a single function with Matrix parameters");
+static_assert(std::is_same<decltype(transform(std::declval<const FeatureQuaterniond&>(),
+                                              Eigen::Matrix3d::Identity(),
+                                              Eigen::Vector3d::Zero())),
+                           FeatureQuaterniond>::value,
+              "transform(f, Identity(), Zero()) deduces Scalar from f");
+static_assert(std::is_same<decltype(transform(std::declval<const FeatureQuaternionf&>(),
+                                              Eigen::Matrix3f::Identity(),
+                                              Eigen::Vector3f::Zero(), nullptr, nullptr)),
+                           FeatureQuaternionf>::value,
+              "float features with float expressions and nullptr outputs");
+static_assert(std::is_same<decltype(transformHomogeneous(std::declval<const Eigen::Vector4f&>(),
+                                                         Eigen::Matrix3f::Identity(),
+                                                         Eigen::Vector3f::Zero())),
+                           Eigen::Vector4f>::value,
+              "transformHomogeneous deduces Scalar from h");
+
+// The call spelled exactly as users write it, for a double feature.
+TEST(CoreTransformDeduction, IdentityAndZeroForADoubleFeature) {
+  Random rng(45);
+  for (int i = 0; i < 10; ++i) {
+    const FeatureQuaterniond f = rng.feature<double>();
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d z = Eigen::Vector3d::Zero();
+    const FeatureQuaterniond g = transform(f, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero());
+    EXPECT_EQ(g.coeffs(), transform(f, I, z).coeffs());
+    EXPECT_LT((g.coeffs() - f.coeffs()).norm(), 4 * test::valueTolerance<double>());
+  }
+}
+
+TYPED_TEST(CoreTransformTest, ExpressionArgumentsMatchExplicitMatrices) {
+  using Scalar = TypeParam;
+  using FQ = typename TestFixture::FQ;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  using M3 = typename TestFixture::M3;
+  using M36 = Eigen::Matrix<Scalar, 3, 6>;
+  Random rng(46);
+  for (int i = 0; i < 20; ++i) {
+    const FQ f = i == 0 ? FQ::FromBearing(rng.unitVector<Scalar>()) : rng.feature<Scalar>();
+    const M3 R1 = rng.rotation<Scalar>(), R2 = rng.rotation<Scalar>();
+    const V3 p1 = rng.gaussian3().cast<Scalar>(), p2 = rng.gaussian3().cast<Scalar>();
+
+    // Identity() and Zero(): the same bits as the explicit matrices, Jacobians included.
+    const M3 I = M3::Identity();
+    const V3 z = V3::Zero();
+    M3 A_expr, A_mat;
+    M36 B_expr, B_mat;
+    const FQ g_id = transform(f, M3::Identity(), V3::Zero(), &A_expr, &B_expr);
+    const FQ g_id_mat = transform(f, I, z, &A_mat, &B_mat);
+    EXPECT_EQ(g_id.coeffs(), g_id_mat.coeffs());
+    EXPECT_EQ(A_expr, A_mat);
+    EXPECT_EQ(B_expr, B_mat);
+    EXPECT_EQ(transform(f, M3::Identity(), V3::Zero()).coeffs(), g_id_mat.coeffs());
+
+    // Transposes, products, sums, negations and blocks, each against its evaluated matrix.
+    const M3 R1t = R1.transpose();
+    const V3 back_p = -R1 * p1;
+    const FQ back = transform(f, R1.transpose(), -R1 * p1, &A_expr, &B_expr);
+    EXPECT_EQ(back.coeffs(), transform(f, R1t, back_p, &A_mat, &B_mat).coeffs());
+    EXPECT_EQ(A_expr, A_mat);
+    EXPECT_EQ(B_expr, B_mat);
+
+    const M3 R21 = R2 * R1;
+    const V3 p_comp = p1 + R1.transpose() * p2;
+    EXPECT_EQ(transform(f, R2 * R1, p1 + R1.transpose() * p2).coeffs(),
+              transform(f, R21, p_comp).coeffs());
+
+    Eigen::Matrix<Scalar, 4, 4> T = Eigen::Matrix<Scalar, 4, 4>::Identity();
+    T.template topLeftCorner<3, 3>() = R1;
+    T.template topRightCorner<3, 1>() = p1;
+    const Eigen::Map<const V3> p_map(p1.data());
+    EXPECT_EQ(transform(f, T.template topLeftCorner<3, 3>(), T.template topRightCorner<3, 1>())
+                  .coeffs(),
+              transform(f, R1, p1).coeffs());
+    EXPECT_EQ(transform(f, R1, p_map).coeffs(), transform(f, R1, p1).coeffs());
+
+    // The homogeneous form takes expressions too, and normalizes to transform().
+    const V4 th = transformHomogeneous(f.coeffs(), R1.transpose(), -R1 * p1);
+    EXPECT_EQ(th, transformHomogeneous(f.coeffs(), R1t, back_p));
+    EXPECT_EQ(transformHomogeneous(f.coeffs(), M3::Identity(), V3::Zero()), f.coeffs());
+    EXPECT_LT((th / th.norm() - back.coeffs()).norm(), 4 * TestFixture::tol());
+  }
+}
+
+// nullptr for either or both Jacobians, with expression arguments too.
+TYPED_TEST(CoreTransformTest, NullptrForEachJacobian) {
+  using Scalar = TypeParam;
+  using FQ = typename TestFixture::FQ;
+  using V3 = typename TestFixture::V3;
+  using M3 = typename TestFixture::M3;
+  using M36 = Eigen::Matrix<Scalar, 3, 6>;
+  Random rng(47);
+  const FQ f = rng.feature<Scalar>();
+  const M3 R = rng.rotation<Scalar>();
+  const V3 p = rng.gaussian3().cast<Scalar>();
+  M3 A, A_ref;
+  M36 B, B_ref;
+  const FQ g_ref = transform(f, R, p, &A_ref, &B_ref);
+  EXPECT_EQ(transform(f, R, p, nullptr).coeffs(), g_ref.coeffs());
+  EXPECT_EQ(transform(f, R, p, nullptr, nullptr).coeffs(), g_ref.coeffs());
+  EXPECT_EQ(transform(f, R, p, &A, nullptr).coeffs(), g_ref.coeffs());
+  EXPECT_EQ(A, A_ref);
+  EXPECT_EQ(transform(f, R, p, nullptr, &B).coeffs(), g_ref.coeffs());
+  EXPECT_EQ(B, B_ref);
+  // The same with expression arguments that evaluate to exactly R and p: (R^T)^T and p + 0.
+  A.setZero();
+  B.setZero();
+  EXPECT_EQ(transform(f, R.transpose().transpose(), p + V3::Zero(), nullptr, &B).coeffs(),
+            g_ref.coeffs());
+  EXPECT_EQ(B, B_ref);
+  EXPECT_EQ(transform(f, R.transpose().transpose(), p + V3::Zero(), &A, nullptr).coeffs(),
+            g_ref.coeffs());
+  EXPECT_EQ(A, A_ref);
+  EXPECT_EQ(transform(f, M3::Identity(), V3::Zero(), nullptr).coeffs(),
+            transform(f, M3(M3::Identity()), V3(V3::Zero())).coeffs());
+}
+
+// float features with float R and p (expressions included) agree with the double call.
+TEST(CoreTransformDeduction, FloatFeatureWithFloatPose) {
+  Random rng(48);
+  for (int i = 0; i < 10; ++i) {
+    const FeatureQuaterniond fd = rng.feature<double>();
+    const Eigen::Matrix3d Rd = rng.rotation();
+    const Eigen::Vector3d pd = rng.gaussian3();
+    const FeatureQuaternionf ff = fd.cast<float>();
+    const Eigen::Matrix3f Rf = Rd.cast<float>();
+    const Eigen::Vector3f pf = pd.cast<float>();
+    Eigen::Matrix3f A;
+    Eigen::Matrix<float, 3, 6> B;
+    const FeatureQuaternionf gf = transform(ff, Rf, pf, &A, &B);
+    const FeatureQuaternionf gf_expr = transform(ff, Rd.cast<float>(), pd.cast<float>(), nullptr);
+    EXPECT_EQ(gf.coeffs(), gf_expr.coeffs());
+    Eigen::Matrix3d Ad;
+    Eigen::Matrix<double, 3, 6> Bd;
+    const FeatureQuaterniond gd = transform(ff.cast<double>(), Rf.cast<double>(), pf.cast<double>(), &Ad, &Bd);
+    EXPECT_LT((gf.coeffs().cast<double>() - gd.coeffs()).norm(), 1e-5) << i;
+    EXPECT_LT((A.cast<double>() - Ad).norm(), 1e-4 * (1 + Ad.norm())) << i;
+    EXPECT_LT((B.cast<double>() - Bd).norm(), 1e-4 * (1 + Bd.norm())) << i;
+    EXPECT_LT((transform(ff, Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero()).coeffs() -
+               ff.coeffs())
+                  .norm(),
+              4 * test::valueTolerance<float>());
+  }
 }
 
 }  // namespace

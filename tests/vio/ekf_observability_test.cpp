@@ -49,7 +49,7 @@ class VioEkfObservability : public ::testing::Test {
     out.x.p_G = Rz * s.x.p_G;
     for (const Feature& f : s.f) {
       if constexpr (Model::kGlobalAxes) {
-        out.f.push_back(transform(f, Rz, Eigen::Vector3d::Zero().eval()));  // axes turn with G
+        out.f.push_back(transform(f, Rz, Eigen::Vector3d::Zero()));  // axes turn with G
       } else {
         out.f.push_back(f);  // camera-frame features do not see the world turn
       }

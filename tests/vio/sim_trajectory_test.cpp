@@ -90,7 +90,7 @@ Errors compare(const SimRun& run, const std::vector<Strapdown>& xs) {
   return e;
 }
 
-// Issue 5: the EKF integrates the IMU, so truth and IMU must agree. One minute, three
+// The EKF integrates the IMU, so truth and IMU must agree. One minute, three
 // seeds: the noise-free IMU reproduces the truth to 0.1 mm (measured: below 1 micrometre)
 // and 0.1 microradian; a 1 mm attitude-equivalent error would need 6e-8 rad of drift.
 TEST(VioSimTrajectory, NoiseFreeImuIntegratesToTheTruth) {

@@ -102,7 +102,9 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public Ch
   int TangentSize() const override { return 3; }
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    const Eigen::Vector4d start = cheiralRepresentative(Eigen::Map<const Eigen::Vector4d>(x));
+    // cheiralRepresentative(x), written with a select rather than a branch.
+    const double sign = x[3] < 0.0 ? -1.0 : 1.0;
+    const Eigen::Vector4d start = sign * Eigen::Map<const Eigen::Vector4d>(x);
     const Eigen::Map<const Eigen::Vector3d> d(delta);
     Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
     if (held(start.data())) {

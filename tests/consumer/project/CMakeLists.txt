@@ -1,4 +1,4 @@
-# A project outside quatfeat that uses the installed package.
+# A project outside quatfeat that uses its package (installed, or its build tree).
 cmake_minimum_required(VERSION 3.16)
 project(quatfeat_consumer LANGUAGES CXX)
 

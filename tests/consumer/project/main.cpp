@@ -1,4 +1,4 @@
-// Uses only the public API of issue 2 and checks a few facts independently.
+// Uses only the public API (quatfeat/quatfeat.hpp) and checks a few facts independently.
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>

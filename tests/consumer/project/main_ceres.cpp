@@ -1,8 +1,9 @@
-// Uses quatfeat::ceres from the installed package: the feature-quaternion manifold in a
-// tiny Ceres problem (a point seen along one ray is pulled onto another ray's direction).
+// Uses quatfeat::ceres from the package (installed or build tree): the feature-quaternion
+// manifold in a tiny Ceres problem (a point seen along one ray is pulled onto another ray's
+// direction).
+#include <cmath>
 #include <cstdio>
 
-#if __has_include(<quatfeat/ceres.hpp>)
 #include <ceres/ceres.h>
 #include <quatfeat/ceres.hpp>
 
@@ -40,9 +41,3 @@ int main() {
   std::printf("consumer_ceres: %s (bearing error %.3g)\n", ok ? "solved" : "FAILED", err);
   return ok ? 0 : 1;
 }
-#else
-int main() {
-  std::printf("consumer_ceres: quatfeat/ceres.hpp not installed\n");
-  return 1;
-}
-#endif
