@@ -11,17 +11,43 @@ endif()
 option(QUATFEAT_BUILD_TESTS "Build the unit tests" ${QUATFEAT_IS_TOP_LEVEL})
 option(QUATFEAT_BUILD_APPS "Build the apps and their support library" ${QUATFEAT_IS_TOP_LEVEL})
 option(QUATFEAT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${QUATFEAT_IS_TOP_LEVEL})
-option(QUATFEAT_WITH_CERES "Provide quatfeat::ceres when Ceres 2.1+ is found" ON)
 option(QUATFEAT_SANITIZE "Build our own tests and apps with AddressSanitizer and UBSan" OFF)
 option(QUATFEAT_WERROR "Treat warnings as errors in our own tests and apps" OFF)
 option(QUATFEAT_INSTALL "Generate the install and export rules" ${QUATFEAT_IS_TOP_LEVEL})
 
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# QUATFEAT_WITH_CERES: AUTO (default) provides quatfeat::ceres when Ceres 2.1+ is found, ON
+# requires it, OFF never looks for it. A value the parent project set before
+# add_subdirectory() is kept; ON/OFF also accept CMake's other boolean spellings.
+if(DEFINED QUATFEAT_WITH_CERES)
+  set(_quatfeat_with_ceres_default "${QUATFEAT_WITH_CERES}")
+else()
+  set(_quatfeat_with_ceres_default AUTO)
+endif()
+set(QUATFEAT_WITH_CERES "${_quatfeat_with_ceres_default}" CACHE STRING
+    "Provide quatfeat::ceres: AUTO (when Ceres 2.1+ is found), ON (require Ceres) or OFF")
+set_property(CACHE QUATFEAT_WITH_CERES PROPERTY STRINGS AUTO ON OFF)
+string(TOUPPER "${QUATFEAT_WITH_CERES}" _quatfeat_with_ceres)
+if(_quatfeat_with_ceres MATCHES "^(ON|YES|TRUE|Y|1)$")
+  set(_quatfeat_with_ceres ON)
+elseif(_quatfeat_with_ceres MATCHES "^(OFF|NO|FALSE|N|0)$")
+  set(_quatfeat_with_ceres OFF)
+elseif(NOT _quatfeat_with_ceres STREQUAL "AUTO")
+  message(FATAL_ERROR
+    "quatfeat: QUATFEAT_WITH_CERES is '${QUATFEAT_WITH_CERES}'; use AUTO, ON or OFF")
+endif()
+
+# The default build type is set only for quatfeat's own build, never for a parent project.
+get_property(_quatfeat_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
+if(QUATFEAT_IS_TOP_LEVEL AND NOT _quatfeat_multi_config AND NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  set_property(CACHE CMAKE_BUILD_TYPE PROPERTY STRINGS Debug Release RelWithDebInfo MinSizeRel)
 endif()
 
 include(GNUInstallDirs)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# A parent project that already provides Eigen3::Eigen (its own Eigen) is respected.
+if(NOT TARGET Eigen3::Eigen)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+endif()
 
 # ---- quatfeat::quatfeat: the Eigen-only, header-only core ----
 add_library(quatfeat INTERFACE)
@@ -33,25 +59,40 @@ target_link_libraries(quatfeat INTERFACE Eigen3::Eigen)
 target_compile_features(quatfeat INTERFACE cxx_std_17)
 
 # ---- quatfeat::ceres: the Ceres plug-ins ----
+# QUATFEAT_HAVE_CERES (used by the subdirectories): quatfeat::ceres is provided. A parent
+# project's own Ceres::ceres target is used as it is.
 set(QUATFEAT_HAVE_CERES OFF)
-if(QUATFEAT_WITH_CERES)
-  find_package(Ceres 2.1 CONFIG QUIET)
-  if(Ceres_FOUND)
+if(NOT _quatfeat_with_ceres STREQUAL "OFF")
+  if(NOT TARGET Ceres::ceres)
+    find_package(Ceres 2.1 CONFIG QUIET)
+  endif()
+  if(TARGET Ceres::ceres)
     set(QUATFEAT_HAVE_CERES ON)
     add_library(quatfeat_ceres INTERFACE)
     add_library(quatfeat::ceres ALIAS quatfeat_ceres)
     set_target_properties(quatfeat_ceres PROPERTIES EXPORT_NAME ceres)
     target_link_libraries(quatfeat_ceres INTERFACE quatfeat Ceres::ceres)
-    message(STATUS "quatfeat: Ceres ${Ceres_VERSION} found, quatfeat::ceres provided")
+    if(Ceres_VERSION)
+      message(STATUS "quatfeat: Ceres ${Ceres_VERSION} found, quatfeat::ceres provided")
+    else()
+      message(STATUS "quatfeat: using the existing Ceres::ceres, quatfeat::ceres provided")
+    endif()
+  elseif(_quatfeat_with_ceres STREQUAL "ON")
+    message(FATAL_ERROR
+      "quatfeat: QUATFEAT_WITH_CERES is ON but Ceres 2.1+ was not found. Point Ceres_DIR "
+      "(or CMAKE_PREFIX_PATH) at a Ceres 2.1+ installation, or set QUATFEAT_WITH_CERES to "
+      "AUTO or OFF to build without quatfeat::ceres.")
   else()
     message(STATUS "quatfeat: Ceres 2.1+ not found, quatfeat::ceres not provided")
   endif()
+else()
+  message(STATUS "quatfeat: QUATFEAT_WITH_CERES is OFF, quatfeat::ceres not provided")
 endif()
 
-include(cmake/QuatfeatWarnings.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatWarnings.cmake)
 
 if(QUATFEAT_INSTALL)
-  include(cmake/QuatfeatInstall.cmake)
+  include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatInstall.cmake)
 endif()
 
 if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS)

@@ -1,5 +1,6 @@
 # Install the headers and export quatfeat::quatfeat (and quatfeat::ceres when built) so that
-# find_package(quatfeat 0.1 CONFIG REQUIRED) works from an install prefix.
+# find_package(quatfeat 0.1 CONFIG REQUIRED) works from an install prefix, and export the
+# same targets from the build tree so that it also works with quatfeat_DIR=<build dir>.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -17,6 +18,19 @@ if(QUATFEAT_HAVE_CERES)
   install(TARGETS quatfeat_ceres EXPORT quatfeatCeresTargets COMPONENT Development)
   install(EXPORT quatfeatCeresTargets NAMESPACE quatfeat::
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatfeat COMPONENT Development)
+endif()
+
+# The build tree as a package: the targets files sit beside the quatfeatConfig.cmake and
+# quatfeatConfigVersion.cmake written below into ${PROJECT_BINARY_DIR}; include paths point
+# into the source tree.
+export(EXPORT quatfeatTargets NAMESPACE quatfeat::
+       FILE ${PROJECT_BINARY_DIR}/quatfeatTargets.cmake)
+if(QUATFEAT_HAVE_CERES)
+  export(EXPORT quatfeatCeresTargets NAMESPACE quatfeat::
+         FILE ${PROJECT_BINARY_DIR}/quatfeatCeresTargets.cmake)
+else()
+  # A build tree reconfigured without Ceres must not keep offering quatfeat::ceres.
+  file(REMOVE ${PROJECT_BINARY_DIR}/quatfeatCeresTargets.cmake)
 endif()
 
 configure_package_config_file(

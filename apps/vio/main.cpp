@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/cli.hpp"
+#include "quatfeat/constants.hpp"
 #include "common/plot.hpp"
 #include "common/progress.hpp"
 #include "vio/ekf.hpp"
@@ -26,7 +27,7 @@ namespace {
 
 using namespace quatfeat;
 using namespace quatfeat::vio;
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = quatfeat::kPi<double> / 180.0;
 
 /// --config FILE: a JSON object whose keys are flag names (without "--"). Its entries become
 /// flags placed before the command line's, so the command line wins (options take the last

@@ -27,7 +27,7 @@ Projection<Scalar> projectHomogeneous(const Eigen::MatrixBase<Derived>& X,
   if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
   out.y << P(0) / P(2), P(1) / P(2);
   if (J_y_X != nullptr) {
-    const Eigen::Matrix<Scalar, 2, 3> D = internal::perspectiveJacobian(P);
+    const Eigen::Matrix<Scalar, 2, 3> D = perspectiveJacobian(P);
     J_y_X->template leftCols<3>() = D * R_CW;
     J_y_X->template rightCols<1>() = -D * (R_CW * p_W_C);
   }

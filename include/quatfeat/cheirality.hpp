@@ -73,7 +73,7 @@ Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(const Eigen::Matri
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   using std::atan2;
   using std::sqrt;
-  const Scalar pi = Scalar(3.14159265358979323846);
+  const Scalar pi = Scalar(kPi<double>);
   Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
   const Scalar theta2 = d.squaredNorm();
   if (stopped != nullptr) *stopped = false;

@@ -15,34 +15,29 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quatfeat/constants.hpp"
+// skew(), internal::seriesThreshold() and so3Exp() (which used to live here) are in so3.hpp.
+#include "quatfeat/so3.hpp"
+
 namespace quatfeat {
 
-/// Skew-symmetric matrix [v x], so that skew(v) * w == v.cross(w).
-template <typename Derived>
-Eigen::Matrix<typename Derived::Scalar, 3, 3> skew(const Eigen::MatrixBase<Derived>& v) {
-  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
-  using Scalar = typename Derived::Scalar;
-  Eigen::Matrix<Scalar, 3, 3> m;
-  m << Scalar(0), -v(2), v(1),  //
-      v(2), Scalar(0), -v(0),   //
-      -v(1), v(0), Scalar(0);
-  return m;
-}
-
-/// JPL quaternion product p (x)JPL q of two [x y z w] 4-vectors (docs/math.md section 1).
+/// JPL quaternion product p (x)JPL q of two [x y z w] 4-vectors (docs/math.md section 1),
+/// the one kernel behind boxplusCoeffs(), FeatureQuaternion::boxminus and
+/// FeatureQuaternionManifold::Minus. Written out component by component and forced inline:
+/// compilers keep the equivalent Eigen expression (pw qv + qw pv - pv x qv) out of line in
+/// the boxplus hot path. The dot product is summed left to right for every Scalar (Eigen
+/// orders a 3-term dot by its vectorization: the same for double with SSE2, the last two
+/// terms first for float and Jets).
 template <typename DerivedP, typename DerivedQ>
-Eigen::Matrix<typename DerivedP::Scalar, 4, 1> jplProduct(const Eigen::MatrixBase<DerivedP>& p,
-                                                          const Eigen::MatrixBase<DerivedQ>& q) {
+EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedP::Scalar, 4, 1> jplProduct(
+    const Eigen::MatrixBase<DerivedP>& p, const Eigen::MatrixBase<DerivedQ>& q) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedP, 4);
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedQ, 4);
-  using Scalar = typename DerivedP::Scalar;
-  const auto pv = p.template head<3>();
-  const auto qv = q.template head<3>();
-  const Scalar pw = p(3);
-  const Scalar qw = q(3);
-  Eigen::Matrix<Scalar, 4, 1> r;
-  r.template head<3>() = pw * qv + qw * pv - pv.cross(qv);
-  r(3) = pw * qw - pv.dot(qv);
+  Eigen::Matrix<typename DerivedP::Scalar, 4, 1> r;
+  r(0) = p(3) * q(0) + q(3) * p(0) - (p(1) * q(2) - p(2) * q(1));
+  r(1) = p(3) * q(1) + q(3) * p(1) - (p(2) * q(0) - p(0) * q(2));
+  r(2) = p(3) * q(2) + q(3) * p(2) - (p(0) * q(1) - p(1) * q(0));
+  r(3) = p(3) * q(3) - (p(0) * q(0) + p(1) * q(1) + p(2) * q(2));
   return r;
 }
 
@@ -58,23 +53,15 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> quaternionInverse(
 
 namespace internal {
 /// T itself, in a context where template arguments are not deduced (std::type_identity
-/// of C++20). Optional Jacobian outputs and tolerances use it, so that nullptr and
-/// double literals can be passed for any Scalar: transform-like calls deduce Scalar from
-/// the feature and the pose only.
+/// of C++20). Poses, optional Jacobian outputs and tolerances use it, so that Eigen
+/// expressions, nullptr and double literals can be passed for any Scalar: transform-like
+/// calls deduce Scalar from the feature only.
 template <typename T>
 struct NonDeduced {
   using type = T;
 };
 template <typename T>
 using NonDeducedT = typename NonDeduced<T>::type;
-
-/// Below this squared angle the Taylor series replace sin(x)/x and atan(x)/x: there the
-/// truncated terms are far below one ulp. Eigen::NumTraits covers float, double and
-/// ceres::Jet (which specializes it).
-template <typename Scalar>
-Scalar seriesThreshold() {
-  return Eigen::NumTraits<Scalar>::epsilon() * Scalar(0.01);
-}
 
 /// max_i |x_i| (0 for an empty or zero x); with comparisons only, so Jets pass through.
 template <typename Derived>
@@ -150,7 +137,7 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> logMap(const Eigen::MatrixBase<Der
     }
     if (qv(0) == Scalar(0) && qv(1) == Scalar(0) && qv(2) == Scalar(0)) {
       Eigen::Matrix<Scalar, 3, 1> r;
-      r << Scalar(EIGEN_PI), Scalar(0), Scalar(0);
+      r << Scalar(kPi<double>), Scalar(0), Scalar(0);
       return r;
     }
     // w <= 0 with a tiny vector part: |d| near pi. n2 may have underflowed (or be
@@ -174,39 +161,8 @@ Eigen::Matrix<typename DerivedQ::Scalar, 4, 1> boxplusCoeffs(const Eigen::Matrix
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedQ, 4);
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
   using Scalar = typename DerivedQ::Scalar;
-  const Eigen::Matrix<Scalar, 4, 1> e = expMap(d);
-  // jplProduct(e, q), written out: compilers keep the generic call out of line here.
-  Eigen::Matrix<Scalar, 4, 1> r;
-  r(0) = e(3) * q(0) + q(3) * e(0) - (e(1) * q(2) - e(2) * q(1));
-  r(1) = e(3) * q(1) + q(3) * e(1) - (e(2) * q(0) - e(0) * q(2));
-  r(2) = e(3) * q(2) + q(3) * e(2) - (e(0) * q(1) - e(1) * q(0));
-  r(3) = e(3) * q(3) - (e(0) * q(0) + e(1) * q(1) + e(2) * q(2));
+  const Eigen::Matrix<Scalar, 4, 1> r = jplProduct(expMap(d), q);
   return r * ((Scalar(3) - r.squaredNorm()) / Scalar(2));
-}
-
-/// Rotation matrix exp([theta x]) (Rodrigues), the rotation by |theta| about theta.
-/// The pose error of transform() is R = so3Exp(-theta~) R^ = (I - [theta~ x]) R^ + O(theta~^2).
-template <typename Derived>
-Eigen::Matrix<typename Derived::Scalar, 3, 3> so3Exp(const Eigen::MatrixBase<Derived>& theta) {
-  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
-  using Scalar = typename Derived::Scalar;
-  using std::sin;
-  using std::sqrt;
-  const Scalar t2 = theta.squaredNorm();
-  const Eigen::Matrix<Scalar, 3, 3> K = skew(theta);
-  Scalar a, b;  // sin(t)/t and (1 - cos t)/t^2
-  if (t2 < internal::seriesThreshold<Scalar>()) {
-    a = Scalar(1) - t2 / Scalar(6);
-    b = Scalar(0.5) - t2 / Scalar(24);
-  } else {
-    const Scalar t = sqrt(t2);
-    a = sin(t) / t;
-    // 1 - cos(t) = 2 sin^2(t/2): no cancellation for small t (the effect on R is at the
-    // ulp level, but b itself stays accurate, e.g. for callers that use it in Jets).
-    const Scalar h = sin(t / Scalar(2)) / t;
-    b = Scalar(2) * h * h;
-  }
-  return Eigen::Matrix<Scalar, 3, 3>::Identity() + a * K + b * K * K;
 }
 
 }  // namespace quatfeat

@@ -28,16 +28,32 @@ struct Projection {
   bool valid() const { return status == ProjectionStatus::kValid; }
 };
 
-namespace internal {
-/// d [x/z, y/z] / d [x y z].
+/// The perspective Jacobian d [x/z, y/z] / d [x y z] = (1/z) [1 0 -y_x; 0 1 -y_y], given
+/// the projection y = [x/z, y/z] and the inverse depth iz = 1/z of the point: the one
+/// implementation behind every pinhole model here (projectNormalized, projectHomogeneous,
+/// the BAL costs, whose p = -y has dp/dP = -perspectiveJacobian(-p, 1/P_z), and the apps).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 2, 3> perspectiveJacobian(const Eigen::Matrix<Scalar, 3, 1>& w) {
-  const Scalar iz = Scalar(1) / w(2);
+Eigen::Matrix<Scalar, 2, 3> perspectiveJacobian(const Eigen::Matrix<Scalar, 2, 1>& y,
+                                                const Scalar& iz) {
   Eigen::Matrix<Scalar, 2, 3> D;
-  D << iz, Scalar(0), -w(0) * iz * iz,  //
-      Scalar(0), iz, -w(1) * iz * iz;
+  D << iz, Scalar(0), -y(0) * iz,  //
+      Scalar(0), iz, -y(1) * iz;
   return D;
 }
+
+/// The perspective Jacobian at the point w (w_z != 0), with y = [w_x, w_y] / w_z taken as
+/// w_xy * (1 / w_z): D = [1/w_z, 0, -w_x/w_z^2; 0, 1/w_z, -w_y/w_z^2].
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 2, 3> perspectiveJacobian(
+    const Eigen::MatrixBase<Derived>& w) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
+  using Scalar = typename Derived::Scalar;
+  const Scalar iz = Scalar(1) / w(2);
+  return perspectiveJacobian(Eigen::Matrix<Scalar, 2, 1>(w(0) * iz, w(1) * iz), iz);
+}
+
+namespace internal {
+using quatfeat::perspectiveJacobian;  // its former place
 
 /// Cheirality of a homogeneous point [w; c] in the camera frame (docs/math.md section 4).
 /// For c != 0 the point is in front when w_z / c > 0. At c = 0 (infinity), f and -f are the
@@ -67,7 +83,7 @@ Projection<Scalar> projectNormalized(const FeatureQuaternion<Scalar>& g,
   if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
   out.y << w(0) / w(2), w(1) / w(2);
   if (J_y_g != nullptr) {
-    *J_y_g = internal::perspectiveJacobian(w) *
+    *J_y_g = perspectiveJacobian(w) *
              g.plusJacobian().template topRows<3>();  // (c I + [w x]), eq. 24
   }
   return out;

@@ -6,11 +6,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "quatfeat/constants.hpp"
 
 namespace quatfeat::stats {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // P(a, x) by its power series, good for x < a + 1:
 // P = x^a e^-x / Gamma(a + 1) * sum_n x^n / ((a + 1) ... (a + n)).
@@ -66,10 +65,10 @@ double normalQuantile(double p) {
   const double q = upper ? 1.0 - p : p;
   // Start from the logistic-like tail approximation x ~ -sqrt(-2 ln q), close enough for
   // Newton to converge monotonically on this convex branch.
-  double x = q > 0.3 ? (q - 0.5) * std::sqrt(2.0 * kPi) : -std::sqrt(-2.0 * std::log(q));
+  double x = q > 0.3 ? (q - 0.5) * std::sqrt(2.0 * kPi<double>) : -std::sqrt(-2.0 * std::log(q));
   for (int i = 0; i < 100; ++i) {
     const double f = normalCdf(x) - q;
-    const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * kPi);
+    const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * kPi<double>);
     const double step = f / pdf;
     x -= step;
     if (std::abs(step) < 1e-15 * std::max(1.0, std::abs(x))) break;

@@ -12,10 +12,12 @@
 
 #include <Eigen/Core>
 
+#include "quatfeat/constants.hpp"
+
 namespace quatfeat::triangulation {
 
-/// pi as a double (EIGEN_PI is a long double literal).
-inline constexpr double kPi = 3.14159265358979323846;
+/// pi as a double: quatfeat::kPi<double>, under the short name these files (and their tests) use.
+inline constexpr double kPi = quatfeat::kPi<double>;
 
 /// The SplitMix64 output function: a bijection of 64-bit words with good avalanche.
 inline std::uint64_t mix64(std::uint64_t z) {

@@ -7,14 +7,14 @@
 
 #include <Eigen/Geometry>
 
+#include "quatfeat/constants.hpp"
 #include "vio/sim_check.hpp"
 
 namespace quatfeat::vio {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
+constexpr double kDegToRad = kPi<double> / 180.0;
 // Expected features per ground cell: small cells keep the bounding boxes tight, but the
 // per-cell seeding cost is paid per cell, so a handful per cell is the sweet spot.
 constexpr double kFeaturesPerCell = 8.0;

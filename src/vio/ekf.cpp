@@ -192,8 +192,8 @@ void Ekf<Model>::propagate(const ImuSample& sample, double dt) {
   Phi_acc_ = (Phi * Phi_acc_).eval();
   Q_acc_ = (Phi * Q_acc_ * Phi.transpose()).eval() + Q;
   pending_ = true;
-  timers_.imu_seconds += secondsSince(t0);
-  ++timers_.imu_steps;
+  stats_.imu_seconds += secondsSince(t0);
+  ++stats_.imu_steps;
 }
 
 template <typename Model>
@@ -277,8 +277,8 @@ void Ekf<Model>::flushPropagation() {
   Phi_acc_.setIdentity();
   Q_acc_.setZero();
   pending_ = false;
-  timers_.propagation_seconds += secondsSince(t0);
-  ++timers_.propagations;
+  stats_.propagation_seconds += secondsSince(t0);
+  ++stats_.propagations;
 }
 
 template <typename Model>
@@ -290,9 +290,40 @@ struct Ekf<Model>::Measurement {
   Eigen::Matrix2d R;
 };
 
+/// The batch update's quantities for m measurements (2 m rows) and the state dimension N.
+template <typename Model>
+struct Ekf<Model>::BatchGain {
+  Eigen::MatrixXd U;                // P H^T, N x 2m
+  Eigen::MatrixXd S;                // H P H^T + R, 2m x 2m, symmetrized
+  Eigen::VectorXd r;                // the stacked innovations
+  Eigen::LLT<Eigen::MatrixXd> llt;  // S = L L^T
+  Eigen::MatrixXd V;                // L^-1 U^T
+  Eigen::MatrixXd Kt;               // K^T, 2m x N (optimal, then restricted)
+  std::vector<Eigen::Index> young_rows;  // rows of Kt that were restricted
+  Eigen::MatrixXd dKt;                   // what was removed from them (young_rows x N)
+};
+
 template <typename Model>
 void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, FrameReport* report) {
   const auto t0 = Clock::now();
+  const std::vector<Measurement> meas = gatherGatedMeasurements(frame, seen, report);
+  report->used = static_cast<int>(meas.size());
+  stats_.measurements_used += report->used;
+  stats_.measurements_gated += report->gated;
+  BatchGain gain;
+  if (!meas.empty() && computeGain(meas, &gain)) {
+    stats_.measurements_young += restrictYoungGain(meas, &gain);
+    const Eigen::VectorXd dx = gain.Kt.transpose() * gain.r;  // K r with the gain as restricted
+    josephCovarianceUpdate(gain);
+    correctState(dx);
+    ++stats_.updates;
+  }
+  stats_.update_seconds += secondsSince(t0);
+}
+
+template <typename Model>
+std::vector<typename Ekf<Model>::Measurement> Ekf<Model>::gatherGatedMeasurements(
+    const CameraFrame& frame, std::vector<char>* seen, FrameReport* report) {
   std::unordered_map<std::int64_t, int> index;
   index.reserve(tracks_.size() * 2);
   for (int k = 0; k < numFeatures(); ++k) index.emplace(tracks_[k].id, k);
@@ -305,26 +336,7 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     const int k = it->second;
     (*seen)[k] = 1;
     Measurement m;
-    m.track = k;
-    Eigen::Vector2d y;
-    if (!(obs.bearing(2) > 0.0) ||
-        !predictMeasurement<Model>(tracks_[k].f, x_, sensors_.R_CB, &y, &m.H_f, &m.H_t)) {
-      ++tracks_[k].rejections;
-      ++report->gated;
-      continue;
-    }
-    m.r = obs.normalized - y;
-    m.R = normalizedNoise(obs.bearing, sensors_.bearing_sigma);
-    // Per-feature chi^2 gate on S = H P H^T + R (2x2, from the blocks H touches).
-    const Eigen::Index fi = kImuDim + 3 * k;
-    Eigen::Matrix2d S = m.H_f * P_.block<3, 3>(fi, fi) * m.H_f.transpose() + m.R;
-    if (Model::kGlobalAxes) {
-      const Eigen::Matrix<double, 2, 3> HtP = m.H_t * P_.block<3, 3>(kTheta, fi);
-      S += HtP * m.H_f.transpose() + m.H_f * HtP.transpose() +
-           m.H_t * P_.block<3, 3>(kTheta, kTheta) * m.H_t.transpose();
-    }
-    const double chi2 = m.r.dot(S.ldlt().solve(m.r));
-    if (!(chi2 <= gate_threshold_)) {
+    if (!measureAndGate(obs, k, &m)) {
       ++tracks_[k].rejections;
       ++report->gated;
       continue;
@@ -332,32 +344,50 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     tracks_[k].rejections = 0;
     meas.push_back(m);
   }
-  report->used = static_cast<int>(meas.size());
-  timers_.measurements_used += report->used;
-  timers_.measurements_gated += report->gated;
-  if (meas.empty()) {
-    timers_.update_seconds += secondsSince(t0);
-    return;
-  }
+  return meas;
+}
 
+template <typename Model>
+bool Ekf<Model>::measureAndGate(const FeatureObservation& obs, int k, Measurement* m) const {
+  m->track = k;
+  Eigen::Vector2d y;
+  if (!(obs.bearing(2) > 0.0) ||
+      !predictMeasurement<Model>(tracks_[k].f, x_, sensors_.R_CB, &y, &m->H_f, &m->H_t)) {
+    return false;
+  }
+  m->r = obs.normalized - y;
+  m->R = normalizedNoise(obs.bearing, sensors_.bearing_sigma);
+  // Per-feature chi^2 gate on S = H P H^T + R (2x2, from the blocks H touches).
+  const Eigen::Index fi = kImuDim + 3 * k;
+  Eigen::Matrix2d S = m->H_f * P_.block<3, 3>(fi, fi) * m->H_f.transpose() + m->R;
+  if (Model::kGlobalAxes) {
+    const Eigen::Matrix<double, 2, 3> HtP = m->H_t * P_.block<3, 3>(kTheta, fi);
+    S += HtP * m->H_f.transpose() + m->H_f * HtP.transpose() +
+         m->H_t * P_.block<3, 3>(kTheta, kTheta) * m->H_t.transpose();
+  }
+  const double chi2 = m->r.dot(S.ldlt().solve(m->r));
+  return chi2 <= gate_threshold_;
+}
+
+template <typename Model>
+bool Ekf<Model>::computeGain(const std::vector<Measurement>& meas, BatchGain* gain) const {
   // Batch update with the sparse H (each row pair touches its feature and, with global
   // axes, the attitude): U = P H^T, S = H U + R, K = U S^-1.
   const Eigen::Index N = P_.rows();
   const Eigen::Index m2 = 2 * static_cast<Eigen::Index>(meas.size());
-  // Columns of (any N x N matrix) times H^T, touching only H's non-zero columns.
-  auto timesHt = [&](const Eigen::MatrixXd& A) {
-    Eigen::MatrixXd AHt(N, m2);
-    for (std::size_t i = 0; i < meas.size(); ++i) {
-      const Measurement& m = meas[i];
-      auto cols = AHt.middleCols<2>(2 * static_cast<Eigen::Index>(i));
-      cols.noalias() = A.middleCols<3>(kImuDim + 3 * m.track) * m.H_f.transpose();
-      if (Model::kGlobalAxes) cols.noalias() += A.middleCols<3>(kTheta) * m.H_t.transpose();
-    }
-    return AHt;
-  };
-  const Eigen::MatrixXd U = timesHt(P_);
-  Eigen::MatrixXd S(m2, m2);
-  Eigen::VectorXd r(m2);
+  // U's columns, touching only H's non-zero columns of P.
+  Eigen::MatrixXd& U = gain->U;
+  U.resize(N, m2);
+  for (std::size_t i = 0; i < meas.size(); ++i) {
+    const Measurement& m = meas[i];
+    auto cols = U.middleCols<2>(2 * static_cast<Eigen::Index>(i));
+    cols.noalias() = P_.middleCols<3>(kImuDim + 3 * m.track) * m.H_f.transpose();
+    if (Model::kGlobalAxes) cols.noalias() += P_.middleCols<3>(kTheta) * m.H_t.transpose();
+  }
+  Eigen::MatrixXd& S = gain->S;
+  Eigen::VectorXd& r = gain->r;
+  S.resize(m2, m2);
+  r.resize(m2);
   for (std::size_t i = 0; i < meas.size(); ++i) {
     const Measurement& m = meas[i];
     const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
@@ -370,55 +400,65 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     S.block<2, 2>(row, row) += meas[i].R;
   }
   S = (0.5 * (S + S.transpose())).eval();
-  const Eigen::LLT<Eigen::MatrixXd> llt(S);
-  if (llt.info() != Eigen::Success) {  // cannot happen with R > 0; skip rather than corrupt P
-    timers_.update_seconds += secondsSince(t0);
-    return;
-  }
+  gain->llt.compute(S);
+  // Cannot happen with R > 0; the update is skipped rather than corrupt P.
+  if (gain->llt.info() != Eigen::Success) return false;
   // With S = L L^T: V = L^-1 U^T, K^T = L^-T V, and K S = (K L) L^T = V^T L^T.
-  const auto L = llt.matrixL();
-  Eigen::MatrixXd V = U.transpose();
-  L.solveInPlace(V);
-  Eigen::MatrixXd Kt = V;
-  L.transpose().solveInPlace(Kt);
-  // Young features (docs/vio.md, "How the consistency was found and fixed"): while a feature's inverse distance is
-  // known to no better than mature_ratio, the Jacobians that moved it (whose translation
-  // part is proportional to that inverse distance) are poor, and so are the correlations
-  // they built with the IMU state. Its measurement then corrects only the young features
-  // and, in global axes, the rotational states (the attitude, which it sees directly
-  // through H_theta, and the gyro bias, tied to the attitude by the IMU propagation alone):
-  // the other gain rows are zeroed. The Joseph form below is exact for any gain, so P stays
-  // the covariance of the estimate.
-  std::vector<Eigen::Index> young_rows;  // rows of Kt that were restricted
-  Eigen::MatrixXd dKt;                  // what was removed from them (young_rows x N)
-  if (config_.mature_ratio > 0.0) {
-    std::vector<char> young(tracks_.size(), 0);
-    for (int k = 0; k < numFeatures(); ++k) {
-      const Eigen::Index fi = kImuDim + 3 * k;
-      young[k] = !(inverseDistanceRelativeSigma(tracks_[k].f, P_.block<3, 3>(fi, fi)) < config_.mature_ratio);
-    }
-    for (std::size_t i = 0; i < meas.size(); ++i) {
-      if (!young[meas[i].track]) continue;
-      young_rows.push_back(2 * static_cast<Eigen::Index>(i));
-      young_rows.push_back(2 * static_cast<Eigen::Index>(i) + 1);
-    }
-    timers_.measurements_young += static_cast<std::int64_t>(young_rows.size() / 2);
-    dKt = Kt(young_rows, Eigen::all);  // the rows as they were
-    for (std::size_t j = 0; j < young_rows.size(); j += 2) {
-      auto rows = Kt.middleRows<2>(young_rows[j]);
-      if (Model::kGlobalAxes) {
-        rows.middleCols<kImuDim - kVel>(kVel).setZero();  // v, b_a, p
-      } else {
-        rows.middleCols<kImuDim>(kTheta).setZero();  // the whole IMU state
-      }
-      for (int k = 0; k < numFeatures(); ++k) {
-        if (!young[k]) rows.middleCols<3>(kImuDim + 3 * k).setZero();
-      }
-    }
-    dKt -= Kt(young_rows, Eigen::all);  // minus the rows as they are now
-  }
-  const Eigen::VectorXd dx = Kt.transpose() * r;
+  const auto L = gain->llt.matrixL();
+  gain->V = U.transpose();
+  L.solveInPlace(gain->V);
+  gain->Kt = gain->V;
+  L.transpose().solveInPlace(gain->Kt);
+  return true;
+}
 
+template <typename Model>
+std::vector<char> Ekf<Model>::youngTracks() const {
+  std::vector<char> young(tracks_.size(), 0);
+  for (int k = 0; k < numFeatures(); ++k) {
+    const Eigen::Index fi = kImuDim + 3 * k;
+    young[k] = !(inverseDistanceRelativeSigma(tracks_[k].f, P_.block<3, 3>(fi, fi)) < config_.mature_ratio);
+  }
+  return young;
+}
+
+template <typename Model>
+int Ekf<Model>::restrictYoungGain(const std::vector<Measurement>& meas, BatchGain* gain) const {
+  // Young features (docs/vio.md, "How the consistency was found and fixed"): while a
+  // feature's inverse distance is known to no better than mature_ratio, the Jacobians that
+  // moved it (whose translation part is proportional to that inverse distance) are poor,
+  // and so are the correlations they built with the IMU state. Its measurement then
+  // corrects only the young features and, in global axes, the rotational states (the
+  // attitude, which it sees directly through H_theta, and the gyro bias, tied to the
+  // attitude by the IMU propagation alone): the other gain rows are zeroed. The Joseph form
+  // is exact for any gain, so P stays the covariance of the estimate.
+  if (!(config_.mature_ratio > 0.0)) return 0;
+  const std::vector<char> young = youngTracks();
+  std::vector<Eigen::Index>& young_rows = gain->young_rows;
+  for (std::size_t i = 0; i < meas.size(); ++i) {
+    if (!young[meas[i].track]) continue;
+    young_rows.push_back(2 * static_cast<Eigen::Index>(i));
+    young_rows.push_back(2 * static_cast<Eigen::Index>(i) + 1);
+  }
+  Eigen::MatrixXd& Kt = gain->Kt;
+  gain->dKt = Kt(young_rows, Eigen::all);  // the rows as they were
+  for (std::size_t j = 0; j < young_rows.size(); j += 2) {
+    auto rows = Kt.middleRows<2>(young_rows[j]);
+    if (Model::kGlobalAxes) {
+      rows.middleCols<kImuDim - kVel>(kVel).setZero();  // v, b_a, p
+    } else {
+      rows.middleCols<kImuDim>(kTheta).setZero();  // the whole IMU state
+    }
+    for (int k = 0; k < numFeatures(); ++k) {
+      if (!young[k]) rows.middleCols<3>(kImuDim + 3 * k).setZero();
+    }
+  }
+  gain->dKt -= Kt(young_rows, Eigen::all);  // minus the rows as they are now
+  return static_cast<int>(young_rows.size() / 2);
+}
+
+template <typename Model>
+void Ekf<Model>::josephCovarianceUpdate(const BatchGain& gain) {
   // Joseph form, expanded without forming I - K H (exact for any gain K):
   //   (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
   //                                     = P - K U^T - W K^T,   W = U - K S,
@@ -426,19 +466,25 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
   // for the optimal gain; the restriction's dK S for young features). The result is
   // symmetric, so only its lower triangle is computed (one triangular product with inner
   // dimension 2 m) and mirrored.
+  const Eigen::Index N = P_.rows();
+  const Eigen::Index m2 = gain.Kt.rows();
+  const auto L = gain.llt.matrixL();
   Eigen::MatrixXd left(N, 2 * m2), right(N, 2 * m2);
-  left.leftCols(m2) = Kt.transpose();
-  left.rightCols(m2) = U;
-  left.rightCols(m2).noalias() -= V.transpose() * L.transpose();  // W = U - K_opt S
-  if (!young_rows.empty()) {
+  left.leftCols(m2) = gain.Kt.transpose();
+  left.rightCols(m2) = gain.U;
+  left.rightCols(m2).noalias() -= gain.V.transpose() * L.transpose();  // W = U - K_opt S
+  if (!gain.young_rows.empty()) {
     // K = K_opt - dK, so W = U - K_opt S + dK S, dK non-zero in the restricted rows only.
-    left.rightCols(m2).noalias() += dKt.transpose() * S(young_rows, Eigen::all);
+    left.rightCols(m2).noalias() += gain.dKt.transpose() * gain.S(gain.young_rows, Eigen::all);
   }
-  right.leftCols(m2) = U;
-  right.rightCols(m2) = Kt.transpose();
+  right.leftCols(m2) = gain.U;
+  right.rightCols(m2) = gain.Kt.transpose();
   P_.triangularView<Eigen::Lower>() -= left * right.transpose();
   P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose();
+}
 
+template <typename Model>
+void Ekf<Model>::correctState(const Eigen::VectorXd& dx) {
   // The yaw direction at the linearization point (the prior), for constrainYaw().
   Eigen::VectorXd u_prior;
   if (config_.observability_constrained) u_prior = yawDirection();
@@ -447,8 +493,6 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     tracks_[k].f = tracks_[k].f.boxplus(dx.segment<3>(kImuDim + 3 * k));
   }
   if (config_.observability_constrained) constrainYaw(u_prior);
-  timers_.update_seconds += secondsSince(t0);
-  ++timers_.updates;
 }
 
 template <typename Model>
@@ -492,7 +536,7 @@ void Ekf<Model>::removeTracks(const std::vector<char>& keep) {
   // Marginalizing a Gaussian: drop the feature's rows and columns.
   P_ = P_(idx, idx).eval();
   tracks_.swap(kept);
-  timers_.features_marginalized += removed;
+  stats_.features_marginalized += removed;
 }
 
 template <typename Model>
@@ -552,7 +596,7 @@ void Ekf<Model>::addFeatures(const CameraFrame& frame, FrameReport* report) {
   }
   P_.swap(P);
   report->initialized = add;
-  timers_.features_initialized += add;
+  stats_.features_initialized += add;
 }
 
 template <typename Model>
@@ -575,7 +619,7 @@ FrameReport Ekf<Model>::processFrame(const CameraFrame& frame) {
   addFeatures(frame, &report);
   report.tracked_after = numFeatures();
   x_anchor_ = x_;
-  timers_.management_seconds += secondsSince(t0);
+  stats_.management_seconds += secondsSince(t0);
   return report;
 }
 

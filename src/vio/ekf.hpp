@@ -15,6 +15,8 @@
 //     ones undelayed from their first bearing, up to the cap.
 #pragma once
 
+#include "quatfeat/constants.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -42,7 +44,7 @@ struct EkfConfig {
   double bearing_sigma_scale = 1.0;  ///< multiplies the bearing noise the filter assumes
   /// Initial 1 sigma of attitude (rad), velocity (m/s), position (m); the bias sigmas are
   /// the IMU's turn-on sigmas.
-  double sigma_attitude0 = 0.1 * 3.14159265358979323846 / 180.0;
+  double sigma_attitude0 = 0.1 * kPi<double> / 180.0;
   double sigma_velocity0 = 0.05;
   double sigma_position0 = 0.01;
   /// Observability-constrained linearization: after each update the transition about to
@@ -72,21 +74,27 @@ struct SensorSetup {
 /// The initial IMU covariance from the config's sigmas and the IMU turn-on sigmas.
 Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise);
 
-/// Wall-clock time the filter spent, by stage (measured with steady_clock in the filter).
-struct FilterTimers {
-  double imu_seconds = 0.0;         ///< IMU-rate mean propagation and Phi/Q accumulation
-  std::int64_t imu_steps = 0;
-  double propagation_seconds = 0.0; ///< image-rate feature and covariance propagation
-  std::int64_t propagations = 0;
-  double update_seconds = 0.0;      ///< gating, batch Joseph update, correction
-  std::int64_t updates = 0;
-  double management_seconds = 0.0;  ///< marginalization and initialization
+/// What the filter did, by stage: the wall-clock time each stage took (steady_clock, in the
+/// filter) and how often it ran, and how many features and measurements it handled. Sums
+/// over the filter's life; the app reports time per call and the young-measurement share.
+struct FilterStats {
+  double imu_seconds = 0.0;          ///< IMU-rate mean propagation and Phi/Q accumulation
+  std::int64_t imu_steps = 0;        ///< propagate() calls
+  double propagation_seconds = 0.0;  ///< image-rate feature and covariance propagation
+  std::int64_t propagations = 0;     ///< image-rate propagations applied (a pending interval)
+  /// Every update: gating, and where measurements passed, the gain, Joseph update and
+  /// correction (so it includes the images with nothing to update with).
+  double update_seconds = 0.0;
+  std::int64_t updates = 0;          ///< batch updates applied (>= 1 measurement passed the gate)
+  double management_seconds = 0.0;   ///< marginalization and initialization, every image
   std::int64_t features_initialized = 0;
+  /// Features removed: out of view, gated out too often, or not representable after a move.
   std::int64_t features_marginalized = 0;
-  std::int64_t measurements_used = 0;
-  std::int64_t measurements_gated = 0;
+  std::int64_t measurements_used = 0;   ///< passed the gate
+  std::int64_t measurements_gated = 0;  ///< rejected: failed the gate, or not predictable
   std::int64_t measurements_young = 0;  ///< used with the young-feature (restricted) gain
 };
+
 
 /// What happened in one processFrame().
 struct FrameReport {
@@ -216,7 +224,7 @@ class VioFilter {
   /// The IMU block of P at the current time (applies any pending propagation first).
   virtual Matrix15 imuCovariance() = 0;
   virtual int numFeatures() const = 0;
-  virtual const FilterTimers& timers() const = 0;
+  virtual const FilterStats& stats() const = 0;
 };
 
 /// The filter core for a feature model (ekf_models.hpp). Instantiated in ekf.cpp for
@@ -241,7 +249,7 @@ class Ekf final : public VioFilter {
   const ImuState& imuState() const override { return x_; }
   Matrix15 imuCovariance() override;
   int numFeatures() const override { return static_cast<int>(tracks_.size()); }
-  const FilterTimers& timers() const override { return timers_; }
+  const FilterStats& stats() const override { return stats_; }
 
   /// Replaces the whole state (IMU, features, joint covariance of size 15 + 3 n): for tests
   /// and for restarting. Throws std::invalid_argument on a size mismatch.
@@ -254,7 +262,32 @@ class Ekf final : public VioFilter {
 
  private:
   struct Measurement;
+  struct BatchGain;
+  /// The update with the tracked features seen in the frame (docs/vio.md "Update"): runs
+  /// steps 1-5 below in order (2-5 only if a measurement passed the gate) and keeps the
+  /// update's statistics; marks the tracks seen.
   void update(const CameraFrame& frame, std::vector<char>* seen, FrameReport* report);
+  /// Step 1: the measurements of the tracked features in the frame that pass the gate, in
+  /// observation order; marks the tracks seen, counts the rejected ones in the report and
+  /// in the tracks' rejections (reset by an accepted measurement).
+  std::vector<Measurement> gatherGatedMeasurements(const CameraFrame& frame, std::vector<char>* seen,
+                                                   FrameReport* report);
+  /// Predicts track k's measurement of obs into m (innovation, H, R) and applies the chi^2
+  /// gate on its own 2x2 S; false if it is not predictable or fails the gate.
+  bool measureAndGate(const FeatureObservation& obs, int k, Measurement* m) const;
+  /// Step 2: the optimal batch gain of the measurements (U = P H^T, S, K^T); false if S
+  /// cannot be factorized (the update is then skipped).
+  bool computeGain(const std::vector<Measurement>& meas, BatchGain* gain) const;
+  /// Which tracks are young: their inverse distance known to no better than mature_ratio.
+  std::vector<char> youngTracks() const;
+  /// Step 3: restricts the gain rows of young features' measurements; returns how many
+  /// measurements were restricted.
+  int restrictYoungGain(const std::vector<Measurement>& meas, BatchGain* gain) const;
+  /// Step 4: P <- (I - K H) P (I - K H)^T + K R K^T for the gain as restricted.
+  void josephCovarianceUpdate(const BatchGain& gain);
+  /// Step 5: applies the correction dx to the IMU state and the features, then the
+  /// observability constraint (with the yaw direction at the prior).
+  void correctState(const Eigen::VectorXd& dx);
   void removeTracks(const std::vector<char>& keep);
   Eigen::VectorXd yawDirection() const;  // yawNullspace() at the current estimate
   void constrainYaw(const Eigen::VectorXd& u_prior);
@@ -270,7 +303,7 @@ class Ekf final : public VioFilter {
   bool pending_ = false;
   std::vector<Track> tracks_;
   Eigen::MatrixXd P_;     // (15 + 3 n)^2, IMU block first, then features in track order
-  FilterTimers timers_;
+  FilterStats stats_;
 };
 
 using InverseDepthEkf = Ekf<InverseDepthCameraModel>;

@@ -17,6 +17,7 @@
 
 #include "quatfeat/feature_quaternion.hpp"
 #include "quatfeat/initialization.hpp"
+#include "quatfeat/measurement.hpp"
 #include "quatfeat/parameterizations.hpp"
 #include "quatfeat/transform.hpp"
 
@@ -61,12 +62,10 @@ struct InverseDepthCameraModel {
     if (!(r(2) > 1e-9 * r.norm())) return false;
     const double iz = 1.0 / r(2);
     if (!Feature::FromHomogeneous(Eigen::Vector4d(r(0), r(1), r(2), rho), g)) return false;
-    // D = d [r_x/r_z, r_y/r_z, rho/r_z] / d [r; rho]  (3x4)
+    // D = d [r_x/r_z, r_y/r_z, rho/r_z] / d [r; rho]  (3x4): the perspective Jacobian of r
+    // and the row of rho / r_z.
     Eigen::Matrix<double, 3, 4> D = Eigen::Matrix<double, 3, 4>::Zero();
-    D(0, 0) = iz;
-    D(0, 2) = -r(0) * iz * iz;
-    D(1, 1) = iz;
-    D(1, 2) = -r(1) * iz * iz;
+    D.topLeftCorner<2, 3>() = perspectiveJacobian(r);
     D(2, 2) = -rho * iz * iz;
     D(2, 3) = iz;
     // d [r; rho] / d [alpha beta rho]: r depends on alpha, beta via R e_x, R e_y and on rho
@@ -90,8 +89,7 @@ struct InverseDepthCameraModel {
   static Feature initialize(const Eigen::Vector3d& u, double bearing_sigma,
                             const FeatureInitOptions& options, Eigen::Matrix3d* P_ff) {
     const double iz = 1.0 / u(2);
-    Eigen::Matrix<double, 2, 3> D;
-    D << iz, 0.0, -u(0) * iz * iz, 0.0, iz, -u(1) * iz * iz;
+    const Eigen::Matrix<double, 2, 3> D = perspectiveJacobian(u);
     P_ff->setZero();
     P_ff->topLeftCorner<2, 2>() = bearing_sigma * bearing_sigma * D * D.transpose();
     (*P_ff)(2, 2) = options.inverse_depth_sigma_rho * options.inverse_depth_sigma_rho;

@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "common/chi_square.hpp"
+#include "quatfeat/constants.hpp"
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat::vio {
@@ -110,7 +111,7 @@ RunResult runFilter(const SimRun& run, const std::string& filter, const EkfConfi
   }
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  result.timers = ekf->timers();
+  result.stats = ekf->stats();
   return result;
 }
 
@@ -142,7 +143,7 @@ FilterSummary summarize(const std::vector<RunResult>& runs, TimeSeries* series) 
     }
     ts.t.push_back(runs.front().samples[i].t);
     ts.rmse_p.push_back(std::sqrt(p2 / N));
-    ts.rmse_theta_deg.push_back(std::sqrt(t2 / N) * 180.0 / M_PI);
+    ts.rmse_theta_deg.push_back(std::sqrt(t2 / N) * 180.0 / kPi<double>);
     ts.anees_p.push_back(np / N);
     ts.anees_theta.push_back(nt / N);
     sum_p2 += p2;
@@ -154,13 +155,13 @@ FilterSummary summarize(const std::vector<RunResult>& runs, TimeSeries* series) 
   }
   const double total = N * static_cast<double>(T);
   s.position_rmse = std::sqrt(sum_p2 / total);
-  s.orientation_rmse_deg = std::sqrt(sum_t2 / total) * 180.0 / M_PI;
+  s.orientation_rmse_deg = std::sqrt(sum_t2 / total) * 180.0 / kPi<double>;
   s.anees_position = sum_anees_p / static_cast<double>(T);
   s.anees_orientation = sum_anees_t / static_cast<double>(T);
   s.fraction_in_band_position = static_cast<double>(in_p) / static_cast<double>(T);
   s.fraction_in_band_orientation = static_cast<double>(in_t) / static_cast<double>(T);
   s.mean_features = features / total;
-  FilterTimers sum;
+  FilterStats sum;
   for (const RunResult& r : runs) {
     if (!r.samples.empty() && r.distance > 0.0) {
       s.final_drift_percent += 100.0 * r.samples.back().p_err.norm() / r.distance / N;
@@ -168,15 +169,15 @@ FilterSummary summarize(const std::vector<RunResult>& runs, TimeSeries* series) 
     s.wall_seconds += r.wall_seconds;
     s.cpu_seconds += r.cpu_seconds;
     s.data_seconds += r.duration;
-    sum.imu_seconds += r.timers.imu_seconds;
-    sum.imu_steps += r.timers.imu_steps;
-    sum.propagation_seconds += r.timers.propagation_seconds;
-    sum.propagations += r.timers.propagations;
-    sum.update_seconds += r.timers.update_seconds;
-    sum.updates += r.timers.updates;
-    sum.management_seconds += r.timers.management_seconds;
-    sum.measurements_used += r.timers.measurements_used;
-    sum.measurements_young += r.timers.measurements_young;
+    sum.imu_seconds += r.stats.imu_seconds;
+    sum.imu_steps += r.stats.imu_steps;
+    sum.propagation_seconds += r.stats.propagation_seconds;
+    sum.propagations += r.stats.propagations;
+    sum.update_seconds += r.stats.update_seconds;
+    sum.updates += r.stats.updates;
+    sum.management_seconds += r.stats.management_seconds;
+    sum.measurements_used += r.stats.measurements_used;
+    sum.measurements_young += r.stats.measurements_young;
   }
   s.young_measurement_fraction =
       sum.measurements_used > 0
@@ -255,7 +256,7 @@ void writeRunCsv(const std::string& path, const RunResult& run) {
   std::ofstream out = openForWriting(path);
   out << "t,ex,ey,ez,sx3,sy3,sz3,etx_deg,ety_deg,etz_deg,stx3_deg,sty3_deg,stz3_deg,nees_p,nees_theta,features,"
          "px,py,pz\n";
-  const double deg = 180.0 / M_PI;
+  const double deg = 180.0 / kPi<double>;
   char line[512];
   for (const EvalSample& s : run.samples) {
     std::snprintf(line, sizeof(line),

@@ -41,7 +41,7 @@ struct RunResult {
   double distance = 0.0;            // m flown (truth)
   double wall_seconds = 0.0;        // filter loop, steady_clock
   double cpu_seconds = 0.0;         // filter loop, process CPU time (std::clock)
-  FilterTimers timers;
+  FilterStats stats;
 };
 
 /// Options of the run loop.

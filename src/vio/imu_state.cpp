@@ -1,10 +1,6 @@
 #include "vio/imu_state.hpp"
 
-#include <cmath>
-
-#include <Eigen/Geometry>
-
-#include "quatfeat/jpl.hpp"
+#include "quatfeat/so3.hpp"
 
 namespace quatfeat::vio {
 
@@ -38,30 +34,9 @@ ImuState ImuState::FromTruth(const TruthState& truth) {
   return x;
 }
 
-Eigen::Vector3d so3Log(const Eigen::Matrix3d& R) {
-  // Through Eigen's angle-axis (robust near 0 and pi, unlike acos of the trace alone).
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
-
 Eigen::Vector3d attitudeError(const Eigen::Matrix3d& R_BG_a, const Eigen::Matrix3d& R_BG_b) {
   // R_a = so3Exp(-theta) R_b  =>  theta = -Log(R_a R_b^T).
   return -so3Log(R_BG_a * R_BG_b.transpose());
-}
-
-Eigen::Matrix3d so3RightJacobian(const Eigen::Vector3d& phi) {
-  const double t2 = phi.squaredNorm();
-  const Eigen::Matrix3d K = skew(phi);
-  double a, b;  // (1 - cos t)/t^2 and (t - sin t)/t^3
-  if (t2 < 1e-8) {
-    a = 0.5 - t2 / 24.0;
-    b = 1.0 / 6.0 - t2 / 120.0;
-  } else {
-    const double t = std::sqrt(t2);
-    a = (1.0 - std::cos(t)) / t2;
-    b = (t - std::sin(t)) / (t2 * t);
-  }
-  return Eigen::Matrix3d::Identity() - a * K + b * K * K;
 }
 
 ImuState imuStep(const ImuState& x, const ImuSample& sample, double dt, const ImuModel& model,

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "quatfeat/so3.hpp"  // so3Exp, so3Log, so3RightJacobian
 #include "vio/sim_types.hpp"
 
 namespace quatfeat::vio {
@@ -46,9 +47,6 @@ struct ImuState {
 /// theta with R_a = so3Exp(-theta) R_b (the attitude error of R_BG matrices, JPL sense).
 Eigen::Vector3d attitudeError(const Eigen::Matrix3d& R_BG_a, const Eigen::Matrix3d& R_BG_b);
 
-/// Rotation vector of a rotation matrix (inverse of so3Exp for angles below pi).
-Eigen::Vector3d so3Log(const Eigen::Matrix3d& R);
-
 /// The IMU model of the filter: measurements omega_m = omega + b_g + n_g and
 /// a_m = R_BG (a_G - g_G) + b_a + n_a, with white n_g, n_a (variance density^2 / dt per
 /// sample) and random-walk biases. Gravity g_G = [0 0 -gravity].
@@ -68,8 +66,5 @@ struct ImuModel {
 /// Both are verified numerically in tests/vio/ekf_propagation_test.cpp.
 ImuState imuStep(const ImuState& x, const ImuSample& sample, double dt, const ImuModel& model,
                  Matrix15* Phi = nullptr, Matrix15* Q = nullptr);
-
-/// The right Jacobian of SO(3): so3Exp(phi + d) = so3Exp(phi) so3Exp(J_r(phi) d) + O(d^2).
-Eigen::Matrix3d so3RightJacobian(const Eigen::Vector3d& phi);
 
 }  // namespace quatfeat::vio

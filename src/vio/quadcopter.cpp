@@ -6,13 +6,12 @@
 #include <random>
 #include <string>
 
+#include "quatfeat/constants.hpp"
 #include "vio/sim_check.hpp"
 
 namespace quatfeat::vio {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Reflects x into [lo, hi] (a bounded random walk that does not stick to the bounds).
 double reflect(double x, double lo, double hi) {
@@ -111,8 +110,8 @@ ReferencePath::ReferencePath(const QuadcopterConfig& config, double t_begin, dou
   const double z_hi = config.max_altitude - config.altitude_margin;
   const double s_hi = std::sqrt(config.max_speed * config.max_speed -
                                 config.max_climb_rate * config.max_climb_rate);
-  const double turn = config.max_turn_deg * kPi / 180.0;
-  double heading = uniform(0.0, 2.0 * kPi);
+  const double turn = config.max_turn_deg * kPi<double> / 180.0;
+  double heading = uniform(0.0, 2.0 * kPi<double>);
   double speed = uniform(config.min_speed, s_hi);
   double climb = uniform(-config.max_climb_rate, config.max_climb_rate);
 

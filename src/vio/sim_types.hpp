@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "quatfeat/constants.hpp"
+
 namespace quatfeat::vio {
 
 /// One IMU sample: what the sensor reports at time t (body frame, noisy, biased).
@@ -67,7 +69,7 @@ struct ImuNoise {
 };
 
 inline ImuNoise ImuNoise::Adis16448() {
-  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  constexpr double kDegToRad = kPi<double> / 180.0;
   constexpr double kStandardGravity = 9.80665;  // m/s^2 per g, for the mg figures
   ImuNoise n;
   n.gyro_noise_density = 0.0135 * kDegToRad;          // 2.356e-4 rad/s/sqrt(Hz)

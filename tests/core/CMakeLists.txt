@@ -1,7 +1,7 @@
 # Core tests: the math of include/quatfeat/*.hpp, typed over float and double.
 # Test suites are named Core* so that `ctest -R Core` selects them.
-foreach(name jpl feature_quaternion transform measurement parameterizations initialization cheirality
-        readme_example)
+foreach(name jpl so3 feature_quaternion transform measurement parameterizations initialization
+        cheirality readme_example)
   quatfeat_add_test(core_${name}_test SOURCES ${name}_test.cpp)
 endforeach()
 

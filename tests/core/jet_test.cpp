@@ -1,7 +1,7 @@
 // ceres::Jet through the core: FeatureQuaternion<Jet>, boxplus, boxminus, transform,
-// projectNormalized and the unit-vector residual compile, and their autodiff derivatives
-// equal the analytic Jacobians, at delta = 0 (the series branches of Exp, Log and so3Exp)
-// and at ordinary points. Only this test links Ceres.
+// projectNormalized, the unit-vector residual and so3.hpp compile, and their autodiff
+// derivatives equal the analytic Jacobians, at delta = 0 (the series branches of Exp, Log,
+// so3Exp and so3Log) and at ordinary points. Only this test links Ceres.
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -114,6 +114,35 @@ TEST(CoreJetTest, TransformJacobians) {
     EXPECT_LT((J.leftCols<3>() - J_g_f).norm(), kTol) << i;
     EXPECT_LT((J.rightCols<6>() - J_g_pose).norm(), kTol) << i;
     EXPECT_LT(values(err).norm(), kTol);
+  }
+}
+
+// so3.hpp: autodiff through so3Exp and so3Log (their series branches at theta = 0 and R = I,
+// and the ordinary ones) gives the analytic Jacobians, d Log(Exp(theta + d) Exp(theta)^T) / d d
+// = J_l(theta) and d Log(Exp(theta)^T Exp(theta + d)) / d d = J_r(theta); the Jacobians
+// themselves take Jets.
+TEST(CoreJetTest, So3Jacobians) {
+  using M3J = Eigen::Matrix<J3, 3, 3>;
+  Random rng(85);
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Vector3d theta = i == 0 ? Eigen::Vector3d::Zero().eval()
+                                         : Eigen::Vector3d(rng.uniform(0.0, 3.1) * rng.unitVector());
+    const V3J x = variables<3>(theta, 0);
+    const M3J R_t = so3Exp(theta).transpose().cast<J3>();
+    const V3J left = so3Log(M3J(so3Exp(x) * R_t));
+    const V3J right = so3Log(M3J(R_t * so3Exp(x)));
+    EXPECT_LT((derivatives(left) - so3LeftJacobian(theta)).norm(), 1e-12) << i;
+    EXPECT_LT((derivatives(right) - so3RightJacobian(theta)).norm(), 1e-12) << i;
+    EXPECT_LT(values(left).norm(), 1e-12) << i;
+    const M3J J_l = so3LeftJacobian(x);
+    const M3J J_r = so3RightJacobian(x);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        // Not bit for bit: Eigen sums the products of doubles in another order than of Jets.
+        EXPECT_NEAR(J_l(r, c).a, so3LeftJacobian(theta)(r, c), 1e-15);
+        EXPECT_NEAR(J_r(r, c).a, so3RightJacobian(theta)(r, c), 1e-15);
+      }
+    }
   }
 }
 

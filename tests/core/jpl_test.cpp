@@ -1,4 +1,5 @@
-// The JPL product, the exponential chart and so3Exp (docs/math.md sections 1-2).
+// The JPL product and the exponential chart (docs/math.md sections 1-2); so3Exp is in
+// so3_test.cpp.
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -119,22 +120,6 @@ TYPED_TEST(CoreJplTest, ExpLogDerivatives) {
                             std::cos(t) * n * n.transpose();
   E.row(3) = -std::sin(t) * n.transpose();
   EXPECT_TRUE(test::jacobianNear(E, test::numericJacobian(exp_fn, d), tol));
-}
-
-// so3Exp(theta) equals Eigen's AngleAxis and is (I + [theta x]) to first order.
-TYPED_TEST(CoreJplTest, So3ExpMatchesAngleAxis) {
-  using Scalar = TypeParam;
-  Random rng(16);
-  const double norms[] = {0.0, 1e-12, 1e-8, 1e-5, 3e-4, 1e-3, 0.5, 2.0, 3.1};
-  for (double n : norms) {
-    const Eigen::Vector3d axis = rng.unitVector();
-    const Eigen::Matrix<Scalar, 3, 1> theta = (n * axis).cast<Scalar>();
-    const Eigen::Matrix3d expected = Eigen::AngleAxisd(n, axis).toRotationMatrix();
-    const Eigen::Matrix<Scalar, 3, 3> R = so3Exp(theta);
-    // Across the series threshold and the range where 1 - cos(t) cancels.
-    EXPECT_LT((R.template cast<double>() - expected).cwiseAbs().maxCoeff(), 4 * test::valueTolerance<Scalar>())
-        << "|theta| = " << n;
-  }
 }
 
 }  // namespace

@@ -165,7 +165,7 @@ double yawInformationGain(const Fixture& fx, bool constrained, double mature_rat
   EXPECT_EQ(ekf.numFeatures(), Fixture::kFeatures);
   std::vector<typename Model::Feature> f;
   for (const auto& t : ekf.tracks()) f.push_back(t.f);
-  *young = ekf.timers().measurements_young;
+  *young = ekf.stats().measurements_young;
   return information(ekf.covariance(), yawNullspace<Model>(ekf.imuState(), f)) / before - 1.0;
 }
 

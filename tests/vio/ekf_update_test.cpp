@@ -133,7 +133,7 @@ TYPED_TEST(VioEkfUpdate, BatchUpdateEqualsDenseReference) {
     Eigen::MatrixXd P;
     this->denseUpdate(ratio, &x, &f, &P);
     const Ekf<TypeParam> ekf = this->filterUpdate(ratio);
-    EXPECT_EQ(ekf.timers().measurements_young, ratio > 0.0 ? 2 : 0);
+    EXPECT_EQ(ekf.stats().measurements_young, ratio > 0.0 ? 2 : 0);
     const double scale = P.cwiseAbs().maxCoeff();
     EXPECT_LT((ekf.covariance() - P).cwiseAbs().maxCoeff(), 1e-9 * scale) << "ratio " << ratio;
     EXPECT_LT(ekf.imuState().boxminus(x).norm(), 1e-9) << "ratio " << ratio;
@@ -148,7 +148,7 @@ TYPED_TEST(VioEkfUpdate, YoungFeaturesLeaveTheImuStateAndMatureFeaturesAlone) {
   // marginalize 0 and 2, so instead make every feature young and compare with the prior.
   const double ratio = 1e-6;  // nothing is known to 1e-6: all young
   const Ekf<TypeParam> ekf = this->filterUpdate(ratio);
-  EXPECT_EQ(ekf.timers().measurements_young, TestFixture::kFeatures);
+  EXPECT_EQ(ekf.stats().measurements_young, TestFixture::kFeatures);
   const Vector15 d = ekf.imuState().boxminus(this->x_);
   EXPECT_EQ(d.tail<kImuDim - kVel>().norm(), 0.0);  // v, b_a, p untouched
   if (!TypeParam::kGlobalAxes) {

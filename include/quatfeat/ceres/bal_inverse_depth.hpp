@@ -12,7 +12,7 @@
 #include <Eigen/Core>
 
 #include "quatfeat/ceres/bal_reprojection.hpp"
-#include "quatfeat/jpl.hpp"
+#include "quatfeat/so3.hpp"
 
 namespace quatfeat {
 
@@ -64,7 +64,7 @@ void balInverseDepthWorldPoint(const T* anchor_camera, const T* q, T* x) {
 namespace internal {
 
 /// z = m - rho t_a and x = R_a^T z = R(-omega_a) z, in double, with the anchor's
-/// Rodrigues coefficients (which depend on |omega_a| only, so they serve R_a and R_a^T).
+/// SO(3) coefficients (which depend on |omega_a| only, so they serve R_a and R_a^T).
 inline Eigen::Vector3d balInverseDepthWorldPoint(const double* anchor_camera, const double* q,
                                                  const BalRotation& rotation_a,
                                                  Eigen::Vector3d* z) {
@@ -179,7 +179,7 @@ struct BalInverseDepthReprojection {
 /// columns are those of internal::balEvaluate, and with A = du/dP (2x3)
 ///   dr/dq = A dm/dq = A [e_x, e_y, 0] = [A_col0, A_col1, 0].
 /// balEvaluate is called on a copy of the anchor with zero extrinsics, where it computes
-/// P = m + a (0 x m) + b 0 + 0 t = m exactly (a = 1, b = 0 at omega = 0).
+/// P = m + a (0 x m) + b (0 x 0) + 0 t = m exactly.
 class BalInverseDepthAnchorAnalyticCost final
     : public ceres::SizedCostFunction<2, kBalCameraSize, kBalInverseDepthSize> {
  public:
@@ -238,8 +238,8 @@ class BalInverseDepthAnchorAnalyticCost final
 ///  - omega_a: R_a^T = Exp(-omega_a). balEvaluate's rule d(Exp(v) z)/dv = -[Exp(v) z]x J_l(v)
 ///         (from Exp(v + d) = Exp(J_l(v) d) Exp(v)) at v = -omega_a, with dv/domega_a = -I,
 ///         gives dx/domega_a = [x]x J_l(-omega_a) = [R_a^T z]x J_r(omega_a), J_r the SO(3)
-///         right Jacobian. With K = [omega_a]x, J_l(-omega_a) = I - b_l K + c_l K^2 (the
-///         odd term changes sign). So dP/domega_a = R_i [x]x J_r(omega_a).
+///         right Jacobian (so3.hpp). With K = [omega_a]x, J_l(-omega_a) = I - b K + c K^2
+///         (the odd term changes sign). So dP/domega_a = R_i [x]x J_r(omega_a).
 ///         (Equivalently R_i R_a^T [z]x J_l(omega_a), since [R^T z]x = R^T [z]x R and
 ///         R_a J_r(omega_a) = J_l(omega_a).)
 ///  - f_a, k1_a, k2_a do not enter P_i: zero columns.
@@ -248,8 +248,8 @@ class BalInverseDepthAnchorAnalyticCost final
 ///   dr/danchor = [AR [x]x J_r(omega_a), -rho AB, 0 0 0].
 /// Summing the two camera Jacobians at camera i == anchor gives the extrinsic columns
 /// -A [m]x J_l + A [m]x J_l = 0 and rho A - rho A = 0: P_a = m, as it must.
-/// Below the squared angle epsilon R_a^T is first order (as in balEvaluate and
-/// ceres::AngleAxisRotatePoint) while J_r keeps its series; the difference is O(|omega_a|).
+/// R_a^T, J_r and balEvaluate's R, J_l share the coefficients of internal::BalRotation
+/// (so3.hpp), so they are consistent at every angle.
 class BalInverseDepthAnalyticCost final
     : public ceres::SizedCostFunction<2, kBalCameraSize, kBalCameraSize, kBalInverseDepthSize> {
  public:
@@ -282,14 +282,13 @@ class BalInverseDepthAnalyticCost final
     if (jacobians[1] == nullptr && jacobians[2] == nullptr) return true;
 
     const Eigen::Matrix3d K = skew(omega_a);
-    const Eigen::Matrix3d K2 = K * K;
-    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-    const Eigen::Matrix3d R_a_transpose = I - rotation_a.a * K + rotation_a.b * K2;
+    // so3Exp(-omega_a) and so3RightJacobian(omega_a) = J_l(-omega_a): the odd terms change sign.
+    const Eigen::Matrix3d R_a_transpose = internal::so3Polynomial(K, -rotation_a.a, rotation_a.b);
     const Eigen::Matrix<double, 2, 3> AR = A * R_i;             // dr/dx
     const Eigen::Matrix<double, 2, 3> AB = AR * R_a_transpose;  // dr/dz
     if (jacobians[1] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, kBalCameraSize, Eigen::RowMajor>> J(jacobians[1]);
-      const Eigen::Matrix3d J_r = I - rotation_a.b_l * K + rotation_a.c_l * K2;  // J_l(-omega_a)
+      const Eigen::Matrix3d J_r = internal::so3Polynomial(K, -rotation_a.b, rotation_a.c);
       J.leftCols<3>() = (AR * skew(x)) * J_r;
       J.middleCols<3>(3) = -rho * AB;
       J.rightCols<3>().setZero();

@@ -3,16 +3,14 @@
 // (docs/math.md section 9).
 #pragma once
 
-#include <cmath>
-#include <limits>
-
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
 #include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 
-#include "quatfeat/jpl.hpp"
+#include "quatfeat/measurement.hpp"
+#include "quatfeat/so3.hpp"
 
 namespace quatfeat {
 
@@ -76,28 +74,14 @@ using BalHomogeneousReprojection = BalReprojection<4>;
 
 namespace internal {
 
-/// The Rodrigues coefficients of R = Exp(omega) = I + a [omega]x + b [omega]x^2 and of the
-/// SO(3) left Jacobian J_l = I + b_l [omega]x + c_l [omega]x^2, with a = sin t / t,
-/// b = b_l = (1 - cos t)/t^2, c_l = (t - sin t)/t^3. Below t^2 = eps: R = I + [omega]x
-/// (first order, as ceres::AngleAxisRotatePoint) and J_l = I + [omega]x / 2 + [omega]x^2 / 6.
-struct BalRotation {
-  double a, b, b_l, c_l;
-  explicit BalRotation(const Eigen::Vector3d& omega) {
-    const double theta2 = omega.squaredNorm();
-    if (theta2 > std::numeric_limits<double>::epsilon()) {
-      const double theta = std::sqrt(theta2);
-      const double s = std::sin(theta);
-      a = s / theta;
-      b = (1.0 - std::cos(theta)) / theta2;
-      b_l = b;
-      c_l = (theta - s) / (theta2 * theta);
-    } else {
-      a = 1.0;
-      b = 0.0;
-      b_l = 0.5;
-      c_l = 1.0 / 6.0;
-    }
-  }
+/// The SO(3) coefficients of the camera rotation omega (so3.hpp): R = Exp(omega) =
+/// I + a [omega]x + b [omega]x^2 and the left Jacobian J_l = I + b [omega]x + c [omega]x^2,
+/// computed once per evaluation and shared by R x, R, R^T = Exp(-omega), J_l and
+/// J_r = J_l(-omega), so that these are the bits of so3Exp(), so3LeftJacobian() and
+/// so3RightJacobian(). They depend on |omega| only. At omega = 0 (a = 1) R x = x exactly.
+struct BalRotation : So3Coefficients<double> {
+  explicit BalRotation(const Eigen::Vector3d& omega)
+      : So3Coefficients<double>(so3CoefficientsOf(omega)) {}
   /// R x without forming R: x + a (omega x x) + b omega x (omega x x).
   Eigen::Vector3d rotate(const Eigen::Vector3d& omega, const Eigen::Vector3d& x) const {
     const Eigen::Vector3d wx = omega.cross(x);
@@ -133,22 +117,20 @@ inline bool balEvaluate(const double* camera, const double* x, double w,
   residual[1] = f * d * py - observed[1];
   if (J_r_camera == nullptr) return true;
 
-  // du/dp (2x2, symmetric) and dp/dP (2x3).
+  // du/dp (2x2, symmetric) and dp/dP (2x3): p = -y for the projection y = P_xy / P_z, so
+  // dp/dP = -perspectiveJacobian(y, 1/P_z).
   const double iz = 1.0 / P(2);
   const double g = 2.0 * f * (k1 + 2.0 * k2 * r2);
   Eigen::Matrix2d M;
   M << f * d + g * px * px, g * px * py,  //
       g * px * py, f * d + g * py * py;
-  Eigen::Matrix<double, 2, 3> D;
-  D << -iz, 0.0, -px * iz,  // d(-P_x/P_z)/dP_z = P_x/P_z^2 = -p_x/P_z
-      0.0, -iz, -py * iz;
+  const Eigen::Matrix<double, 2, 3> D = -perspectiveJacobian(Eigen::Vector2d(-px, -py), iz);
   const Eigen::Matrix<double, 2, 3> A = M * D;  // du/dP
   *J_r_P = A;
 
   const Eigen::Matrix3d K = skew(omega);
-  const Eigen::Matrix3d K2 = K * K;
-  *R_out = Eigen::Matrix3d::Identity() + rotation.a * K + rotation.b * K2;
-  const Eigen::Matrix3d J_l = Eigen::Matrix3d::Identity() + rotation.b_l * K + rotation.c_l * K2;
+  *R_out = so3Polynomial(K, rotation.a, rotation.b);                          // so3Exp(omega)
+  const Eigen::Matrix3d J_l = so3Polynomial(K, rotation.b, rotation.c);  // so3LeftJacobian(omega)
   const Eigen::Matrix<double, 2, 3> J_r_omega = -(A * skew(Rx)) * J_l;
 
   Eigen::Map<Eigen::Matrix<double, 2, kBalCameraSize, Eigen::RowMajor>> J(J_r_camera);

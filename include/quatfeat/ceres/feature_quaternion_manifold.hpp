@@ -75,13 +75,10 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
 
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
     // FeatureQuaternion::boxminus: Log(y (x)JPL x^-1) (docs/math.md section 2: atan2 over
-    // [0, pi], no sign flip, so Plus(x, Minus(y, x)) == y), the product written out as in
-    // Plus.
-    const Eigen::Map<const Eigen::Vector4d> p(y);
-    const Eigen::Vector4d q = quaternionInverse(Eigen::Map<const Eigen::Vector4d>(x));
-    Eigen::Vector4d r;
-    r.head<3>() = p(3) * q.head<3>() + q(3) * p.head<3>() - p.head<3>().cross(q.head<3>());
-    r(3) = p(3) * q(3) - p.head<3>().dot(q.head<3>());
+    // [0, pi], no sign flip, so Plus(x, Minus(y, x)) == y) through the same inline
+    // jplProduct() kernel as Plus.
+    const Eigen::Vector4d r = jplProduct(Eigen::Map<const Eigen::Vector4d>(y),
+                                         quaternionInverse(Eigen::Map<const Eigen::Vector4d>(x)));
     Eigen::Map<Eigen::Vector3d> out(y_minus_x);
     out = logMap(r);
     return true;
