@@ -75,11 +75,12 @@ int main(int argc, char** argv) {
   f.structure_first = onOff(options.structure_first);
   f.hold_at_infinity = onOff(options.hold_at_infinity);
 
-  CLI::App app("Convergence of bundle adjustment with every point parameterization: each BAL "
-               "problem solved from its own start and from seeded depth perturbations, in full "
-               "bundle adjustment and structure only, each run compared with the lowest "
-               "unperturbed cost that keeps every point on its side of the camera.",
-               kName);
+  CLI::App app(
+      "Convergence of bundle adjustment with every point parameterization: each BAL "
+      "problem solved from its own start and from seeded depth perturbations, in full "
+      "bundle adjustment and structure only, each run compared with the lowest "
+      "unperturbed cost that keeps every point on its side of the camera.",
+      kName);
   app.add_option("--bal", f.bal, "BAL problem files (plain text or .bz2)")->required();
   app.add_option("--points", f.points, "point parameterizations")
       ->check(CLI::IsMember(ba::pointModelNames()))
@@ -160,21 +161,21 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  std::printf("%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
-              "cheirality %s, structure-first %s, hold-at-infinity %s\n  success: final cost "
-              "within %g (relative) or %g (absolute) of the reference, no point changed "
-              "side\n\n",
-              kName, problems.size(), options.max_iterations, options.seeds,
-              static_cast<unsigned>(options.seed), options.threads,
-              ba::toString(options.cheirality), onOff(options.structure_first),
-              onOff(options.hold_at_infinity), ba::kSuccessTolerance, ba::kSuccessFloor);
+  std::printf(
+      "%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
+      "cheirality %s, structure-first %s, hold-at-infinity %s\n  success: final cost "
+      "within %g (relative) or %g (absolute) of the reference, no point changed "
+      "side\n\n",
+      kName, problems.size(), options.max_iterations, options.seeds,
+      static_cast<unsigned>(options.seed), options.threads, ba::toString(options.cheirality),
+      onOff(options.structure_first), onOff(options.hold_at_infinity), ba::kSuccessTolerance,
+      ba::kSuccessFloor);
   ba::writeTable(results, std::cout);
   std::cout << "\n";
   for (const ba::BenchmarkReference& r : results.references) {
     const std::string label = r.bal + " (" + ba::toString(r.mode) + ")";
     if (r.points) {
-      std::printf("reference %s: %s, cost %.6e\n", label.c_str(), ba::toString(*r.points),
-                  *r.cost);
+      std::printf("reference %s: %s, cost %.6e\n", label.c_str(), ba::toString(*r.points), *r.cost);
     } else {
       std::printf("reference %s: none\n", label.c_str());
       std::cerr << kName << ": " << label << ": every unperturbed solution moved a point to "

@@ -39,7 +39,8 @@ std::vector<Eigen::Matrix<Scalar, 3, 1>> tangentPool(std::uint32_t seed, double 
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, scale);
   std::vector<Eigen::Matrix<Scalar, 3, 1>> pool;
-  for (int i = 0; i < kPool; ++i) pool.emplace_back(Eigen::Vector3d(n(rng), n(rng), n(rng)).cast<Scalar>());
+  for (int i = 0; i < kPool; ++i)
+    pool.emplace_back(Eigen::Vector3d(n(rng), n(rng), n(rng)).cast<Scalar>());
   return pool;
 }
 
@@ -160,7 +161,8 @@ void runCost(benchmark::State& state, bool analytic, bool with_jacobians) {
   int i = 0;
   for (auto _ : state) {
     const std::size_t k = static_cast<std::size_t>(i);
-    const double* point = PointSize == 4 ? inputs.homogeneous[k].data() : inputs.cartesian[k].data();
+    const double* point =
+        PointSize == 4 ? inputs.homogeneous[k].data() : inputs.cartesian[k].data();
     const double* blocks[2] = {inputs.cameras[k].data(), point};
     costs[k]->Evaluate(blocks, residual, with_jacobians ? jacobians : nullptr);
     benchmark::DoNotOptimize(residual);

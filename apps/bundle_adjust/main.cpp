@@ -103,8 +103,8 @@ void writePointsCsv(const std::string& path, const ba::BalProblem& start,
     out << j;
     for (int i = 0; i < 4; ++i) out << ',' << num(a(i), "%.17g");
     for (int i = 0; i < 4; ++i) out << ',' << num(b(i), "%.17g");
-    out << ',' << (front0[j] ? 1 : 0) << ',' << (front1[j] ? 1 : 0) << ','
-        << num(cost0[j], "%.17g") << ',' << num(cost1[j], "%.17g") << '\n';
+    out << ',' << (front0[j] ? 1 : 0) << ',' << (front1[j] ? 1 : 0) << ',' << num(cost0[j], "%.17g")
+        << ',' << num(cost1[j], "%.17g") << '\n';
   }
   if (!out) throw std::runtime_error("error while writing " + path);
 }
@@ -113,10 +113,11 @@ void writePointsCsv(const std::string& path, const ba::BalProblem& start,
 
 int main(int argc, char** argv) {
   Flags f;
-  CLI::App app("Bundle adjustment of a BAL problem with the points as Cartesian, feature "
-               "quaternion or SphereManifold<4> parameters (Ceres). Without --bal it solves a "
-               "synthetic problem with far and at-infinity points.",
-               "quatfeat-bundle-adjust");
+  CLI::App app(
+      "Bundle adjustment of a BAL problem with the points as Cartesian, feature "
+      "quaternion or SphereManifold<4> parameters (Ceres). Without --bal it solves a "
+      "synthetic problem with far and at-infinity points.",
+      "quatfeat-bundle-adjust");
   app.add_option("--bal", f.bal, "BAL problem file (plain text or .bz2)");
   app.add_option("--points", f.points, "point parameterization")
       ->check(CLI::IsMember(ba::pointModelNames()))
@@ -132,7 +133,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--hold-at-infinity", f.hold_at_infinity,
-                 "with --cheirality enforce and quaternion or inverse-depth points: hold points at infinity "
+                 "with --cheirality enforce and quaternion or inverse-depth points: hold points at "
+                 "infinity "
                  "while their cost pushes outward (the active set)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
@@ -232,9 +234,11 @@ int main(int argc, char** argv) {
     progress->finish();
 
     std::printf("quatfeat-bundle-adjust: %s\n", source.c_str());
-    std::printf("  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  max-iterations=%d\n",
-                f.points.c_str(), f.cheirality.c_str(), f.jacobians.c_str(), f.solver.c_str(), f.threads, f.loss.c_str(),
-                f.max_iterations);
+    std::printf(
+        "  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  "
+        "max-iterations=%d\n",
+        f.points.c_str(), f.cheirality.c_str(), f.jacobians.c_str(), f.solver.c_str(), f.threads,
+        f.loss.c_str(), f.max_iterations);
     std::printf("  cameras %d  points %d  observations %d  perturb-depth %s  fix-cameras %s\n\n",
                 r.num_cameras, r.num_points, r.num_observations,
                 f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
@@ -254,8 +258,7 @@ int main(int argc, char** argv) {
     printRow("time per iteration [s]", num(r.seconds_per_iteration, "%.5f"));
     printRow("CPU time per iteration [s]", num(r.cpu_seconds_per_iteration, "%.5f"));
     printRow("termination", r.termination);
-    printRow("observations behind camera initial",
-             std::to_string(r.behind_camera_initial));
+    printRow("observations behind camera initial", std::to_string(r.behind_camera_initial));
     printRow("observations behind camera final", std::to_string(r.behind_camera_final));
     printRow("points re-triangulated first", std::to_string(r.points_retriangulated));
     printRow("points at infinity final", std::to_string(r.points_at_infinity_final));

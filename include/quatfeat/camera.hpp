@@ -16,11 +16,11 @@ namespace quatfeat {
 /// J_y_X (2x4, optional) = dproj(P) [R_CW, -R_CW p_W_C]; chain it with a
 /// parameterization's homogeneousJacobian() for the Jacobian with respect to its error.
 template <typename Scalar, typename Derived>
-Projection<Scalar> projectHomogeneous(const Eigen::MatrixBase<Derived>& X,
-                                      const Eigen::Matrix<Scalar, 3, 3>& R_CW,
-                                      const Eigen::Matrix<Scalar, 3, 1>& p_W_C,
-                                      internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 4>>* J_y_X = nullptr,
-                                      const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
+Projection<Scalar> projectHomogeneous(
+    const Eigen::MatrixBase<Derived>& X, const Eigen::Matrix<Scalar, 3, 3>& R_CW,
+    const Eigen::Matrix<Scalar, 3, 1>& p_W_C,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 4>>* J_y_X = nullptr,
+    const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
   Projection<Scalar> out;
   const Eigen::Matrix<Scalar, 3, 1> P = R_CW * (X.template head<3>() - X(3) * p_W_C);
   out.status = internal::cheirality(P(2), Scalar(X(3)), Scalar(tolerance * X.norm()));

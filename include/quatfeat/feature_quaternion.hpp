@@ -71,7 +71,8 @@ class FeatureQuaternion {
     const Vector3 unit = u / n;
     if (isinf(depth)) return FeatureQuaternion(homogeneousOf(unit, Scalar(0)));
     // Through the point, not 1/depth: a subnormal depth would make 1/depth overflow.
-    return FeatureQuaternion(internal::scaledNormalize(homogeneousOf(Vector3(unit * depth), Scalar(1))));
+    return FeatureQuaternion(
+        internal::scaledNormalize(homogeneousOf(Vector3(unit * depth), Scalar(1))));
   }
 
   /// The point u / rho along a unit-normalized bearing u, rho = inverse depth (0: infinity,

@@ -42,9 +42,10 @@ enum class InitialErrorChart {
 
 /// The 3x3 initial covariance of the feature error after initializeFromBearing().
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 3> initialCovariance(InitialErrorChart chart = InitialErrorChart::kLogChart) {
-  const double var =
-      chart == InitialErrorChart::kVectorPart ? kInitialVectorPartVariance : kInitialLogChartVariance;
+Eigen::Matrix<Scalar, 3, 3> initialCovariance(
+    InitialErrorChart chart = InitialErrorChart::kLogChart) {
+  const double var = chart == InitialErrorChart::kVectorPart ? kInitialVectorPartVariance
+                                                             : kInitialLogChartVariance;
   return Scalar(var) * Eigen::Matrix<Scalar, 3, 3>::Identity();
 }
 

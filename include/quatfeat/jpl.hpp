@@ -89,7 +89,8 @@ typename Derived::Scalar scaledNorm(const Eigen::MatrixBase<Derived>& x) {
 template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> scaledNormalize(
     const Eigen::MatrixBase<Derived>& x) {
-  const Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> y = x / maxAbsCoeff(x);
+  const Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> y =
+      x / maxAbsCoeff(x);
   return y / y.norm();
 }
 }  // namespace internal

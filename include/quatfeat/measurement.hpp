@@ -13,8 +13,8 @@ namespace quatfeat {
 
 /// Why a projection is or is not usable.
 enum class ProjectionStatus {
-  kValid,          ///< In front of the camera, |w_z| above the tolerance.
-  kBehindCamera,   ///< Projects, but the point is behind the camera (w_z / c < 0).
+  kValid,         ///< In front of the camera, |w_z| above the tolerance.
+  kBehindCamera,  ///< Projects, but the point is behind the camera (w_z / c < 0).
   /// |w_z| <= tolerance: the point is on the camera's principal plane (the plane through
   /// the centre parallel to the image), where the projection is undefined (y is set to 0).
   kOnPrincipalPlane,
@@ -74,17 +74,18 @@ ProjectionStatus cheirality(const Scalar& wz, const Scalar& c, const Scalar& tol
 /// J_y_g (2x3, optional) = dproj(w) (c I + [w x]), the derivative with respect to the
 /// boxplus error of g (eq. 24 without the focal length).
 template <typename Scalar>
-Projection<Scalar> projectNormalized(const FeatureQuaternion<Scalar>& g,
-                                     internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_g = nullptr,
-                                     const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
+Projection<Scalar> projectNormalized(
+    const FeatureQuaternion<Scalar>& g,
+    internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_g = nullptr,
+    const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
   Projection<Scalar> out;
   const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
   out.status = internal::cheirality(w(2), g.w(), tolerance);
   if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
   out.y << w(0) / w(2), w(1) / w(2);
   if (J_y_g != nullptr) {
-    *J_y_g = perspectiveJacobian(w) *
-             g.plusJacobian().template topRows<3>();  // (c I + [w x]), eq. 24
+    *J_y_g =
+        perspectiveJacobian(w) * g.plusJacobian().template topRows<3>();  // (c I + [w x]), eq. 24
   }
   return out;
 }
@@ -147,7 +148,8 @@ class PinholeCamera {
 ///   paper's eq. 27 prints -[u^ x][w x], equal only where w is parallel to u^).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> unitVectorResidual(
-    const FeatureQuaternion<Scalar>& g, const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& u_meas,
+    const FeatureQuaternion<Scalar>& g,
+    const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& u_meas,
     internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 3>>* J_y_g = nullptr,
     internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 3>>* J_y_alpha = nullptr) {
   const Eigen::Matrix<Scalar, 3, 1> w = g.vec();
@@ -190,7 +192,8 @@ Eigen::Matrix<Scalar, 2, 3> tangentBasis(const Eigen::Matrix<Scalar, 3, 1>& u) {
 /// Domain: |u^| = 1.
 template <typename Scalar>
 Eigen::Matrix<Scalar, 2, 1> unitVectorResidualReduced(
-    const FeatureQuaternion<Scalar>& g, const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& u_meas,
+    const FeatureQuaternion<Scalar>& g,
+    const internal::NonDeducedT<Eigen::Matrix<Scalar, 3, 1>>& u_meas,
     internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_g = nullptr,
     internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 3>>* J_y_alpha = nullptr) {
   const Eigen::Matrix<Scalar, 2, 3> B = tangentBasis(u_meas);

@@ -98,7 +98,8 @@ class InverseDepthPoint {
   static InverseDepthPoint FromPoint(const Vector3& p) {
     using std::isfinite;
     if (!(isfinite(p(0)) && isfinite(p(1)) && isfinite(p(2))) || p(2) == Scalar(0)) {
-      throw std::invalid_argument("quatfeat::InverseDepthPoint::FromPoint: need a finite point with z != 0");
+      throw std::invalid_argument(
+          "quatfeat::InverseDepthPoint::FromPoint: need a finite point with z != 0");
     }
     return InverseDepthPoint(Vector3(p(0) / p(2), p(1) / p(2), Scalar(1) / p(2)));
   }

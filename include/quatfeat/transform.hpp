@@ -75,8 +75,8 @@ FeatureQuaternion<Scalar> transform(
     if (J_g_pose != nullptr) {
       // Only the top three rows of dT f are non-zero, so only G^T's first three columns.
       const auto Gt3 = Gt.template leftCols<3>();
-      J_g_pose->template leftCols<3>() = inv_s * Gt3 * skew(r);          // theta~ block
-      J_g_pose->template rightCols<3>() = (-inv_s * b) * Gt3 * R_KJ;     // p~ block
+      J_g_pose->template leftCols<3>() = inv_s * Gt3 * skew(r);       // theta~ block
+      J_g_pose->template rightCols<3>() = (-inv_s * b) * Gt3 * R_KJ;  // p~ block
     }
   }
   return FeatureQuaternion<Scalar>::FromUnitCoeffsUnchecked(gc);

@@ -20,7 +20,8 @@ namespace quatfeat::bundle_adjustment {
 namespace {
 
 bool endsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 std::string readPlain(const std::string& path) {
@@ -110,7 +111,9 @@ class Tokenizer {
   }
 
  private:
-  static bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
+  static bool isSpace(char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+  }
   void skipSpace() {
     while (pos_ < text_.size() && isSpace(text_[pos_])) {
       if (text_[pos_] == '\n') ++line_;
@@ -247,7 +250,8 @@ BalProblem makeSyntheticProblem(int num_cameras, int num_points, double noise_px
     if (j < num_points - 2 * num_special) {
       X << 5.0 * uniform(rng), 3.0 * uniform(rng), 5.0 * uniform(rng), 1.0;
     } else {
-      const Eigen::Vector3d dir = Eigen::Vector3d(0.3 * uniform(rng), 0.2 * uniform(rng), -1.0).normalized();
+      const Eigen::Vector3d dir =
+          Eigen::Vector3d(0.3 * uniform(rng), 0.2 * uniform(rng), -1.0).normalized();
       if (j < num_points - num_special) {
         X << 1e4 * dir, 1.0;
       } else {
@@ -277,7 +281,8 @@ BalProblem makeSyntheticProblem(int num_cameras, int num_points, double noise_px
   }
   for (auto& X : initial.points) {
     if (X(3) != 0.0) {
-      X.head<3>() += 0.05 * X.head<3>().norm() * Eigen::Vector3d(n(rng), n(rng), n(rng)) / std::sqrt(3.0);
+      X.head<3>() +=
+          0.05 * X.head<3>().norm() * Eigen::Vector3d(n(rng), n(rng), n(rng)) / std::sqrt(3.0);
     } else {
       X.head<3>() = (X.head<3>() + 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized();
     }

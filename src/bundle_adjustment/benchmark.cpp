@@ -49,8 +49,8 @@ std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results,
   std::vector<std::vector<std::string>> rows;
   if (precise) {
     rows.push_back({"bal", "mode", "points", "perturb_depth", "runs", "successes",
-                    "success_fraction", "median_iterations", "median_final_cost",
-                    "reference_cost", "median_cpu_seconds_per_iteration", "median_seconds"});
+                    "success_fraction", "median_iterations", "median_final_cost", "reference_cost",
+                    "median_cpu_seconds_per_iteration", "median_seconds"});
   } else {
     rows.push_back({"bal", "mode", "points", "K", "runs", "success", "median it.",
                     "median final cost", "reference", "CPU s/it.", "median s"});
@@ -58,8 +58,9 @@ std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results,
   const char* cost = precise ? "%.17g" : "%.6e";
   for (const BenchmarkCell& cell : results.cells) {
     const CellSummary s = summarize(cell);
-    const std::string reference =
-        cell.reference_cost ? format(cost, *cell.reference_cost) : precise ? "" : "-";
+    const std::string reference = cell.reference_cost ? format(cost, *cell.reference_cost)
+                                  : precise           ? ""
+                                                      : "-";
     std::vector<std::string> row = {
         precise ? cell.bal : std::filesystem::path(cell.bal).filename().string(),
         toString(cell.mode), toString(cell.points), format("%g", cell.perturb_depth),
@@ -165,8 +166,7 @@ CellSummary summarize(const BenchmarkCell& cell) {
 }
 
 int benchmarkSolveCount(int num_problems, const BenchmarkOptions& options) {
-  const auto perturbed = std::count_if(options.perturb_depths.begin(),
-                                       options.perturb_depths.end(),
+  const auto perturbed = std::count_if(options.perturb_depths.begin(), options.perturb_depths.end(),
                                        [](double k) { return k != 1.0; });
   const int per_model = 1 + static_cast<int>(perturbed) * options.seeds;
   return num_problems * static_cast<int>(options.modes.size()) *
@@ -184,8 +184,7 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
                          std::optional<double> K, std::uint32_t seed) {
     BalProblem p = start;
     if (K) perturbDepth(&p, *K, seed);
-    const SolveReport r =
-        solveBundleAdjustment(&p, benchmarkSolveOptions(options, points, mode));
+    const SolveReport r = solveBundleAdjustment(&p, benchmarkSolveOptions(options, points, mode));
     if (on_solve) on_solve();
     BenchmarkRun run;
     run.final_cost = r.final_cost;
@@ -262,25 +261,24 @@ nlohmann::json toJson(const BenchmarkResults& results) {
     const CellSummary s = summarize(cell);
     nlohmann::json costs = nlohmann::json::array();
     for (const BenchmarkRun& r : cell.runs) costs.push_back(r.final_cost);
-    j["results"].push_back({{"bal", cell.bal},
-                            {"points", toString(cell.points)},
-                            {"perturb_depth", cell.perturb_depth},
-                            {"mode", toString(cell.mode)},
-                            {"cheirality", toString(o.cheirality)},
-                            {"runs", s.runs},
-                            {"successes", s.successes},
-                            {"success_fraction", s.success_fraction},
-                            {"median_iterations", s.median_iterations},
-                            {"median_final_cost", s.median_final_cost},
-                            {"reference_cost", orNull(cell.reference_cost)},
-                            {"median_cpu_seconds_per_iteration",
-                             s.median_cpu_seconds_per_iteration},
-                            {"median_seconds", s.median_seconds},
-                            {"max_points_changed_side", s.max_points_changed_side},
-                            {"median_behind_camera_final", s.median_behind_camera_final},
-                            {"median_points_at_infinity_final",
-                             s.median_points_at_infinity_final},
-                            {"final_costs", std::move(costs)}});
+    j["results"].push_back(
+        {{"bal", cell.bal},
+         {"points", toString(cell.points)},
+         {"perturb_depth", cell.perturb_depth},
+         {"mode", toString(cell.mode)},
+         {"cheirality", toString(o.cheirality)},
+         {"runs", s.runs},
+         {"successes", s.successes},
+         {"success_fraction", s.success_fraction},
+         {"median_iterations", s.median_iterations},
+         {"median_final_cost", s.median_final_cost},
+         {"reference_cost", orNull(cell.reference_cost)},
+         {"median_cpu_seconds_per_iteration", s.median_cpu_seconds_per_iteration},
+         {"median_seconds", s.median_seconds},
+         {"max_points_changed_side", s.max_points_changed_side},
+         {"median_behind_camera_final", s.median_behind_camera_final},
+         {"median_points_at_infinity_final", s.median_points_at_infinity_final},
+         {"final_costs", std::move(costs)}});
   }
   return j;
 }

@@ -47,7 +47,7 @@ struct BenchmarkOptions {
   /// Depth factors K > 0 (perturbDepth); K == 1 is the unperturbed start, one run.
   std::vector<double> perturb_depths = {1.0, 10.0, 100.0};
   std::vector<BenchmarkMode> modes = {BenchmarkMode::kFull, BenchmarkMode::kStructure};
-  int seeds = 3;            // perturbations per cell, seeded seed, seed + 1, ...
+  int seeds = 3;  // perturbations per cell, seeded seed, seed + 1, ...
   std::uint32_t seed = 1;
   int max_iterations = 100;
   int threads = 2;

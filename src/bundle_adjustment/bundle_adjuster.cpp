@@ -91,10 +91,14 @@ std::vector<int> firstObservingCamera(const BalProblem& problem) {
 
 const char* toString(PointModel model) {
   switch (model) {
-    case PointModel::kCartesian: return "cartesian";
-    case PointModel::kInverseDepth: return "inverse_depth";
-    case PointModel::kQuaternion: return "quaternion";
-    case PointModel::kSphere: return "sphere";
+    case PointModel::kCartesian:
+      return "cartesian";
+    case PointModel::kInverseDepth:
+      return "inverse_depth";
+    case PointModel::kQuaternion:
+      return "quaternion";
+    case PointModel::kSphere:
+      return "sphere";
   }
   return "?";
 }
@@ -205,9 +209,9 @@ void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
 
 // Adds the residual of observation o to `problem`: the point block and the observing camera,
 // and for an inverse-depth point observed by another camera also the anchor camera.
-void addObservation(ceres::Problem* problem, const SolveOptions& options,
-                    const BalObservation& o, ceres::LossFunction* loss, double* camera,
-                    double* anchor_camera, double* point) {
+void addObservation(ceres::Problem* problem, const SolveOptions& options, const BalObservation& o,
+                    ceres::LossFunction* loss, double* camera, double* anchor_camera,
+                    double* point) {
   const bool anchored = camera == anchor_camera;
   ceres::CostFunction* cost = makeCost(options.points, options.jacobians, o, anchored);
   if (options.points == PointModel::kInverseDepth && !anchored) {
@@ -265,8 +269,8 @@ class PointManifolds {
         held_.add(p, &m);
       }
     } else if (quaternion_points) {
-      problem->SetManifold(p, cheiral_ ? static_cast<ceres::Manifold*>(&cheiral_quaternion)
-                                       : &quaternion);
+      problem->SetManifold(
+          p, cheiral_ ? static_cast<ceres::Manifold*>(&cheiral_quaternion) : &quaternion);
     } else if (options_.points == PointModel::kSphere) {
       problem->SetManifold(p, &sphere);
     } else if (cheiral_) {
@@ -348,10 +352,10 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   report->solve_seconds = summary.total_time_in_seconds;
   report->seconds_per_iteration =
       report->iterations > 0 ? summary.minimizer_time_in_seconds / report->iterations : 0.0;
-  report->cpu_seconds_per_iteration =
-      report->iterations > 0
-          ? static_cast<double>(cpu_end - callback.cpuAtStart()) / CLOCKS_PER_SEC / report->iterations
-          : 0.0;
+  report->cpu_seconds_per_iteration = report->iterations > 0
+                                          ? static_cast<double>(cpu_end - callback.cpuAtStart()) /
+                                                CLOCKS_PER_SEC / report->iterations
+                                          : 0.0;
   report->termination = ceres::TerminationTypeToString(summary.termination_type);
   report->message = summary.message;
 }
@@ -362,7 +366,8 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
                    ceres::LossFunction* loss, SolveReport* report) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
-    observations_of[static_cast<std::size_t>(problem->observations[static_cast<std::size_t>(k)].point)]
+    observations_of[static_cast<std::size_t>(
+                        problem->observations[static_cast<std::size_t>(k)].point)]
         .push_back(k);
   }
   struct Totals {
@@ -392,8 +397,8 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
-        addObservation(&local, options, o, loss, o.camera == anchor ? anchor_copy : c,
-                       anchor_copy, points->point(j));
+        addObservation(&local, options, o, loss, o.camera == anchor ? anchor_copy : c, anchor_copy,
+                       points->point(j));
       }
       for (std::size_t k = 0; k < obs.size(); ++k) {
         double* c = cameras.data() + k * kBalCameraSize;
@@ -419,7 +424,8 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
   const auto start = std::chrono::steady_clock::now();
   const std::clock_t cpu_start = std::clock();
   std::vector<std::thread> pool;
-  for (int i = 1; i < options.threads; ++i) pool.emplace_back(worker, &totals[static_cast<std::size_t>(i)]);
+  for (int i = 1; i < options.threads; ++i)
+    pool.emplace_back(worker, &totals[static_cast<std::size_t>(i)]);
   worker(&totals[0]);
   for (auto& th : pool) th.join();
   const double seconds =
@@ -442,8 +448,11 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       problem->numPoints() > 0 ? static_cast<double>(all.iterations) / problem->numPoints() : 0.0;
   report->solve_seconds = seconds;
   report->seconds_per_iteration = all.max_iterations > 0 ? seconds / all.max_iterations : 0.0;
-  report->cpu_seconds_per_iteration = all.max_iterations > 0 ? cpu_seconds / all.max_iterations : 0.0;
-  report->termination = all.failed > 0 ? "FAILURE" : all.not_converged > 0 ? "NO_CONVERGENCE" : "CONVERGENCE";
+  report->cpu_seconds_per_iteration =
+      all.max_iterations > 0 ? cpu_seconds / all.max_iterations : 0.0;
+  report->termination = all.failed > 0          ? "FAILURE"
+                        : all.not_converged > 0 ? "NO_CONVERGENCE"
+                                                : "CONVERGENCE";
   report->message = "per-point structure-only solves: " + std::to_string(all.not_converged) +
                     " points hit the iteration limit, " + std::to_string(all.failed) + " failed";
 }
@@ -484,9 +493,9 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   fromPointBlocks(points, problem);
   report.final_rms = rmsReprojectionError(*problem, &report.failed_projections_final);
   report.behind_camera_final = countBehindCamera(*problem);
-  report.points_at_infinity_final = static_cast<int>(
-      std::count_if(problem->points.begin(), problem->points.end(),
-                    [](const Eigen::Vector4d& X) { return X(3) == 0.0; }));
+  report.points_at_infinity_final =
+      static_cast<int>(std::count_if(problem->points.begin(), problem->points.end(),
+                                     [](const Eigen::Vector4d& X) { return X(3) == 0.0; }));
   const std::vector<bool> side_after = inFrontOfFirstCamera(*problem);
   const std::vector<double> costs = pointCosts(*problem);
   for (std::size_t j = 0; j < costs.size(); ++j) {

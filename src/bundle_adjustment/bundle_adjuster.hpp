@@ -58,7 +58,7 @@ struct SolveOptions {
   std::string loss = "none";  // none, huber, cauchy, soft_l1
   double loss_scale = 1.0;    // pixels
   StructureSolver structure_solver = StructureSolver::kPerPoint;
-  bool verbose = false;       // Ceres' per-iteration log on stdout
+  bool verbose = false;  // Ceres' per-iteration log on stdout
   /// Progress: called with (iteration, cost) after every joint iteration, or with
   /// (point, its final cost) after every per-point solve (from worker threads); may be
   /// empty. progressUnits() says how many calls to expect at most.
@@ -81,20 +81,20 @@ struct SolveReport {
   double final_rms = 0.0;
   /// Minimizer iterations (Ceres' iteration 0 excluded); per-point: the largest count.
   int iterations = 0;
-  double mean_point_iterations = 0.0;   // per-point structure-only runs only
-  double solve_seconds = 0.0;           // Ceres' total time (per-point: wall time)
+  double mean_point_iterations = 0.0;  // per-point structure-only runs only
+  double solve_seconds = 0.0;          // Ceres' total time (per-point: wall time)
   /// Minimizer time / iterations (per-point: wall time / the largest count).
   double seconds_per_iteration = 0.0;
   /// Process CPU time of the iterations / iterations (after Ceres' iteration 0; per-point:
   /// all CPU time / the largest count). Less sensitive than wall time to a loaded machine.
   double cpu_seconds_per_iteration = 0.0;
-  std::string termination;              // CONVERGENCE, NO_CONVERGENCE, ...
-  std::string message;                  // Ceres' termination message
-  int behind_camera_initial = 0;        // observations behind their camera
+  std::string termination;        // CONVERGENCE, NO_CONVERGENCE, ...
+  std::string message;            // Ceres' termination message
+  int behind_camera_initial = 0;  // observations behind their camera
   int behind_camera_final = 0;
-  int failed_projections_final = 0;     // observations on a camera plane at the end
-  int points_at_infinity_final = 0;     // points with w == 0 at the end (neither side)
-  int points_retriangulated = 0;        // replaced by the structure-first pass
+  int failed_projections_final = 0;  // observations on a camera plane at the end
+  int points_at_infinity_final = 0;  // points with w == 0 at the end (neither side)
+  int points_retriangulated = 0;     // replaced by the structure-first pass
   /// Points whose side of their first observing camera (in front / behind) differs between
   /// start and end: a homogeneous point gets there through infinity, a Cartesian one only
   /// by crossing the camera plane. final_cost_changed_side is their share of final_cost

@@ -54,8 +54,8 @@ std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, do
 }
 
 std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
-                                              const std::vector<int>& observations,
-                                              int side_camera, const Eigen::Vector4d& side_of) {
+                                              const std::vector<int>& observations, int side_camera,
+                                              const Eigen::Vector4d& side_of) {
   Eigen::Matrix<double, Eigen::Dynamic, 4> A(2 * observations.size(), 4);
   int rows = 0;
   for (const int k : observations) {
@@ -75,7 +75,7 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
     M.col(3) = Eigen::Vector3d(camera[3], camera[4], camera[5]);
     // p = -P_xy / P_z  <=>  P_xy + p P_z = 0, each row scaled to unit norm.
     for (int i = 0; i < 2; ++i) {
-      const Eigen::RowVector4d row = M.row(i) + (*p)(i) * M.row(2);
+      const Eigen::RowVector4d row = M.row(i) + (*p)(i)*M.row(2);
       const double n = row.norm();
       if (n > 0.0) A.row(rows++) = row / n;
     }
@@ -102,7 +102,8 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
 int retriangulatePoints(BalProblem* problem) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
-    observations_of[static_cast<std::size_t>(problem->observations[static_cast<std::size_t>(k)].point)]
+    observations_of[static_cast<std::size_t>(
+                        problem->observations[static_cast<std::size_t>(k)].point)]
         .push_back(k);
   }
   int replaced = 0;

@@ -24,8 +24,8 @@ std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, do
 /// `side_camera` as `side_of` (a point at infinity takes the side of its direction). Empty
 /// when fewer than two observations undistort, or the system is degenerate.
 std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
-                                              const std::vector<int>& observations,
-                                              int side_camera, const Eigen::Vector4d& side_of);
+                                              const std::vector<int>& observations, int side_camera,
+                                              const Eigen::Vector4d& side_of);
 
 /// The structure-first pass: for every point with two or more observations, the
 /// triangulated candidate replaces the start when it lowers the point's reprojection cost

@@ -55,7 +55,8 @@ bool runPlotScript(const std::string& script, const std::vector<std::string>& ar
     return false;
   }
   std::ostringstream cmd;
-  cmd << shellQuote(python) << ' ' << shellQuote((std::filesystem::path(plotScriptDir()) / script).string());
+  cmd << shellQuote(python) << ' '
+      << shellQuote((std::filesystem::path(plotScriptDir()) / script).string());
   for (const auto& a : args) cmd << ' ' << shellQuote(a);
   const int rc = std::system(cmd.str().c_str());
   if (rc != 0) {

@@ -6,7 +6,9 @@
 namespace quatfeat::apps {
 
 Progress::Progress(std::string label, std::size_t total, bool enabled)
-    : label_(std::move(label)), total_(total), enabled_(enabled && total > 0),
+    : label_(std::move(label)),
+      total_(total),
+      enabled_(enabled && total > 0),
       tty_(isatty(fileno(stderr)) != 0) {}
 
 Progress::~Progress() { finish(); }
@@ -22,12 +24,13 @@ void Progress::finish() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  std::fprintf(stderr, "%s%s 100%% (%zu/%zu)\n", tty_ ? "\r" : "", label_.c_str(),
-               done_.load(), total_);
+  std::fprintf(stderr, "%s%s 100%% (%zu/%zu)\n", tty_ ? "\r" : "", label_.c_str(), done_.load(),
+               total_);
 }
 
 void Progress::print(std::size_t done, bool final_line) {
-  const int percent = static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(total_));
+  const int percent =
+      static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(total_));
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   const int step = tty_ ? 1 : 25;

@@ -25,12 +25,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // What a trial needs that does not depend on the parameterization.
 struct TrialSetup {
-  Eigen::Vector3d p_true;          // the feature in W = camera 1
-  std::array<View, 2> views;       // cameras with this trial's noisy measurements (eq. 37)
-  Eigen::Vector3d p_init;          // init_factor * d along camera 1's measured ray
+  Eigen::Vector3d p_true;            // the feature in W = camera 1
+  std::array<View, 2> views;         // cameras with this trial's noisy measurements (eq. 37)
+  Eigen::Vector3d p_init;            // init_factor * d along camera 1's measured ray
   InverseDepthPoint<double> q_true;  // reference coordinates of the convergence test
-  Eigen::Matrix3d info_true;       // Fisher information of q at the truth
-  double threshold;                // chi2inv(converge_probability, 3)
+  Eigen::Matrix3d info_true;         // Fisher information of q at the truth
+  double threshold;                  // chi2inv(converge_probability, 3)
 };
 
 template <typename P>
@@ -90,7 +90,8 @@ TrialRecord runTrial(long trial, const TrialSetup& s, const LmOptions& options, 
   if (lm.ok) {
     rec.nees = rec.native_error.dot(lm.final.JtJ * rec.native_error) / (sigma * sigma);
     rec.covariance_valid = covarianceFromInformation(lm.final.JtJ, sigma, &rec.covariance);
-    if (rec.covariance_valid && X(3) != 0.0) rec.nees_cartesian = cartesianNees(lm.estimate, rec.covariance, s);
+    if (rec.covariance_valid && X(3) != 0.0)
+      rec.nees_cartesian = cartesianNees(lm.estimate, rec.covariance, s);
   }
   return rec;
 }
@@ -111,7 +112,8 @@ TrialRecord runTrialFor(Parameterization p, long trial, const TrialSetup& s, con
       break;
 #endif
   }
-  throw std::invalid_argument("quatfeat::triangulation: parameterization not available in this build");
+  throw std::invalid_argument(
+      "quatfeat::triangulation: parameterization not available in this build");
 }
 
 TrialSetup makeSetup(const Test1Config& c, std::size_t depth_index, long trial, double threshold) {
@@ -235,7 +237,8 @@ bool parseParameterization(const std::string& name, Parameterization* p) {
 
 void validate(const Test1Config& c) {
   auto require = [](bool ok, const char* what) {
-    if (!ok) throw std::invalid_argument(std::string("quatfeat::triangulation::Test1Config: ") + what);
+    if (!ok)
+      throw std::invalid_argument(std::string("quatfeat::triangulation::Test1Config: ") + what);
   };
   require(std::isfinite(c.baseline) && c.baseline > 0, "baseline must be finite and > 0");
   require(!c.depths.empty(), "need at least one depth");
@@ -246,8 +249,10 @@ void validate(const Test1Config& c) {
   require(c.iterations >= 1, "iterations must be >= 1");
   require(std::isfinite(c.init_factor) && c.init_factor > 0, "init_factor must be finite and > 0");
   require(c.threads >= 1, "threads must be >= 1");
-  require(std::isfinite(c.feature_x) && std::isfinite(c.feature_y), "feature position must be finite");
-  require(c.converge_probability > 0 && c.converge_probability < 1, "converge_probability must be in (0, 1)");
+  require(std::isfinite(c.feature_x) && std::isfinite(c.feature_y),
+          "feature position must be finite");
+  require(c.converge_probability > 0 && c.converge_probability < 1,
+          "converge_probability must be in (0, 1)");
   require(c.confidence > 0 && c.confidence < 1, "confidence must be in (0, 1)");
   require(!c.parameterizations.empty(), "need at least one parameterization");
   for (Parameterization p : c.parameterizations) {
@@ -278,7 +283,8 @@ Test1Result runTest1(const Test1Config& config) {
       // Contiguous blocks of trials per thread; each trial writes only its own record.
       auto work = [&](std::size_t begin, std::size_t end) {
         for (std::size_t t = begin; t < end; ++t) {
-          const TrialSetup s = makeSetup(config, di, static_cast<long>(t), result.converge_threshold);
+          const TrialSetup s =
+              makeSetup(config, di, static_cast<long>(t), result.converge_threshold);
           cell.records[t] = runTrialFor(p, static_cast<long>(t), s, options, config.noise);
         }
         progress.advance(end - begin);
@@ -290,8 +296,9 @@ Test1Result runTest1(const Test1Config& config) {
         std::vector<std::thread> pool;
         pool.reserve(static_cast<std::size_t>(threads));
         for (int k = 0; k < threads; ++k) {
-          pool.emplace_back(work, n_trials * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads),
-                            n_trials * static_cast<std::size_t>(k + 1) / static_cast<std::size_t>(threads));
+          pool.emplace_back(
+              work, n_trials * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads),
+              n_trials * static_cast<std::size_t>(k + 1) / static_cast<std::size_t>(threads));
         }
         for (auto& th : pool) th.join();
       }

@@ -16,7 +16,8 @@
 namespace quatfeat::triangulation {
 
 InitBoundResult runInitBound(const InitBoundConfig& config) {
-  if (config.samples < 1) throw std::invalid_argument("quatfeat::triangulation::runInitBound: samples must be >= 1");
+  if (config.samples < 1)
+    throw std::invalid_argument("quatfeat::triangulation::runInitBound: samples must be >= 1");
   if (config.keep_samples < 0) {
     throw std::invalid_argument("quatfeat::triangulation::runInitBound: keep_samples must be >= 0");
   }
@@ -76,18 +77,22 @@ void printTable(std::ostream& os, const InitBoundResult& r) {
                r.config.samples, static_cast<unsigned long long>(r.config.seed));
   os << "sample covariance E[v v^T] of the vector-part error (eq. 30-31):\n";
   for (int i = 0; i < 3; ++i) {
-    os << format("  [% .6f % .6f % .6f]\n", r.covariance(i, 0), r.covariance(i, 1), r.covariance(i, 2));
+    os << format("  [% .6f % .6f % .6f]\n", r.covariance(i, 0), r.covariance(i, 1),
+                 r.covariance(i, 2));
   }
-  os << format("Monte Carlo standard error of each entry: about %.1e\n", r.covariance_standard_error.maxCoeff());
+  os << format("Monte Carlo standard error of each entry: about %.1e\n",
+               r.covariance_standard_error.maxCoeff());
   os << format("analytic 5/18 = %.6f; diagonal minus 5/18: % .2e % .2e % .2e\n", r.analytic,
-               r.covariance(0, 0) - r.analytic, r.covariance(1, 1) - r.analytic, r.covariance(2, 2) - r.analytic);
+               r.covariance(0, 0) - r.analytic, r.covariance(1, 1) - r.analytic,
+               r.covariance(2, 2) - r.analytic);
   os << format("sample mean E[v]: [% .2e % .2e % .2e]\n", r.mean(0), r.mean(1), r.mean(2));
   os << format("max |v| = %.15f (eq. 36 bound: <= 1)\n", r.max_norm);
-  os << format("max | |v|^2 - (1 - sin^2(phi) cos^2(theta)) | = %.2e (eq. 36)\n\n", r.max_eq36_residual);
+  os << format("max | |v|^2 - (1 - sin^2(phi) cos^2(theta)) | = %.2e (eq. 36)\n\n",
+               r.max_eq36_residual);
   os << "covariance E[d d^T] in quatfeat's Log chart (d = f.shortestBoxminus(f^0)):\n";
   for (int i = 0; i < 3; ++i) {
-    os << format("  [% .6f % .6f % .6f]\n", r.log_chart_covariance(i, 0), r.log_chart_covariance(i, 1),
-                 r.log_chart_covariance(i, 2));
+    os << format("  [% .6f % .6f % .6f]\n", r.log_chart_covariance(i, 0),
+                 r.log_chart_covariance(i, 1), r.log_chart_covariance(i, 2));
   }
   os << format("quatfeat::kInitialLogChartVariance = %.6f; diagonal minus it: % .2e % .2e % .2e\n",
                r.log_chart_analytic, r.log_chart_covariance(0, 0) - r.log_chart_analytic,

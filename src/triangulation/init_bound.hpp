@@ -33,14 +33,14 @@ struct InitBoundResult {
   InitBoundConfig config;
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  ///< E[v v^T] (sample second moment)
   Eigen::Matrix3d covariance_standard_error = Eigen::Matrix3d::Zero();  ///< Monte Carlo 1-sigma
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();  ///< E[v] (0 in theory)
-  double max_norm = 0;                             ///< max |v|, <= 1 by eq. 36
-  double max_eq36_residual = 0;                    ///< max |eq36_residual|
-  double analytic = 0;                             ///< 5/18 (kInitialVectorPartVariance)
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();                       ///< E[v] (0 in theory)
+  double max_norm = 0;                                                  ///< max |v|, <= 1 by eq. 36
+  double max_eq36_residual = 0;                                         ///< max |eq36_residual|
+  double analytic = 0;  ///< 5/18 (kInitialVectorPartVariance)
   Eigen::Matrix3d log_chart_covariance = Eigen::Matrix3d::Zero();  ///< E[d d^T]
-  double log_chart_analytic = 0;                   ///< kInitialLogChartVariance
-  double max_log_chart_norm = 0;                   ///< max |d|, <= pi/2
-  std::vector<InitBoundSample> kept;               ///< the first keep_samples samples
+  double log_chart_analytic = 0;                                   ///< kInitialLogChartVariance
+  double max_log_chart_norm = 0;                                   ///< max |d|, <= pi/2
+  std::vector<InitBoundSample> kept;  ///< the first keep_samples samples
   double seconds = 0;
 };
 

@@ -112,7 +112,8 @@ LmResult<P> solveLevenbergMarquardt(const P& x0, const std::array<View, N>& view
 
 /// eq. 39: P = (J^T J)^-1 sigma^2 at the estimate. Returns false (and leaves *P alone) when
 /// J^T J is not numerically positive definite.
-inline bool covarianceFromInformation(const Eigen::Matrix3d& JtJ, double sigma, Eigen::Matrix3d* P) {
+inline bool covarianceFromInformation(const Eigen::Matrix3d& JtJ, double sigma,
+                                      Eigen::Matrix3d* P) {
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtJ);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
   const Eigen::Vector3d d = ldlt.vectorD();

@@ -34,7 +34,8 @@ class SpherePoint {
   static SpherePoint FromHomogeneous(const Vector4& X) {
     const double n = X.norm();
     if (!(n > 0.0) || !X.allFinite()) {
-      throw std::invalid_argument("quatfeat::triangulation::SpherePoint: need a finite, non-zero 4-vector");
+      throw std::invalid_argument(
+          "quatfeat::triangulation::SpherePoint: need a finite, non-zero 4-vector");
     }
     return SpherePoint(X / n);
   }

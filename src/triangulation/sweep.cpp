@@ -29,12 +29,14 @@ SweepFailures failures(std::size_t n, Passes passes, const std::vector<double>& 
 
 void validate(const SweepConfig& c) {
   auto require = [](bool ok, const char* what) {
-    if (!ok) throw std::invalid_argument(std::string("quatfeat::triangulation::SweepConfig: ") + what);
+    if (!ok)
+      throw std::invalid_argument(std::string("quatfeat::triangulation::SweepConfig: ") + what);
   };
   require(!c.ratios.empty(), "need at least one ratio");
   for (double r : c.ratios) require(std::isfinite(r) && r > 0, "ratios must be finite and > 0");
   require(!c.noises.empty(), "need at least one noise level");
-  for (double s : c.noises) require(std::isfinite(s) && s > 0, "noise levels must be finite and > 0");
+  for (double s : c.noises)
+    require(std::isfinite(s) && s > 0, "noise levels must be finite and > 0");
   require(c.min_converged_fraction > 0 && c.min_converged_fraction <= 1,
           "min_converged_fraction must be in (0, 1]");
   validate(c.base);
@@ -79,10 +81,12 @@ SweepResult runSweep(const SweepConfig& config) {
       SweepBoundary b;
       b.parameterization = c.parameterizations[pi];
       b.noise = noise;
-      b.nonconverging = failures(n, [&](std::size_t ri) { return at(ri).converges; }, config.ratios);
-      b.inconsistent = failures(n, [&](std::size_t ri) { return at(ri).consistent; }, config.ratios);
-      b.cartesian_inconsistent =
-          failures(n, [&](std::size_t ri) { return at(ri).consistent_cartesian; }, config.ratios);
+      b.nonconverging = failures(
+          n, [&](std::size_t ri) { return at(ri).converges; }, config.ratios);
+      b.inconsistent = failures(
+          n, [&](std::size_t ri) { return at(ri).consistent; }, config.ratios);
+      b.cartesian_inconsistent = failures(
+          n, [&](std::size_t ri) { return at(ri).consistent_cartesian; }, config.ratios);
       result.boundaries.push_back(b);
     }
     progress.advance();

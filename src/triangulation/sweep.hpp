@@ -13,8 +13,9 @@ struct SweepConfig {
   /// seed, threads, parameterizations, thresholds) comes from here.
   Test1Config base;
   /// Depth/baseline ratios: depth = ratio * base.baseline. Default: half decades 1 .. 1e6.
-  std::vector<double> ratios{1, 3.16227766016838, 10, 31.6227766016838, 100, 316.227766016838, 1e3,
-                             3162.27766016838, 1e4, 31622.7766016838, 1e5, 316227.766016838, 1e6};
+  std::vector<double> ratios{1,   3.16227766016838, 10,  31.6227766016838, 100, 316.227766016838,
+                             1e3, 3162.27766016838, 1e4, 31622.7766016838, 1e5, 316227.766016838,
+                             1e6};
   std::vector<double> noises{1e-5, 1e-4, 1e-3, 1e-2, 1e-1};
   /// A cell "converges" when at least this fraction of its trials converged.
   double min_converged_fraction = 0.95;
@@ -32,9 +33,9 @@ struct SweepCell {
   double converged_fraction = 0;
   double anees = 0;
   AneesBand anees_band;
-  bool converges = false;   ///< converged_fraction >= min_converged_fraction
-  bool consistent = false;  ///< ANEES inside its band
-  double anees_cartesian = 0;        ///< CellResult::anees_cartesian
+  bool converges = false;             ///< converged_fraction >= min_converged_fraction
+  bool consistent = false;            ///< ANEES inside its band
+  double anees_cartesian = 0;         ///< CellResult::anees_cartesian
   bool consistent_cartesian = false;  ///< ... inside its band
   double median_rel_depth_error = 0;
 };

@@ -36,7 +36,7 @@ struct SplitMix64 {
 std::uint64_t cellSeed(std::uint64_t seed, std::int64_t ix, std::int64_t iy) {
   SplitMix64 m{seed};
   m.state ^= SplitMix64{static_cast<std::uint64_t>(ix)}.next();
-  m.state = m.next() ^ SplitMix64{static_cast<std::uint64_t>(iy) * 0xD6E8FEB86659FD93ULL}.next();
+  m.state = m.next() ^ SplitMix64 { static_cast<std::uint64_t>(iy) * 0xD6E8FEB86659FD93ULL }.next();
   return m.next();
 }
 
@@ -230,8 +230,8 @@ CameraFrame CameraModel::observe(double t, const Eigen::Matrix3d& R_GB,
   forEachVisible(R_GB, p_G_B, [&](std::int64_t id, const Eigen::Vector3d& p_C) {
     const Eigen::Vector3d u = p_C.normalized();
     // Isotropic noise in the tangent plane of the bearing: two orthonormal axes e1, e2 ⊥ u.
-    const Eigen::Vector3d a = std::abs(u.x()) < 0.9 ? Eigen::Vector3d::UnitX()
-                                                    : Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d a =
+        std::abs(u.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
     const Eigen::Vector3d e1 = u.cross(a).normalized();
     const Eigen::Vector3d e2 = u.cross(e1);
     const double n1 = normal_(rng_);

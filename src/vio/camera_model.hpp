@@ -23,23 +23,23 @@
 namespace quatfeat::vio {
 
 struct CameraConfig {
-  double rate = 20.0;                    // Hz; imu_rate / rate must be an integer
-  double fov_deg = 40.0;                 // full angle across each side of the square image
-  double pitch_below_horizon_deg = 30.0; // optical axis below the body x-y plane
-  double bearing_sigma_deg = 0.04;       // 1 sigma per tangent axis of the unit bearing
+  double rate = 20.0;                     // Hz; imu_rate / rate must be an integer
+  double fov_deg = 40.0;                  // full angle across each side of the square image
+  double pitch_below_horizon_deg = 30.0;  // optical axis below the body x-y plane
+  double bearing_sigma_deg = 0.04;        // 1 sigma per tangent axis of the unit bearing
   /// Ground density: this many features in view on average when looking straight down
   /// from nadir_altitude: density = features_in_nadir_view / (2 h tan(fov/2))^2.
   double features_in_nadir_view = 20.0;
-  double nadir_altitude = 95.0;          // m, the middle of the 50-140 m band
-  double max_range = 600.0;              // m, features farther away are not detected
+  double nadir_altitude = 95.0;  // m, the middle of the 50-140 m band
+  double max_range = 600.0;      // m, features farther away are not detected
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
   /// Features per square metre of ground (the formula above).
   double featureDensity() const;
   /// Body -> camera rotation (see the file comment).
   Eigen::Matrix3d R_CB() const;
-  double bearingSigma() const;   // rad
-  double halfFovTangent() const; // tan(fov/2): |x/z| and |y/z| limits of the image
+  double bearingSigma() const;    // rad
+  double halfFovTangent() const;  // tan(fov/2): |x/z| and |y/z| limits of the image
 };
 
 /// Features on the ground plane, generated lazily and deterministically per square cell:

@@ -111,7 +111,8 @@ Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise) {
   return P;
 }
 
-Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G, const Eigen::Matrix3d& R_BG) {
+Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G,
+                                              const Eigen::Matrix3d& R_BG) {
   const Eigen::Matrix3d Su = skew(u_G);
   return Su * Su * R_BG.transpose();
 }
@@ -132,7 +133,8 @@ RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Ei
   const Eigen::Vector3d p_Bi_Bj = x_i.R_BG * dp_G;  // B_j's origin in B_i coordinates
   m.R_KJ = R_CB * R_BjBi * R_CB.transpose();
   m.p_J_K = R_CB * p_Bi_Bj;
-  // theta~ = R_CB (theta_j - R_BjBi theta_i): from R_BjBi = (I - [theta_j x]) R^_BjBi (I + [theta_i x]).
+  // theta~ = R_CB (theta_j - R_BjBi theta_i): from R_BjBi = (I - [theta_j x]) R^_BjBi (I + [theta_i
+  // x]).
   m.A.block<3, 3>(0, kTheta) = -R_CB * R_BjBi;
   m.B.block<3, 3>(0, kTheta) = R_CB;
   // p~ = R_CB (R_BiG (dp_j - dp_i) + [p_Bi_Bj x] theta_i): from (I - [theta_i x]) R^_BiG dp.
@@ -293,12 +295,12 @@ struct Ekf<Model>::Measurement {
 /// The batch update's quantities for m measurements (2 m rows) and the state dimension N.
 template <typename Model>
 struct Ekf<Model>::BatchGain {
-  Eigen::MatrixXd U;                // P H^T, N x 2m
-  Eigen::MatrixXd S;                // H P H^T + R, 2m x 2m, symmetrized
-  Eigen::VectorXd r;                // the stacked innovations
-  Eigen::LLT<Eigen::MatrixXd> llt;  // S = L L^T
-  Eigen::MatrixXd V;                // L^-1 U^T
-  Eigen::MatrixXd Kt;               // K^T, 2m x N (optimal, then restricted)
+  Eigen::MatrixXd U;                     // P H^T, N x 2m
+  Eigen::MatrixXd S;                     // H P H^T + R, 2m x 2m, symmetrized
+  Eigen::VectorXd r;                     // the stacked innovations
+  Eigen::LLT<Eigen::MatrixXd> llt;       // S = L L^T
+  Eigen::MatrixXd V;                     // L^-1 U^T
+  Eigen::MatrixXd Kt;                    // K^T, 2m x N (optimal, then restricted)
   std::vector<Eigen::Index> young_rows;  // rows of Kt that were restricted
   Eigen::MatrixXd dKt;                   // what was removed from them (young_rows x N)
 };
@@ -417,7 +419,8 @@ std::vector<char> Ekf<Model>::youngTracks() const {
   std::vector<char> young(tracks_.size(), 0);
   for (int k = 0; k < numFeatures(); ++k) {
     const Eigen::Index fi = kImuDim + 3 * k;
-    young[k] = !(inverseDistanceRelativeSigma(tracks_[k].f, P_.block<3, 3>(fi, fi)) < config_.mature_ratio);
+    young[k] = !(inverseDistanceRelativeSigma(tracks_[k].f, P_.block<3, 3>(fi, fi)) <
+                 config_.mature_ratio);
   }
   return young;
 }
@@ -634,9 +637,12 @@ std::vector<std::string> filterNames() {
 
 std::unique_ptr<VioFilter> makeFilter(const std::string& name, const EkfConfig& config,
                                       const SensorSetup& sensors) {
-  if (name == InverseDepthCameraModel::name()) return std::make_unique<InverseDepthEkf>(config, sensors);
-  if (name == QuaternionCameraModel::name()) return std::make_unique<QuaternionCameraEkf>(config, sensors);
-  if (name == QuaternionGlobalModel::name()) return std::make_unique<QuaternionGlobalEkf>(config, sensors);
+  if (name == InverseDepthCameraModel::name())
+    return std::make_unique<InverseDepthEkf>(config, sensors);
+  if (name == QuaternionCameraModel::name())
+    return std::make_unique<QuaternionCameraEkf>(config, sensors);
+  if (name == QuaternionGlobalModel::name())
+    return std::make_unique<QuaternionGlobalEkf>(config, sensors);
   std::string known;
   for (const std::string& n : filterNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown VIO filter '" + name + "' (known: " + known + ")");

@@ -85,8 +85,8 @@ struct FilterStats {
   /// Every update: gating, and where measurements passed, the gain, Joseph update and
   /// correction (so it includes the images with nothing to update with).
   double update_seconds = 0.0;
-  std::int64_t updates = 0;          ///< batch updates applied (>= 1 measurement passed the gate)
-  double management_seconds = 0.0;   ///< marginalization and initialization, every image
+  std::int64_t updates = 0;         ///< batch updates applied (>= 1 measurement passed the gate)
+  double management_seconds = 0.0;  ///< marginalization and initialization, every image
   std::int64_t features_initialized = 0;
   /// Features removed: out of view, gated out too often, or not representable after a move.
   std::int64_t features_marginalized = 0;
@@ -94,7 +94,6 @@ struct FilterStats {
   std::int64_t measurements_gated = 0;  ///< rejected: failed the gate, or not predictable
   std::int64_t measurements_young = 0;  ///< used with the young-feature (restricted) gain
 };
-
 
 /// What happened in one processFrame().
 struct FrameReport {
@@ -128,7 +127,8 @@ RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Ei
 /// d f0~ / d theta for a global-axes feature initialized as f0 = [R_GB u_B; 0] from the
 /// body-frame bearing u_B (u_G = R_GB u_B): the chart error of f0 caused by the attitude
 /// error theta, [u_G x]^2 R_GB (docs/vio.md "Initialization").
-Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G, const Eigen::Matrix3d& R_BG);
+Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G,
+                                              const Eigen::Matrix3d& R_BG);
 
 /// sigma(rho) / |rho| for the inverse distance rho = b / |v| of a feature with homogeneous
 /// point [v; b] and error covariance P_ff (through homogeneousJacobian(), so for any
@@ -155,7 +155,8 @@ double inverseDistanceRelativeSigma(const Feature& f, const Eigen::Matrix3d& P_f
 template <typename Model, typename Range, typename FeatureOf>
 Eigen::VectorXd yawNullspace(const ImuState& x, const Range& features, FeatureOf feature_of) {
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(kImuDim + 3 * static_cast<Eigen::Index>(features.size()));
+  Eigen::VectorXd u =
+      Eigen::VectorXd::Zero(kImuDim + 3 * static_cast<Eigen::Index>(features.size()));
   u.segment<3>(kTheta) = x.R_BG * z;
   u.segment<3>(kVel) = z.cross(x.v_G);
   u.segment<3>(kPos) = z.cross(x.p_G);
@@ -165,8 +166,8 @@ Eigen::VectorXd yawNullspace(const ImuState& x, const Range& features, FeatureOf
       typename Model::Feature g;
       Eigen::Matrix3d J_f;
       Eigen::Matrix<double, 3, 6> J_pose;
-      Model::move(feature_of(features[k]), Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &g, &J_f,
-                  &J_pose);
+      Model::move(feature_of(features[k]), Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &g,
+                  &J_f, &J_pose);
       u.segment<3>(kImuDim + 3 * static_cast<Eigen::Index>(k)) = -J_pose.template leftCols<3>() * z;
     }
   }
@@ -174,8 +175,10 @@ Eigen::VectorXd yawNullspace(const ImuState& x, const Range& features, FeatureOf
 }
 
 template <typename Model>
-Eigen::VectorXd yawNullspace(const ImuState& x, const std::vector<typename Model::Feature>& features) {
-  return yawNullspace<Model>(x, features, [](const typename Model::Feature& f) -> const auto& { return f; });
+Eigen::VectorXd yawNullspace(const ImuState& x,
+                             const std::vector<typename Model::Feature>& features) {
+  return yawNullspace<Model>(
+      x, features, [](const typename Model::Feature& f) -> const auto& { return f; });
 }
 
 /// The measured normalized coordinates [x/z, y/z] of a feature, with H_f (2x3, its error)
@@ -190,8 +193,8 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   const Eigen::Vector4d h = f.homogeneous();
   Eigen::Matrix<double, 2, 4> J_y_X;
   if (!Model::kGlobalAxes) {
-    const Projection<double> pr =
-        projectHomogeneous(h, Eigen::Matrix3d::Identity().eval(), Eigen::Vector3d::Zero().eval(), &J_y_X);
+    const Projection<double> pr = projectHomogeneous(h, Eigen::Matrix3d::Identity().eval(),
+                                                     Eigen::Vector3d::Zero().eval(), &J_y_X);
     if (pr.status == ProjectionStatus::kOnPrincipalPlane) return false;
     *y = pr.y;
     *H_f = J_y_X * f.homogeneousJacobian();
@@ -205,7 +208,8 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   *H_f = J_y_X * f.homogeneousJacobian();
   // P = R_CB (I - [theta x]) R^_BG x  =>  dP/dtheta = R_CB [R^_BG x x]; J_y_X's left block
   // is dproj R_CG, so dproj = J_y_X.left * R_CG^T.
-  *H_theta = J_y_X.leftCols<3>() * R_CG.transpose() * R_CB * skew(Eigen::Vector3d(x.R_BG * h.head<3>()));
+  *H_theta =
+      J_y_X.leftCols<3>() * R_CG.transpose() * R_CB * skew(Eigen::Vector3d(x.R_BG * h.head<3>()));
   return true;
 }
 
@@ -270,8 +274,8 @@ class Ekf final : public VioFilter {
   /// Step 1: the measurements of the tracked features in the frame that pass the gate, in
   /// observation order; marks the tracks seen, counts the rejected ones in the report and
   /// in the tracks' rejections (reset by an accepted measurement).
-  std::vector<Measurement> gatherGatedMeasurements(const CameraFrame& frame, std::vector<char>* seen,
-                                                   FrameReport* report);
+  std::vector<Measurement> gatherGatedMeasurements(const CameraFrame& frame,
+                                                   std::vector<char>* seen, FrameReport* report);
   /// Predicts track k's measurement of obs into m (innovation, H, R) and applies the chi^2
   /// gate on its own 2x2 S; false if it is not predictable or fails the gate.
   bool measureAndGate(const FeatureObservation& obs, int k, Measurement* m) const;
@@ -296,13 +300,13 @@ class Ekf final : public VioFilter {
   EkfConfig config_;
   SensorSetup sensors_;
   double gate_threshold_ = 0.0;
-  ImuState x_;            // current IMU state
-  ImuState x_anchor_;     // IMU state at the last image (start of the pending interval)
+  ImuState x_;         // current IMU state
+  ImuState x_anchor_;  // IMU state at the last image (start of the pending interval)
   Matrix15 Phi_acc_ = Matrix15::Identity();
   Matrix15 Q_acc_ = Matrix15::Zero();
   bool pending_ = false;
   std::vector<Track> tracks_;
-  Eigen::MatrixXd P_;     // (15 + 3 n)^2, IMU block first, then features in track order
+  Eigen::MatrixXd P_;  // (15 + 3 n)^2, IMU block first, then features in track order
   FilterStats stats_;
 };
 

@@ -117,7 +117,8 @@ struct QuaternionModelBase {
       // the bearing by its own size: there it is the bearing noise.
       const double var_depth = (*P_ff)(0, 0);
       const double var_bearing = bearing_sigma * bearing_sigma;
-      *P_ff = var_bearing * Eigen::Matrix3d::Identity() + (var_depth - var_bearing) * u * u.transpose();
+      *P_ff =
+          var_bearing * Eigen::Matrix3d::Identity() + (var_depth - var_bearing) * u * u.transpose();
     }
     return initializeFromBearing(u);
   }

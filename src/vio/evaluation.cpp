@@ -109,7 +109,8 @@ RunResult runFilter(const SimRun& run, const std::string& filter, const EkfConfi
       ekf->propagate(sample, run.imu[k + 1].t - t);
     }
   }
-  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   result.stats = ekf->stats();
   return result;
@@ -254,23 +255,27 @@ void writeTumTruth(const std::string& path, const SimRun& sim, const RunResult& 
 
 void writeRunCsv(const std::string& path, const RunResult& run) {
   std::ofstream out = openForWriting(path);
-  out << "t,ex,ey,ez,sx3,sy3,sz3,etx_deg,ety_deg,etz_deg,stx3_deg,sty3_deg,stz3_deg,nees_p,nees_theta,features,"
+  out << "t,ex,ey,ez,sx3,sy3,sz3,etx_deg,ety_deg,etz_deg,stx3_deg,sty3_deg,stz3_deg,nees_p,nees_"
+         "theta,features,"
          "px,py,pz\n";
   const double deg = 180.0 / kPi<double>;
   char line[512];
   for (const EvalSample& s : run.samples) {
     std::snprintf(line, sizeof(line),
-                  "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%.4f,%.4f,%.4f\n",
+                  "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%."
+                  "4f,%.4f,%.4f\n",
                   s.t, s.p_err(0), s.p_err(1), s.p_err(2), 3 * s.sigma_p(0), 3 * s.sigma_p(1),
-                  3 * s.sigma_p(2), deg * s.theta_err(0), deg * s.theta_err(1), deg * s.theta_err(2),
-                  3 * deg * s.sigma_theta(0), 3 * deg * s.sigma_theta(1), 3 * deg * s.sigma_theta(2),
-                  s.nees_p, s.nees_theta, s.features, s.p_est(0), s.p_est(1), s.p_est(2));
+                  3 * s.sigma_p(2), deg * s.theta_err(0), deg * s.theta_err(1),
+                  deg * s.theta_err(2), 3 * deg * s.sigma_theta(0), 3 * deg * s.sigma_theta(1),
+                  3 * deg * s.sigma_theta(2), s.nees_p, s.nees_theta, s.features, s.p_est(0),
+                  s.p_est(1), s.p_est(2));
     out << line;
   }
   finishWriting(out, path);
 }
 
-void writeSeriesCsv(const std::string& path, const TimeSeries& series, const Eigen::Vector2d& bounds) {
+void writeSeriesCsv(const std::string& path, const TimeSeries& series,
+                    const Eigen::Vector2d& bounds) {
   std::ofstream out = openForWriting(path);
   out << "t,rmse_p,rmse_theta_deg,anees_p,anees_theta,band_lo,band_hi\n";
   char line[256];

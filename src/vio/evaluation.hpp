@@ -24,14 +24,14 @@ Eigen::Vector2d aneesBounds(int runs, int dof, double confidence = 0.95);
 struct EvalSample {
   double t = 0.0;
   Eigen::Vector3d p_err = Eigen::Vector3d::Zero();
-  Eigen::Vector3d theta_err = Eigen::Vector3d::Zero();  // rad
-  Eigen::Vector3d sigma_p = Eigen::Vector3d::Zero();    // 1 sigma per axis (m)
+  Eigen::Vector3d theta_err = Eigen::Vector3d::Zero();    // rad
+  Eigen::Vector3d sigma_p = Eigen::Vector3d::Zero();      // 1 sigma per axis (m)
   Eigen::Vector3d sigma_theta = Eigen::Vector3d::Zero();  // rad
-  double nees_p = 0.0;      // p_err^T P_pp^-1 p_err, 3 dof
-  double nees_theta = 0.0;  // 3 dof
+  double nees_p = 0.0;                                    // p_err^T P_pp^-1 p_err, 3 dof
+  double nees_theta = 0.0;                                // 3 dof
   Eigen::Matrix3d R_GB_est = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_est = Eigen::Vector3d::Zero();
-  int features = 0;         // tracked after the update
+  int features = 0;  // tracked after the update
 };
 
 struct RunResult {
@@ -73,7 +73,7 @@ struct FilterSummary {
   double anees_position = 0.0;        // time average of the per-time ANEES over runs
   double anees_orientation = 0.0;
   Eigen::Vector2d anees_bounds = Eigen::Vector2d::Zero();  // 95% band for `runs` runs, 3 dof
-  double fraction_in_band_position = 0.0;     // of image times whose ANEES is in the band
+  double fraction_in_band_position = 0.0;  // of image times whose ANEES is in the band
   double fraction_in_band_orientation = 0.0;
   double final_drift_percent = 0.0;   // mean over runs of |p_err(end)| / distance * 100
   double wall_seconds = 0.0;          // sum over runs
@@ -111,6 +111,7 @@ void writeTumTruth(const std::string& path, const SimRun& sim, const RunResult& 
 /// Per-time errors, 3 sigma bounds and NEES of a run.
 void writeRunCsv(const std::string& path, const RunResult& run);
 /// Per-time RMSE and ANEES over runs, with the band.
-void writeSeriesCsv(const std::string& path, const TimeSeries& series, const Eigen::Vector2d& bounds);
+void writeSeriesCsv(const std::string& path, const TimeSeries& series,
+                    const Eigen::Vector2d& bounds);
 
 }  // namespace quatfeat::vio

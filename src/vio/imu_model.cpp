@@ -46,8 +46,7 @@ Eigen::Vector3d ImuModel::gaussian3() {
   return n;
 }
 
-ImuSample ImuModel::measure(double t, const Eigen::Vector3d& omega_B,
-                            const Eigen::Vector3d& f_B) {
+ImuSample ImuModel::measure(double t, const Eigen::Vector3d& omega_B, const Eigen::Vector3d& f_B) {
   ImuSample s;
   s.t = t;
   s.gyro = omega_B + b_g_ + sigma_.gyro_sigma * gaussian3();

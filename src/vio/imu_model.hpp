@@ -19,10 +19,10 @@ void validateImuNoise(const ImuNoise& noise, const char* what = "ImuNoise");
 /// A sensor that averages white noise of density N over dt = 1/rate reports noise of
 /// sigma N / sqrt(dt) = N sqrt(rate); a random walk of density W moves by W sqrt(dt) in dt.
 struct ImuDiscreteNoise {
-  double gyro_sigma = 0.0;        // rad/s per sample
-  double accel_sigma = 0.0;       // m/s^2 per sample
-  double gyro_bias_step = 0.0;    // rad/s per sample interval
-  double accel_bias_step = 0.0;   // m/s^2 per sample interval
+  double gyro_sigma = 0.0;       // rad/s per sample
+  double accel_sigma = 0.0;      // m/s^2 per sample
+  double gyro_bias_step = 0.0;   // rad/s per sample interval
+  double accel_bias_step = 0.0;  // m/s^2 per sample interval
 };
 ImuDiscreteNoise discretize(const ImuNoise& noise, double rate);
 

@@ -48,7 +48,7 @@ ImuState imuStep(const ImuState& x, const ImuSample& sample, double dt, const Im
   const Eigen::Matrix3d dR = so3Exp(phi);  // R_{B_k B_k+1}
   const Eigen::Matrix3d S_phi = skew(phi);
   const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
-  const Eigen::Matrix3d V_a = (I3 + 0.5 * S_phi) * dt;             // dV = V_a a^
+  const Eigen::Matrix3d V_a = (I3 + 0.5 * S_phi) * dt;               // dV = V_a a^
   const Eigen::Matrix3d P_a = (0.5 * I3 + S_phi / 6.0) * (dt * dt);  // dP = P_a a^
   const Eigen::Vector3d dV = V_a * a_hat;
   const Eigen::Vector3d dP = P_a * a_hat;

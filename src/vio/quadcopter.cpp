@@ -71,7 +71,8 @@ void QuadcopterConfig::validate() const {
   // Below 45 degrees per segment the five segment velocities that shape the curve's
   // velocity span less than 180 degrees, so the heading (along the velocity) is defined.
   if (!(std::isfinite(max_turn_deg) && max_turn_deg >= 0.0 && max_turn_deg < 45.0)) {
-    failConfig("quad.max_turn_deg", "must be in [0, 45) (got " + std::to_string(max_turn_deg) + ")");
+    failConfig("quad.max_turn_deg",
+               "must be in [0, 45) (got " + std::to_string(max_turn_deg) + ")");
   }
   requirePositive("quad.segment_duration", segment_duration);
   requireNonNegative("quad.drag", drag);
@@ -119,14 +120,14 @@ ReferencePath::ReferencePath(const QuadcopterConfig& config, double t_begin, dou
   P_[0] = Eigen::Vector3d(0.0, 0.0, uniform(z_lo, z_hi));
   for (std::size_t i = 1; i < P_.size(); ++i) {
     heading += uniform(-turn, turn);
-    speed = reflect(speed + uniform(-config.speed_change, config.speed_change),
-                    config.min_speed, s_hi);
+    speed =
+        reflect(speed + uniform(-config.speed_change, config.speed_change), config.min_speed, s_hi);
     climb = reflect(climb + uniform(-config.climb_change, config.climb_change),
                     -config.max_climb_rate, config.max_climb_rate);
     const double z = P_[i - 1].z() + climb * dt_;
     if (z < z_lo || z > z_hi) climb = -climb;  // the band is wider than two steps
-    P_[i] = P_[i - 1] + dt_ * Eigen::Vector3d(speed * std::cos(heading),
-                                              speed * std::sin(heading), climb);
+    P_[i] = P_[i - 1] +
+            dt_ * Eigen::Vector3d(speed * std::cos(heading), speed * std::sin(heading), climb);
   }
   // Each segment as a polynomial: evaluation is then three Horner schemes (the path is
   // evaluated twice per RK4 step, so this is on the simulator's hot path).
@@ -161,8 +162,7 @@ ReferencePath::Sample ReferencePath::evaluate(double t) const {
   return out;
 }
 
-Quadcopter::Quadcopter(const QuadcopterConfig& config, const ReferencePath& path,
-                       double gravity)
+Quadcopter::Quadcopter(const QuadcopterConfig& config, const ReferencePath& path, double gravity)
     : config_(config), path_(path), gravity_(gravity) {
   config_.validate();
   requirePositive("gravity", gravity);
@@ -196,8 +196,7 @@ Quadcopter::Control Quadcopter::control(const Eigen::Vector3d& p, const Eigen::V
   return c;
 }
 
-Quadcopter::Derivative Quadcopter::derivative(const Eigen::Vector3d& p,
-                                              const Eigen::Vector3d& v,
+Quadcopter::Derivative Quadcopter::derivative(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
                                               const Eigen::Vector4d& q,
                                               const Eigen::Vector3d& omega,
                                               const ReferencePath::Sample& ref) const {
@@ -210,8 +209,8 @@ Quadcopter::Derivative Quadcopter::derivative(const Eigen::Vector3d& p,
   const Eigen::Vector3d qv = q.head<3>();
   d.q_dot.head<3>() = 0.5 * (q(3) * omega + qv.cross(omega));
   d.q_dot(3) = -0.5 * qv.dot(omega);
-  d.omega_dot = -config_.attitude_gain * attitudeError(c.R_GB_des, R_GB) -
-                config_.rate_gain * omega;
+  d.omega_dot =
+      -config_.attitude_gain * attitudeError(c.R_GB_des, R_GB) - config_.rate_gain * omega;
   return d;
 }
 
@@ -232,18 +231,18 @@ QuadState Quadcopter::step(const QuadState& x, double t, double h) const {
   return step(x, t, h, path_.evaluate(t), &unused);
 }
 
-QuadState Quadcopter::step(const QuadState& x, double t, double h,
-                           const ReferencePath::Sample& r0, ReferencePath::Sample* ref_end) const {
+QuadState Quadcopter::step(const QuadState& x, double t, double h, const ReferencePath::Sample& r0,
+                           ReferencePath::Sample* ref_end) const {
   const Eigen::Vector4d q0 = x.q.coeffs();
   const ReferencePath::Sample r_half = path_.evaluate(t + 0.5 * h);
   const ReferencePath::Sample& r1 = *ref_end = path_.evaluate(t + h);
   const Derivative k1 = derivative(x.p, x.v, q0, x.omega, r0);
-  const Derivative k2 = derivative(x.p + 0.5 * h * k1.p_dot, x.v + 0.5 * h * k1.v_dot,
-                                   q0 + 0.5 * h * k1.q_dot, x.omega + 0.5 * h * k1.omega_dot,
-                                   r_half);
-  const Derivative k3 = derivative(x.p + 0.5 * h * k2.p_dot, x.v + 0.5 * h * k2.v_dot,
-                                   q0 + 0.5 * h * k2.q_dot, x.omega + 0.5 * h * k2.omega_dot,
-                                   r_half);
+  const Derivative k2 =
+      derivative(x.p + 0.5 * h * k1.p_dot, x.v + 0.5 * h * k1.v_dot, q0 + 0.5 * h * k1.q_dot,
+                 x.omega + 0.5 * h * k1.omega_dot, r_half);
+  const Derivative k3 =
+      derivative(x.p + 0.5 * h * k2.p_dot, x.v + 0.5 * h * k2.v_dot, q0 + 0.5 * h * k2.q_dot,
+                 x.omega + 0.5 * h * k2.omega_dot, r_half);
   const Derivative k4 = derivative(x.p + h * k3.p_dot, x.v + h * k3.v_dot, q0 + h * k3.q_dot,
                                    x.omega + h * k3.omega_dot, r1);
   const double w = h / 6.0;
@@ -252,8 +251,7 @@ QuadState Quadcopter::step(const QuadState& x, double t, double h,
   y.v = x.v + w * (k1.v_dot + 2.0 * k2.v_dot + 2.0 * k3.v_dot + k4.v_dot);
   const Eigen::Vector4d q1 = q0 + w * (k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot);
   y.q = Eigen::Quaterniond(q1 / q1.norm());
-  y.omega = x.omega + w * (k1.omega_dot + 2.0 * k2.omega_dot + 2.0 * k3.omega_dot +
-                           k4.omega_dot);
+  y.omega = x.omega + w * (k1.omega_dot + 2.0 * k2.omega_dot + 2.0 * k3.omega_dot + k4.omega_dot);
   return y;
 }
 

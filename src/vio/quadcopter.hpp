@@ -19,21 +19,21 @@ namespace quatfeat::vio {
 /// Flight envelope, path shape and controller gains. All defaults are the paper's set-up
 /// (altitudes 50-140 m, a few m/s to about 15 m/s).
 struct QuadcopterConfig {
-  double min_altitude = 50.0;        // m; the path's control points stay inside
-  double max_altitude = 140.0;       // m  [min + margin, max - margin]
-  double altitude_margin = 5.0;      // m, room for the tracking error
-  double min_speed = 3.0;            // m/s, slowest horizontal speed of a path segment
-  double max_speed = 15.0;           // m/s, fastest 3D speed of a path segment
-  double max_climb_rate = 2.0;       // m/s
-  double speed_change = 3.0;         // m/s, largest speed change between segments
-  double climb_change = 1.0;         // m/s, largest climb-rate change between segments
-  double max_turn_deg = 30.0;        // largest heading change between segments, < 45
-  double segment_duration = 4.0;     // s between waypoints (B-spline knots)
-  double drag = 0.1;                 // 1/s, linear rotor drag on body x and y velocity
-  double position_gain = 1.0;        // 1/s^2 (outer loop: critically damped at 1 rad/s)
-  double velocity_gain = 2.0;        // 1/s
-  double attitude_gain = 400.0;      // 1/s^2 (inner loop: 20 rad/s)
-  double rate_gain = 40.0;           // 1/s
+  double min_altitude = 50.0;     // m; the path's control points stay inside
+  double max_altitude = 140.0;    // m  [min + margin, max - margin]
+  double altitude_margin = 5.0;   // m, room for the tracking error
+  double min_speed = 3.0;         // m/s, slowest horizontal speed of a path segment
+  double max_speed = 15.0;        // m/s, fastest 3D speed of a path segment
+  double max_climb_rate = 2.0;    // m/s
+  double speed_change = 3.0;      // m/s, largest speed change between segments
+  double climb_change = 1.0;      // m/s, largest climb-rate change between segments
+  double max_turn_deg = 30.0;     // largest heading change between segments, < 45
+  double segment_duration = 4.0;  // s between waypoints (B-spline knots)
+  double drag = 0.1;              // 1/s, linear rotor drag on body x and y velocity
+  double position_gain = 1.0;     // 1/s^2 (outer loop: critically damped at 1 rad/s)
+  double velocity_gain = 2.0;     // 1/s
+  double attitude_gain = 400.0;   // 1/s^2 (inner loop: 20 rad/s)
+  double rate_gain = 40.0;        // 1/s
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
@@ -49,15 +49,14 @@ class ReferencePath {
   };
   /// A path covering [t_begin, t_end] (outside it the end segments are extrapolated).
   /// Throws std::invalid_argument on a bad config.
-  ReferencePath(const QuadcopterConfig& config, double t_begin, double t_end,
-                std::uint64_t seed);
+  ReferencePath(const QuadcopterConfig& config, double t_begin, double t_end, std::uint64_t seed);
   Sample evaluate(double t) const;
   const std::vector<Eigen::Vector3d>& controlPoints() const { return P_; }
 
  private:
   static constexpr int kDegree = 5;
-  double t0_;      // time of knot 0
-  double dt_;      // knot spacing
+  double t0_;                       // time of knot 0
+  double dt_;                       // knot spacing
   std::vector<Eigen::Vector3d> P_;  // control points (the waypoints)
   // Power-basis coefficients of segment j - kDegree: p(u) = sum_i c[i] u^i, u in [0, 1).
   std::vector<std::array<Eigen::Vector3d, kDegree + 1>> segments_;
@@ -65,10 +64,10 @@ class ReferencePath {
 
 /// The true state of the quadcopter.
 struct QuadState {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();   // p_G_B
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();   // v_G_B
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();            // p_G_B
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();            // v_G_B
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  // Hamilton, R_GB = q.toRotationMatrix()
-  Eigen::Vector3d omega = Eigen::Vector3d::Zero();  // body rate in B
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();        // body rate in B
 };
 
 /// The closed-loop dynamics and an RK4 integrator.
@@ -96,11 +95,11 @@ class Quadcopter {
     Eigen::Vector3d omega_dot;
   };
   struct Control {
-    double thrust;              // per unit mass, along body z
-    Eigen::Matrix3d R_GB_des;   // desired attitude
+    double thrust;             // per unit mass, along body z
+    Eigen::Matrix3d R_GB_des;  // desired attitude
   };
-  Control control(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
-                  const Eigen::Matrix3d& R_GB, const ReferencePath::Sample& ref) const;
+  Control control(const Eigen::Vector3d& p, const Eigen::Vector3d& v, const Eigen::Matrix3d& R_GB,
+                  const ReferencePath::Sample& ref) const;
   // ref: the path at the time of the derivative (step() evaluates it once per RK4 time).
   Derivative derivative(const Eigen::Vector3d& p, const Eigen::Vector3d& v,
                         const Eigen::Vector4d& q, const Eigen::Vector3d& omega,

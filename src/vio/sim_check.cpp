@@ -33,15 +33,15 @@ void requireNonNegative(const std::string& name, double value) {
 
 void requireOpenRange(const std::string& name, double value, double lo, double hi) {
   if (!(std::isfinite(value) && value > lo && value < hi)) {
-    failConfig(name, "must be in (" + format(lo) + ", " + format(hi) + ") (got " +
-                         format(value) + ")");
+    failConfig(name,
+               "must be in (" + format(lo) + ", " + format(hi) + ") (got " + format(value) + ")");
   }
 }
 
 void requireClosedRange(const std::string& name, double value, double lo, double hi) {
   if (!(std::isfinite(value) && value >= lo && value <= hi)) {
-    failConfig(name, "must be in [" + format(lo) + ", " + format(hi) + "] (got " +
-                         format(value) + ")");
+    failConfig(name,
+               "must be in [" + format(lo) + ", " + format(hi) + "] (got " + format(value) + ")");
   }
 }
 

@@ -25,7 +25,7 @@ struct ImuSample {
 /// One feature seen in one image. Correspondences are given by id.
 struct FeatureObservation {
   std::int64_t id = 0;
-  Eigen::Vector3d bearing = Eigen::Vector3d::UnitZ();  // noisy unit bearing, camera frame
+  Eigen::Vector3d bearing = Eigen::Vector3d::UnitZ();    // noisy unit bearing, camera frame
   Eigen::Vector2d normalized = Eigen::Vector2d::Zero();  // bearing x/z, y/z (same noise)
 };
 
@@ -47,12 +47,12 @@ struct TruthState {
 
 /// Continuous-time IMU noise densities (see ImuNoise::Adis16448() for values and sources).
 struct ImuNoise {
-  double gyro_noise_density = 0.0;    // rad/s/sqrt(Hz)
-  double accel_noise_density = 0.0;   // m/s^2/sqrt(Hz)
-  double gyro_bias_walk = 0.0;        // rad/s^2/sqrt(Hz)
-  double accel_bias_walk = 0.0;       // m/s^3/sqrt(Hz)
-  double gyro_turn_on_sigma = 0.0;    // rad/s, initial bias 1 sigma
-  double accel_turn_on_sigma = 0.0;   // m/s^2, initial bias 1 sigma
+  double gyro_noise_density = 0.0;   // rad/s/sqrt(Hz)
+  double accel_noise_density = 0.0;  // m/s^2/sqrt(Hz)
+  double gyro_bias_walk = 0.0;       // rad/s^2/sqrt(Hz)
+  double accel_bias_walk = 0.0;      // m/s^3/sqrt(Hz)
+  double gyro_turn_on_sigma = 0.0;   // rad/s, initial bias 1 sigma
+  double accel_turn_on_sigma = 0.0;  // m/s^2, initial bias 1 sigma
 
   /// The ADIS16448 as the paper simulates it (IV-C: the datasheet's noise and bias
   /// repeatability, higher-order errors off). Values and sources, docs/math.md section 7:
@@ -72,7 +72,7 @@ inline ImuNoise ImuNoise::Adis16448() {
   constexpr double kDegToRad = kPi<double> / 180.0;
   constexpr double kStandardGravity = 9.80665;  // m/s^2 per g, for the mg figures
   ImuNoise n;
-  n.gyro_noise_density = 0.0135 * kDegToRad;          // 2.356e-4 rad/s/sqrt(Hz)
+  n.gyro_noise_density = 0.0135 * kDegToRad;           // 2.356e-4 rad/s/sqrt(Hz)
   n.accel_noise_density = 0.23e-3 * kStandardGravity;  // 2.256e-3 m/s^2/sqrt(Hz)
   n.gyro_bias_walk = 3.8785e-5;                        // rad/s^2/sqrt(Hz)
   n.accel_bias_walk = 6.0e-3;                          // m/s^3/sqrt(Hz)
@@ -83,16 +83,16 @@ inline ImuNoise ImuNoise::Adis16448() {
 
 /// One simulated run: everything a filter gets, and the truth to score it.
 struct SimRun {
-  double imu_rate = 200.0;                           // Hz
-  double camera_rate = 20.0;                         // Hz
-  double gravity = 9.81;                             // m/s^2, along -z of G
+  double imu_rate = 200.0;                             // Hz
+  double camera_rate = 20.0;                           // Hz
+  double gravity = 9.81;                               // m/s^2, along -z of G
   Eigen::Matrix3d R_CB = Eigen::Matrix3d::Identity();  // body -> camera rotation
-  double bearing_sigma = 0.0;                        // rad, 1 sigma per axis of the bearing
-  ImuNoise imu_noise;                                // what the IMU was simulated with
-  std::vector<ImuSample> imu;                        // at imu_rate, imu[0].t == truth[0].t
-  std::vector<TruthState> truth;                     // one per IMU sample, same times
-  std::vector<CameraFrame> frames;                   // at camera_rate
-  double distance_flown = 0.0;                       // m, path length of the truth
+  double bearing_sigma = 0.0;                          // rad, 1 sigma per axis of the bearing
+  ImuNoise imu_noise;                                  // what the IMU was simulated with
+  std::vector<ImuSample> imu;                          // at imu_rate, imu[0].t == truth[0].t
+  std::vector<TruthState> truth;                       // one per IMU sample, same times
+  std::vector<CameraFrame> frames;                     // at camera_rate
+  double distance_flown = 0.0;                         // m, path length of the truth
 };
 
 }  // namespace quatfeat::vio

@@ -17,7 +17,8 @@ enum class Stream : std::uint64_t { kPath = 1, kImu = 2, kCameraNoise = 3, kFeat
 
 std::uint64_t streamSeed(std::uint64_t seed, Stream s) {
   // SplitMix64 finalizer of (seed, stream).
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(s) * 0xD1B54A32D192ED03ULL;
+  std::uint64_t z =
+      seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(s) * 0xD1B54A32D192ED03ULL;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
@@ -67,12 +68,13 @@ GroundFeatures groundFeatures(const SimConfig& config, std::uint64_t seed) {
 
 SimRun simulate(const SimConfig& config, std::uint64_t seed) {
   config.validate();
-  const int frame_every = integerRatio("imu_rate / camera.rate", config.imu_rate,
-                                       config.camera.rate);
+  const int frame_every =
+      integerRatio("imu_rate / camera.rate", config.imu_rate, config.camera.rate);
   const int substeps = static_cast<int>(std::ceil(config.internal_rate / config.imu_rate - 1e-9));
   const double dt_imu = 1.0 / config.imu_rate;
   const double h = dt_imu / substeps;
-  const auto samples = static_cast<std::size_t>(std::llround(config.duration * config.imu_rate)) + 1;
+  const auto samples =
+      static_cast<std::size_t>(std::llround(config.duration * config.imu_rate)) + 1;
   const auto warmup_samples = static_cast<long>(std::llround(config.warmup * config.imu_rate));
   const double t_begin = -static_cast<double>(warmup_samples) * dt_imu;
   const double t_end = static_cast<double>(samples - 1) * dt_imu;
@@ -97,7 +99,7 @@ SimRun simulate(const SimConfig& config, std::uint64_t seed) {
   // Steps are counted in integers and times computed from them, so t_k is exactly k dt.
   QuadState x = quad.initialState(t_begin);
   ReferencePath::Sample ref = path.evaluate(t_begin);  // the path at the current step's start
-  auto integrateSample = [&](long k) {  // from sample k to k + 1
+  auto integrateSample = [&](long k) {                 // from sample k to k + 1
     for (int s = 0; s < substeps; ++s) {
       ReferencePath::Sample ref_end;
       x = quad.step(x, static_cast<double>(k) * dt_imu + s * h, h, ref, &ref_end);

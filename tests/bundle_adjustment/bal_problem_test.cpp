@@ -97,20 +97,23 @@ TEST(BundleAdjustmentBalReader, MalformedInputNamesFileAndLine) {
   EXPECT_NE(parseError("1 1 1\n0 0 1.0\n").find("in.txt:2: unexpected end of file"),
             std::string::npos);
   // Out-of-range point index on line 2.
-  EXPECT_NE(parseError("1 1 1\n0 3 1 2\n" + cameras + "1 2 3\n").find("in.txt:2: a point index 3 is out of range"),
+  EXPECT_NE(parseError("1 1 1\n0 3 1 2\n" + cameras + "1 2 3\n")
+                .find("in.txt:2: a point index 3 is out of range"),
             std::string::npos);
   // Out-of-range camera index.
   EXPECT_NE(parseError("1 1 1\n1 0 1 2\n" + cameras + "1 2 3\n").find("in.txt:2: a camera index"),
             std::string::npos);
   // Non-finite number on line 4.
-  EXPECT_NE(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 inf 3\n").find("in.txt:4: a point coordinate is not finite"),
+  EXPECT_NE(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 inf 3\n")
+                .find("in.txt:4: a point coordinate is not finite"),
             std::string::npos);
   // Not a number.
   EXPECT_NE(parseError("1 1 1\n0 0 x 2\n").find("in.txt:2: expected an observation x"),
             std::string::npos);
   // Wrong counts: more data than the header says.
-  EXPECT_NE(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 2 3\n4 5 6\n").find("in.txt:5: unexpected data"),
-            std::string::npos);
+  EXPECT_NE(
+      parseError("1 1 1\n0 0 1 2\n" + cameras + "1 2 3\n4 5 6\n").find("in.txt:5: unexpected data"),
+      std::string::npos);
   // Zero or negative counts.
   EXPECT_NE(parseError("0 1 1\n").find("in.txt:1: the number of cameras"), std::string::npos);
   EXPECT_NE(parseError("").find("in.txt:1: unexpected end of file"), std::string::npos);
@@ -133,8 +136,10 @@ TEST(BundleAdjustmentSynthetic, HasFarAndInfinitePointsAllInFront) {
   int at_infinity = 0;
   int far = 0;
   for (const auto& X : p.points) {
-    if (X(3) == 0.0) ++at_infinity;
-    else if (X.head<3>().norm() > 1e3) ++far;
+    if (X(3) == 0.0)
+      ++at_infinity;
+    else if (X.head<3>().norm() > 1e3)
+      ++far;
   }
   EXPECT_EQ(at_infinity, 10);
   EXPECT_EQ(far, 10);

@@ -126,11 +126,10 @@ TEST(BundleAdjustmentBenchmark, JsonHasTheKeys) {
   ASSERT_EQ(j["results"].size(), results.cells.size());
   for (const auto& cell : j["results"]) {
     for (const char* key :
-         {"bal", "points", "perturb_depth", "mode", "runs", "success_fraction",
-          "median_iterations", "median_final_cost", "reference_cost",
-          "median_cpu_seconds_per_iteration", "successes", "max_points_changed_side",
-          "median_behind_camera_final", "median_points_at_infinity_final", "final_costs",
-          "cheirality", "median_seconds"}) {
+         {"bal", "points", "perturb_depth", "mode", "runs", "success_fraction", "median_iterations",
+          "median_final_cost", "reference_cost", "median_cpu_seconds_per_iteration", "successes",
+          "max_points_changed_side", "median_behind_camera_final",
+          "median_points_at_infinity_final", "final_costs", "cheirality", "median_seconds"}) {
       EXPECT_TRUE(cell.contains(key)) << key;
     }
     EXPECT_EQ(cell["final_costs"].size(), cell["runs"].get<std::size_t>());
@@ -147,8 +146,7 @@ TEST(BundleAdjustmentBenchmark, JsonHasTheKeys) {
       EXPECT_GT(run.solve_seconds, 0.0);
       seconds.push_back(run.solve_seconds);
     }
-    const double expected =
-        seconds.size() == 1 ? seconds[0] : 0.5 * (seconds[0] + seconds[1]);
+    const double expected = seconds.size() == 1 ? seconds[0] : 0.5 * (seconds[0] + seconds[1]);
     ASSERT_TRUE(j["results"][i]["median_seconds"].is_number());
     EXPECT_DOUBLE_EQ(j["results"][i]["median_seconds"].get<double>(), expected);
     EXPECT_DOUBLE_EQ(summarize(cell).median_seconds, expected);

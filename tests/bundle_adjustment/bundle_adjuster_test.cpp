@@ -141,7 +141,7 @@ TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
     EXPECT_LE(r.final_cost, c.final_cost);
     EXPECT_EQ(r.termination, "CONVERGENCE");
     EXPECT_GT(r.points_at_infinity_final, 0);  // held there by the active set
-    if (model == PointModel::kQuaternion) {  // on the hemisphere b >= 0
+    if (model == PointModel::kQuaternion) {    // on the hemisphere b >= 0
       for (const Eigen::Vector4d& X : p.points) ASSERT_GE(X(3), 0.0);
     }
   }

@@ -54,8 +54,8 @@ BalProblem exactSyntheticProblem(std::uint32_t seed) {
 std::vector<std::vector<int>> observationsOf(const BalProblem& problem) {
   std::vector<std::vector<int>> of(problem.points.size());
   for (int k = 0; k < problem.numObservations(); ++k) {
-    of[static_cast<std::size_t>(problem.observations[static_cast<std::size_t>(k)].point)]
-        .push_back(k);
+    of[static_cast<std::size_t>(problem.observations[static_cast<std::size_t>(k)].point)].push_back(
+        k);
   }
   return of;
 }
@@ -123,9 +123,9 @@ TEST(BundleAdjustmentTriangulate, UndistortWithoutDistortionDividesByTheFocalLen
 }
 
 TEST(BundleAdjustmentTriangulate, UndistortRejectsABadFocalLength) {
-  for (const double f : {0.0, -0.0, -500.0, std::numeric_limits<double>::quiet_NaN(),
-                         std::numeric_limits<double>::infinity(),
-                         -std::numeric_limits<double>::infinity()}) {
+  for (const double f :
+       {0.0, -0.0, -500.0, std::numeric_limits<double>::quiet_NaN(),
+        std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()}) {
     const double camera[kBalCameraSize] = {0, 0, 0, 0, 0, 0, f, 0.0, 0.0};
     EXPECT_FALSE(undistortBal(camera, 100.0, 50.0).has_value()) << "f = " << f;
     EXPECT_FALSE(undistortBal(camera, 0.0, 0.0).has_value()) << "f = " << f;
@@ -185,10 +185,10 @@ TEST(BundleAdjustmentTriangulate, KeepsTheSideOfTheGivenCamera) {
     const std::vector<double> c = balCamera({x, 0.0, 0.0}, 600.0, x * 0.05, 0.0);
     problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
   }
-  const Eigen::Vector4d behind(0.5, -0.3, 12.0, 1.0);    // z > 0: behind all three
+  const Eigen::Vector4d behind(0.5, -0.3, 12.0, 1.0);  // z > 0: behind all three
   const Eigen::Vector4d in_front(0.5, -0.3, -12.0, 1.0);
-  const Eigen::Vector4d away(0.2, 0.1, 1.0, 0.0);        // at infinity, behind
-  const Eigen::Vector4d toward(-0.2, -0.1, -1.0, 0.0);   // the same point, in front
+  const Eigen::Vector4d away(0.2, 0.1, 1.0, 0.0);       // at infinity, behind
+  const Eigen::Vector4d toward(-0.2, -0.1, -1.0, 0.0);  // the same point, in front
   problem.points = {behind, in_front, away};
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) problem.observations.push_back({i, j, 0.0, 0.0});

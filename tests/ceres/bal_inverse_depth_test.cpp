@@ -148,13 +148,15 @@ void checkCameraIsAnchor(InverseDepthCase c) {
       << e3.residual.transpose() << " vs " << e2.residual.transpose();
   const double scale = std::max(1.0, e3.jacobians[0].norm());
   EXPECT_LE((e3.jacobians[0] + e3.jacobians[1] - e2.jacobians[0]).norm(), 1e-9 * scale)
-      << "camera:\n" << e3.jacobians[0] << "\nanchor:\n" << e3.jacobians[1] << "\nanchor cost:\n"
+      << "camera:\n"
+      << e3.jacobians[0] << "\nanchor:\n"
+      << e3.jacobians[1] << "\nanchor cost:\n"
       << e2.jacobians[0];
   EXPECT_LE((e3.jacobians[2] - e2.jacobians[1]).norm(),
             1e-9 * std::max(1.0, e2.jacobians[1].norm()))
-      << e3.jacobians[2] << "\nvs\n" << e2.jacobians[1];
+      << e3.jacobians[2] << "\nvs\n"
+      << e2.jacobians[1];
 }
-
 
 // ------------------------------------------------------------ conversions ----------
 
@@ -276,8 +278,8 @@ TEST(CeresBalInverseDepth, AnalyticMatchesAutodiffAtExtremeInputs) {
   for (const double a : angles) {
     for (const double rho : rhos) {
       for (const bool same_rotation : {false, true}) {
-        SCOPED_TRACE(::testing::Message() << "angle " << a << " rho " << rho << " same rotation "
-                                          << same_rotation);
+        SCOPED_TRACE(::testing::Message()
+                     << "angle " << a << " rho " << rho << " same rotation " << same_rotation);
         InverseDepthCase c;
         ASSERT_TRUE(makeCase(rng, a, rho, same_rotation, &c));
         checkCase(c, false);
@@ -388,9 +390,9 @@ void addTinyProblem(std::vector<Camera>* cameras, const Eigen::Vector4d& X_true,
     ASSERT_LT(cameraPoint(camera, X_true)(2), 0.0);  // in front (w >= 0), or its direction
     if (i == 0) {
       ceres::CostFunction* cost =
-          analytic ? static_cast<ceres::CostFunction*>(
-                         new BalInverseDepthAnchorAnalyticCost(u[0], u[1]))
-                   : BalInverseDepthAnchorReprojection::Create(u[0], u[1]);
+          analytic
+              ? static_cast<ceres::CostFunction*>(new BalInverseDepthAnchorAnalyticCost(u[0], u[1]))
+              : BalInverseDepthAnchorReprojection::Create(u[0], u[1]);
       problem->AddResidualBlock(cost, nullptr, camera.data(), q);
     } else {
       ceres::CostFunction* cost =

@@ -19,13 +19,13 @@
 namespace quatfeat {
 namespace {
 
-using ceres::Vector;
 using ceres::HasCorrectMinusJacobianAt;
 using ceres::HasCorrectPlusJacobianAt;
 using ceres::HasCorrectRightMultiplyByPlusJacobianAt;
 using ceres::MinusPlusIsIdentityAt;
 using ceres::MinusPlusJacobianIsIdentityAt;
 using ceres::PlusMinusIsIdentityAt;
+using ceres::Vector;
 using ceres::XMinusXIsZeroAt;
 using ceres::XPlusZeroIsXAt;
 
@@ -238,8 +238,8 @@ struct TinyProblem {
     po.evaluation_callback = active_set;
     ceres::Problem problem(po);
     problem.AddResidualBlock(
-        new BalInverseDepthAnchorAnalyticCost(observations[0].x(), observations[0].y()),
-        nullptr, cameras[0].data(), q.data());
+        new BalInverseDepthAnchorAnalyticCost(observations[0].x(), observations[0].y()), nullptr,
+        cameras[0].data(), q.data());
     for (std::size_t i = 1; i < cameras.size(); ++i) {
       problem.AddResidualBlock(
           new BalInverseDepthAnalyticCost(observations[i].x(), observations[i].y()), nullptr,
@@ -279,8 +279,7 @@ TEST(CeresCheiralInverseDepthManifold, EuclideanBlockCrossesInfinityButCheiralDo
   const ceres::Solver::Summary plain_summary = plain_problem.solve(nullptr, nullptr);
   EXPECT_LT(plain_problem.q(2), 0.0) << plain_problem.q.transpose();
   EXPECT_LT(plain_summary.final_cost, 1e-16) << plain_summary.message;
-  EXPECT_LE((plain_problem.q - behind).norm(), 1e-9 * behind.norm())
-      << plain_problem.q.transpose();
+  EXPECT_LE((plain_problem.q - behind).norm(), 1e-9 * behind.norm()) << plain_problem.q.transpose();
 
   TinyProblem cheiral_problem(kBehind, start);
   CheiralInverseDepthManifold tracking(1.0, Tracking{});

@@ -18,13 +18,13 @@
 namespace quatfeat {
 namespace {
 
-using ceres::Vector;
 using ceres::HasCorrectMinusJacobianAt;
 using ceres::HasCorrectPlusJacobianAt;
 using ceres::HasCorrectRightMultiplyByPlusJacobianAt;
 using ceres::MinusPlusIsIdentityAt;
 using ceres::MinusPlusJacobianIsIdentityAt;
 using ceres::PlusMinusIsIdentityAt;
+using ceres::Vector;
 using ceres::XMinusXIsZeroAt;
 using ceres::XPlusZeroIsXAt;
 

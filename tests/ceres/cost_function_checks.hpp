@@ -34,8 +34,8 @@ inline Evaluation evaluate(const ceres::CostFunction& cost, const std::vector<do
   std::vector<double*> jac_ptrs;
   for (const int size : sizes) e.jacobians.emplace_back(RowMatrix::Constant(m, size, -7.0));
   for (auto& J : e.jacobians) jac_ptrs.push_back(J.data());
-  e.ok = cost.Evaluate(blocks.data(), e.residual.data(),
-                       with_jacobians ? jac_ptrs.data() : nullptr);
+  e.ok =
+      cost.Evaluate(blocks.data(), e.residual.data(), with_jacobians ? jac_ptrs.data() : nullptr);
   return e;
 }
 
@@ -51,7 +51,9 @@ inline void expectSameEvaluation(const ceres::CostFunction& a, const ceres::Cost
   for (std::size_t k = 0; k < ea.jacobians.size(); ++k) {
     const double scale = std::max(1.0, eb.jacobians[k].norm());
     EXPECT_LE((ea.jacobians[k] - eb.jacobians[k]).norm(), tolerance * scale)
-        << "block " << k << "\nfirst:\n" << ea.jacobians[k] << "\nsecond:\n" << eb.jacobians[k];
+        << "block " << k << "\nfirst:\n"
+        << ea.jacobians[k] << "\nsecond:\n"
+        << eb.jacobians[k];
   }
   // Residual-only evaluation gives the same residual.
   const Evaluation ra = evaluate(a, blocks, false);
@@ -98,7 +100,9 @@ inline void expectTangentJacobiansMatchCentralDifferences(
       numeric.col(j) = (residual[0] - residual[1]) / (2.0 * step);
     }
     EXPECT_LE((analytic - numeric).norm(), tolerance * std::max(1.0, numeric.norm()))
-        << "block " << k << "\nanalytic:\n" << analytic << "\nnumeric:\n" << numeric;
+        << "block " << k << "\nanalytic:\n"
+        << analytic << "\nnumeric:\n"
+        << numeric;
   }
 }
 

@@ -59,9 +59,7 @@ void expectInvariants(const Eigen::Vector4d& x, const Eigen::Vector3d& delta,
   const Vector xv = toVector(x);
   const Vector dv = toVector(delta);
   const Vector yv = toVector(y);
-  {
-    EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, xv, dv, yv, kTolerance);
-  }
+  { EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, xv, dv, yv, kTolerance); }
 }
 
 TEST(CeresFeatureQuaternionManifold, Sizes) {
@@ -112,13 +110,8 @@ TEST(CeresFeatureQuaternionManifold, InvariantsHoldForTinyDeltasToRounding) {
       const Vector delta = toVector(Eigen::Vector3d(m * randomDirection(rng)));
       const Vector y = toVector(randomUnit4(rng));
       SCOPED_TRACE(m);
-      {
-        EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, tolerance);
-      }
-      {
-        EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, Vector(Vector::Zero(3)), y,
-                                             kTolerance);
-      }
+      { EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, tolerance); }
+      { EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, Vector(Vector::Zero(3)), y, kTolerance); }
     }
   }
 }
@@ -178,8 +171,7 @@ TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   const FeatureQuaternionManifold manifold;
   for (int trial = 0; trial < 500; ++trial) {
-    const Eigen::Vector4d x =
-        (trial % 5 == 0) ? randomAtInfinity(rng) : randomUnit4(rng);
+    const Eigen::Vector4d x = (trial % 5 == 0) ? randomAtInfinity(rng) : randomUnit4(rng);
     const Eigen::Vector4d y = randomUnit4(rng);
     const Eigen::Vector3d delta = angle(rng) * randomDirection(rng);
     const FeatureQuaterniond fx = FeatureQuaterniond::FromUnitCoeffsUnchecked(x);
@@ -235,8 +227,8 @@ TEST(CeresFeatureQuaternionManifold, RightMultiplyByPlusJacobianHandlesAnyRowCou
   EXPECT_TRUE(manifold.RightMultiplyByPlusJacobian(x.data(), 0, nullptr, &untouched));
   EXPECT_EQ(untouched, 42.0);
 
-  const Eigen::Matrix<double, 4, 3> F = FeatureQuaterniond::FromUnitCoeffsUnchecked(x)
-                                            .plusJacobian();
+  const Eigen::Matrix<double, 4, 3> F =
+      FeatureQuaterniond::FromUnitCoeffsUnchecked(x).plusJacobian();
   for (int rows = 1; rows <= 9; ++rows) {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     const RowMajor A = RowMajor::Random(rows, 4);

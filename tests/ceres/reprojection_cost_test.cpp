@@ -26,7 +26,6 @@ Eigen::Vector3d randomDirection(std::mt19937& rng) {
   return v / v.norm();
 }
 
-
 // ---------------------------------------------------------------- BAL model ---------
 
 // A BAL camera with rotation angle `angle` about a random axis, and the homogeneous
@@ -73,10 +72,10 @@ void checkBalCase(BalCase c, bool central_differences) {
     const std::vector<double*> blocks{c.camera, c.X.data()};
     expectSameEvaluation(analytic, *autodiff, blocks, 1e-10);
     if (central_differences) {
-      expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {nullptr, &quaternion},
-                                                    1e-6, 1e-6);
-      expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {nullptr, &sphere},
-                                                    1e-6, 1e-6);
+      expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {nullptr, &quaternion}, 1e-6,
+                                                    1e-6);
+      expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {nullptr, &sphere}, 1e-6,
+                                                    1e-6);
     }
   }
   if (c.X(3) != 0.0) {
@@ -86,8 +85,8 @@ void checkBalCase(BalCase c, bool central_differences) {
     const std::vector<double*> blocks{c.camera, c.cartesian.data()};
     expectSameEvaluation(analytic, *autodiff, blocks, 1e-10);
     if (central_differences) {
-      expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {nullptr, nullptr},
-                                                    1e-6, 1e-6);
+      expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {nullptr, nullptr}, 1e-6,
+                                                    1e-6);
     }
   }
 }
@@ -166,8 +165,8 @@ TEST(CeresBalReprojection, TinyProblemWithPointAtInfinitySolves) {
   for (auto& camera : cameras) {
     double u[2];
     ASSERT_TRUE(balProjectHomogeneous(camera.data(), X_true.data(), X_true(3), u));
-    problem.AddResidualBlock(new BalHomogeneousAnalyticCost(u[0], u[1]), nullptr,
-                             camera.data(), X.data());
+    problem.AddResidualBlock(new BalHomogeneousAnalyticCost(u[0], u[1]), nullptr, camera.data(),
+                             X.data());
     problem.SetParameterBlockConstant(camera.data());
   }
   problem.SetManifold(X.data(), new FeatureQuaternionManifold);
@@ -213,8 +212,8 @@ void checkPosedCase(PosedCase c, bool central_differences) {
   if (central_differences) {
     const ceres::EigenQuaternionManifold rotation;
     const FeatureQuaternionManifold point;
-    expectTangentJacobiansMatchCentralDifferences(analytic, blocks,
-                                                  {&rotation, nullptr, &point}, 1e-6, 1e-6);
+    expectTangentJacobiansMatchCentralDifferences(analytic, blocks, {&rotation, nullptr, &point},
+                                                  1e-6, 1e-6);
   }
 }
 
@@ -264,8 +263,8 @@ TEST(CeresFeatureReprojection, TinyProblemWithPointAtInfinitySolves) {
         Eigen::Quaterniond(cam.q(3), cam.q(0), cam.q(1), cam.q(2)).toRotationMatrix();
     const Projection<double> y = projectHomogeneous(truth.coeffs(), R, cam.p);
     ASSERT_TRUE(y.valid());
-    problem.AddResidualBlock(new FeatureReprojectionAnalyticCost(y.y, 1e-3), nullptr,
-                             cam.q.data(), cam.p.data(), f.data());
+    problem.AddResidualBlock(new FeatureReprojectionAnalyticCost(y.y, 1e-3), nullptr, cam.q.data(),
+                             cam.p.data(), f.data());
     problem.SetParameterBlockConstant(cam.q.data());
     problem.SetParameterBlockConstant(cam.p.data());
   }

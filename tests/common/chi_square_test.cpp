@@ -17,25 +17,27 @@ struct QuantileCase {
 
 TEST(CommonChiSquare, QuantileMatchesTables) {
   const QuantileCase cases[] = {
-      {0.95, 3, 7.814727903251179},     {0.975, 3, 9.348403604496148},
-      {0.025, 3, 0.21579528262389785},  {0.9999, 3, 21.107513466160444},
-      {0.999999, 3, 30.66484970615427}, {0.5, 1, 0.454936423119572},
-      {0.99, 10, 23.209251158954356},   {0.001, 2, 0.002001000667167068},
-      {0.025, 300, 253.91232260248975}, {0.975, 300, 349.87446882991526},
+      {0.95, 3, 7.814727903251179},      {0.975, 3, 9.348403604496148},
+      {0.025, 3, 0.21579528262389785},   {0.9999, 3, 21.107513466160444},
+      {0.999999, 3, 30.66484970615427},  {0.5, 1, 0.454936423119572},
+      {0.99, 10, 23.209251158954356},    {0.001, 2, 0.002001000667167068},
+      {0.025, 300, 253.91232260248975},  {0.975, 300, 349.87446882991526},
       {0.025, 1500, 1394.5550305348847}, {0.975, 1500, 1609.23321785498},
   };
   for (const QuantileCase& c : cases) {
-    EXPECT_NEAR(chiSquareQuantile(c.p, c.dof), c.expected, 1e-10 * c.expected) << "p " << c.p << " dof " << c.dof;
+    EXPECT_NEAR(chiSquareQuantile(c.p, c.dof), c.expected, 1e-10 * c.expected)
+        << "p " << c.p << " dof " << c.dof;
     EXPECT_NEAR(chiSquareCdf(c.expected, c.dof), c.p, 1e-12) << "p " << c.p << " dof " << c.dof;
   }
 }
 
 TEST(CommonChiSquare, WilsonHilfertyIsCloseToExact) {
   // The approximation improves with the degrees of freedom: at 3 dof it is within 1% at
-  // the median and at 0.975 (but 3.5% off at 0.9999 and 16% off at p = 0.025, which is why chiSquareQuantile
-  // only starts from it), at 1500 dof within 1e-5 relative on both tails.
+  // the median and at 0.975 (but 3.5% off at 0.9999 and 16% off at p = 0.025, which is why
+  // chiSquareQuantile only starts from it), at 1500 dof within 1e-5 relative on both tails.
   for (double p : {0.5, 0.975}) {
-    EXPECT_NEAR(chiSquareQuantileWilsonHilferty(p, 3), chiSquareQuantile(p, 3), 1e-2 * chiSquareQuantile(p, 3));
+    EXPECT_NEAR(chiSquareQuantileWilsonHilferty(p, 3), chiSquareQuantile(p, 3),
+                1e-2 * chiSquareQuantile(p, 3));
   }
   EXPECT_GT(std::abs(chiSquareQuantileWilsonHilferty(0.025, 3) - 0.21579528262389785), 0.01);
   for (double p : {0.025, 0.5, 0.975}) {
@@ -53,7 +55,8 @@ TEST(CommonChiSquare, NormalQuantileMatchesTables) {
 
 TEST(CommonChiSquare, GammaPKnownValues) {
   EXPECT_NEAR(regularizedGammaP(2.25, 1.25), 0.284304245137762, 1e-14);  // chi2.cdf(2.5, 4.5)
-  EXPECT_NEAR(regularizedGammaP(3.0, 10.0), 0.9972306042844884, 1e-14);  // continued-fraction branch
+  EXPECT_NEAR(regularizedGammaP(3.0, 10.0), 0.9972306042844884,
+              1e-14);  // continued-fraction branch
   EXPECT_NEAR(regularizedGammaP(1.0, 2.0), 1.0 - std::exp(-2.0), 1e-15);  // exponential CDF
   EXPECT_EQ(regularizedGammaP(2.0, 0.0), 0.0);
 }

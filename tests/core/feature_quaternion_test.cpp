@@ -18,17 +18,17 @@ template <typename Scalar>
 class CoreFeatureQuaternionTest : public test::TypedFixture<Scalar> {
  protected:
   using Base = test::TypedFixture<Scalar>;
+  using Base::tol;
   using typename Base::FQ;
+  using typename Base::M3;
   using typename Base::V3;
   using typename Base::V4;
-  using typename Base::M3;
-  using Base::tol;
   static Scalar inf() { return std::numeric_limits<Scalar>::infinity(); }
   static Scalar nan() { return std::numeric_limits<Scalar>::quiet_NaN(); }
   /// f = [u sin(phi); cos(phi)], the form of eq. 6.
   static FQ fromAngle(const Eigen::Vector3d& u, double phi) {
-    return FQ::FromCoeffs(Eigen::Vector4d(u(0) * std::sin(phi), u(1) * std::sin(phi), u(2) * std::sin(phi),
-                                          std::cos(phi))
+    return FQ::FromCoeffs(Eigen::Vector4d(u(0) * std::sin(phi), u(1) * std::sin(phi),
+                                          u(2) * std::sin(phi), std::cos(phi))
                               .cast<Scalar>());
   }
   /// Relative distance of two points.
@@ -59,7 +59,8 @@ TYPED_TEST(CoreFeatureQuaternionTest, PointRoundTripAtAllDepths) {
       const FQ f = FQ::FromPoint(p.cast<Scalar>());
       // [p; 1] / sqrt(1 + |p|^2), unit norm, b > 0.
       EXPECT_NEAR(f.coeffs().template cast<double>().norm(), 1.0, 4 * TestFixture::tol());
-      EXPECT_NEAR(f.w(), 1.0 / std::sqrt(1.0 + depth * depth), 4 * TestFixture::tol() / std::sqrt(1.0 + depth * depth));
+      EXPECT_NEAR(f.w(), 1.0 / std::sqrt(1.0 + depth * depth),
+                  4 * TestFixture::tol() / std::sqrt(1.0 + depth * depth));
       EXPECT_LT(TestFixture::relDiff(f.point(), p), 8 * TestFixture::tol()) << "depth " << depth;
       EXPECT_LT((f.bearing().template cast<double>() - u).norm(), 8 * TestFixture::tol());
       EXPECT_NEAR(f.inverseDepth(), 1.0 / depth, 8 * TestFixture::tol() / depth);
@@ -68,8 +69,10 @@ TYPED_TEST(CoreFeatureQuaternionTest, PointRoundTripAtAllDepths) {
       ASSERT_TRUE(f.point(&q));
       EXPECT_EQ(q, f.point());
       // The same point from its inverse depth and from bearing and depth.
-      EXPECT_TRUE(FQ::FromInverseDepth(u.cast<Scalar>(), Scalar(1.0 / depth)).isApprox(f, Scalar(8 * TestFixture::tol())));
-      EXPECT_TRUE(FQ::FromBearingDepth((3.0 * u).cast<Scalar>(), Scalar(depth)).isApprox(f, Scalar(8 * TestFixture::tol())));
+      EXPECT_TRUE(FQ::FromInverseDepth(u.cast<Scalar>(), Scalar(1.0 / depth))
+                      .isApprox(f, Scalar(8 * TestFixture::tol())));
+      EXPECT_TRUE(FQ::FromBearingDepth((3.0 * u).cast<Scalar>(), Scalar(depth))
+                      .isApprox(f, Scalar(8 * TestFixture::tol())));
     }
   }
 }
@@ -115,16 +118,19 @@ TYPED_TEST(CoreFeatureQuaternionTest, NegativeScalarPart) {
     const Eigen::Vector3d p = c.head<3>() / c(3);
     EXPECT_LT(TestFixture::relDiff(f.point(), p), 8 * TestFixture::tol() / std::abs(c(3)));
     EXPECT_LT(TestFixture::relDiff(g.point(), p), 8 * TestFixture::tol() / std::abs(c(3)));
-    EXPECT_LT((f.bearing().template cast<double>() - p.normalized()).norm(), 8 * TestFixture::tol());
+    EXPECT_LT((f.bearing().template cast<double>() - p.normalized()).norm(),
+              8 * TestFixture::tol());
     EXPECT_TRUE(f.isApprox(g));
     EXPECT_TRUE(g.isApprox(f));
-    EXPECT_NEAR(f.inverseDepth(), 1.0 / p.norm(), 8 * TestFixture::tol() / std::abs(c(3)) / p.norm());
+    EXPECT_NEAR(f.inverseDepth(), 1.0 / p.norm(),
+                8 * TestFixture::tol() / std::abs(c(3)) / p.norm());
   }
   // Negative depth and negative inverse depth give the point behind.
   const Eigen::Vector3d u = rng.unitVector();
   const FQ behind = FQ::FromBearingDepth(u.cast<Scalar>(), Scalar(-4));
   EXPECT_LT(TestFixture::relDiff(behind.point(), -4 * u), 8 * TestFixture::tol());
-  EXPECT_TRUE(FQ::FromInverseDepth(u.cast<Scalar>(), Scalar(-0.25)).isApprox(behind, Scalar(8 * TestFixture::tol())));
+  EXPECT_TRUE(FQ::FromInverseDepth(u.cast<Scalar>(), Scalar(-0.25))
+                  .isApprox(behind, Scalar(8 * TestFixture::tol())));
   EXPECT_LT((behind.bearing().template cast<double>() + u).norm(), 8 * TestFixture::tol());
 }
 
@@ -160,8 +166,10 @@ TYPED_TEST(CoreFeatureQuaternionTest, ExtremeMagnitudesNormalize) {
   const Scalar big = std::numeric_limits<Scalar>::max() / Scalar(4);
   const Scalar tiny = std::numeric_limits<Scalar>::min();  // smallest normal
   const V4 expected = V4(1, 2, 2, 4) / Scalar(5);
-  EXPECT_LT((FQ::FromCoeffs(V4(1, 2, 2, 4) * big / Scalar(8)).coeffs() - expected).norm(), 4 * TestFixture::tol());
-  EXPECT_LT((FQ::FromCoeffs(V4(1, 2, 2, 4) * tiny).coeffs() - expected).norm(), 4 * TestFixture::tol());
+  EXPECT_LT((FQ::FromCoeffs(V4(1, 2, 2, 4) * big / Scalar(8)).coeffs() - expected).norm(),
+            4 * TestFixture::tol());
+  EXPECT_LT((FQ::FromCoeffs(V4(1, 2, 2, 4) * tiny).coeffs() - expected).norm(),
+            4 * TestFixture::tol());
   const FQ far = FQ::FromPoint(V3(big, Scalar(0), Scalar(0)));
   EXPECT_TRUE(far.coeffs().allFinite());
   EXPECT_NEAR(far.coeffs()(0), 1.0, TestFixture::tol());
@@ -244,7 +252,7 @@ TYPED_TEST(CoreFeatureQuaternionTest, BoxplusBoxminusInverse) {
   for (int i = 0; i < 300; ++i) {
     const FQ x = (i % 5 == 0) ? FQ::FromBearing(rng.unitVector<Scalar>()) : rng.feature<Scalar>();
     FQ y = rng.feature<Scalar>();
-    if (i % 7 == 1) y = FQ::FromCoeffs(-x.coeffs());                              // y = -x: |d| = pi
+    if (i % 7 == 1) y = FQ::FromCoeffs(-x.coeffs());  // y = -x: |d| = pi
     if (i % 7 == 2) y = x.boxplus((1e-9 * rng.unitVector()).template cast<Scalar>());  // tiny step
     if (i % 7 == 3) y = x;
     const V3 d = y.boxminus(x);
@@ -255,13 +263,15 @@ TYPED_TEST(CoreFeatureQuaternionTest, BoxplusBoxminusInverse) {
     const V3 s = y.shortestBoxminus(x);
     EXPECT_LE(s.norm(), Scalar(EIGEN_PI / 2) * (1 + Scalar(TestFixture::tol())));
     EXPECT_TRUE(x.boxplus(s).isApprox(y, Scalar(16 * TestFixture::tol())));
-    EXPECT_LT((FQ::FromCoeffs(-y.coeffs()).shortestBoxminus(x) - s).norm(), 16 * TestFixture::tol());
+    EXPECT_LT((FQ::FromCoeffs(-y.coeffs()).shortestBoxminus(x) - s).norm(),
+              16 * TestFixture::tol());
     EXPECT_LT((nativeError(y, x) - s).norm(), 16 * TestFixture::tol());
   }
   for (double n : {0.0, 1e-12, 1e-6, 0.5, 1.5, 3.0}) {
     const FQ x = rng.feature<Scalar>();
     const V3 d = (n * rng.unitVector()).cast<Scalar>();
-    EXPECT_LT((x.boxplus(d).boxminus(x) - d).norm(), 16 * TestFixture::tol() * std::max(1.0, n)) << n;
+    EXPECT_LT((x.boxplus(d).boxminus(x) - d).norm(), 16 * TestFixture::tol() * std::max(1.0, n))
+        << n;
   }
 }
 
@@ -289,7 +299,8 @@ TYPED_TEST(CoreFeatureQuaternionTest, PlusAndMinusJacobians) {
         -v(1), v(0), b,            //
         -v(0), -v(1), -v(2);
     EXPECT_EQ(F, F_expected);
-    EXPECT_LT((F.transpose() * F - Eigen::Matrix<Scalar, 3, 3>::Identity()).norm(), 8 * TestFixture::tol());
+    EXPECT_LT((F.transpose() * F - Eigen::Matrix<Scalar, 3, 3>::Identity()).norm(),
+              8 * TestFixture::tol());
     EXPECT_LT((F.transpose() * f.coeffs()).norm(), 8 * TestFixture::tol());
     EXPECT_EQ(f.minusJacobian(), F.transpose());
     EXPECT_EQ(f.homogeneousJacobian(), F);
@@ -299,10 +310,12 @@ TYPED_TEST(CoreFeatureQuaternionTest, PlusAndMinusJacobians) {
     // d boxminus(y, f) / d y at y = f, y perturbed in R^4 (FromCoeffs renormalizes; the
     // radial direction is in the null space of F^T, so it does not matter).
     const auto minus_fn = [&f](const V4& y) -> V3 { return FQ::FromCoeffs(y).boxminus(f); };
-    EXPECT_TRUE(test::jacobianNear(f.minusJacobian(), test::numericJacobian(minus_fn, f.coeffs()), jtol));
+    EXPECT_TRUE(
+        test::jacobianNear(f.minusJacobian(), test::numericJacobian(minus_fn, f.coeffs()), jtol));
     // On the manifold: d boxminus(boxplus(f, d), f) / d d = I.
     const auto id_fn = [&f](const FQ& y) -> V3 { return y.boxminus(f); };
-    EXPECT_TRUE(test::jacobianNear(Eigen::Matrix<Scalar, 3, 3>::Identity().eval(), test::numericJacobian(id_fn, f), jtol));
+    EXPECT_TRUE(test::jacobianNear(Eigen::Matrix<Scalar, 3, 3>::Identity().eval(),
+                                   test::numericJacobian(id_fn, f), jtol));
   }
 }
 
@@ -311,8 +324,8 @@ TYPED_TEST(CoreFeatureQuaternionTest, PlusAndMinusJacobians) {
 //   p = (tan phi^ u^ + tan phi~ u~ + tan phi~ tan phi^ [u^ x] u~) / (1 - tan phi^ tan phi~ u^.u~).
 // The paper prints "- tan phi~ tan phi^ [u^ x] u~" in p_f, which contradicts its own v
 // (+ sin phi^ sin phi~ [u^ x] u~): the sign of the cross term is an erratum, shown below.
-Eigen::Vector3d equation10Point(const Eigen::Vector3d& uh, double ph, const Eigen::Vector3d& ut, double pt,
-                                double cross_sign) {
+Eigen::Vector3d equation10Point(const Eigen::Vector3d& uh, double ph, const Eigen::Vector3d& ut,
+                                double pt, double cross_sign) {
   const double th = std::tan(ph), tt = std::tan(pt);
   return (th * uh + tt * ut + cross_sign * tt * th * uh.cross(ut)) / (1 - th * tt * uh.dot(ut));
 }
@@ -332,13 +345,16 @@ TYPED_TEST(CoreFeatureQuaternionTest, Equation10UpdatedPoint) {
     const FQ fh = TestFixture::fromAngle(uh, ph);
     const FQ f = fh.boxplus((pt * ut).cast<Scalar>());
     // The error quaternion of this update is exactly [u~ sin phi~; cos phi~].
-    const Eigen::Vector4d err(ut(0) * std::sin(pt), ut(1) * std::sin(pt), ut(2) * std::sin(pt), std::cos(pt));
-    EXPECT_LT((expMap((pt * ut).cast<Scalar>()).template cast<double>() - err).norm(), 4 * TestFixture::tol());
+    const Eigen::Vector4d err(ut(0) * std::sin(pt), ut(1) * std::sin(pt), ut(2) * std::sin(pt),
+                              std::cos(pt));
+    EXPECT_LT((expMap((pt * ut).cast<Scalar>()).template cast<double>() - err).norm(),
+              4 * TestFixture::tol());
     // Eq. 10, left half: v and b.
     const Eigen::Vector3d v = std::cos(pt) * std::sin(ph) * uh + std::cos(ph) * std::sin(pt) * ut +
                               std::sin(ph) * std::sin(pt) * uh.cross(ut);
     const double b = std::cos(ph) * std::cos(pt) - std::sin(ph) * std::sin(pt) * uh.dot(ut);
-    EXPECT_LT((f.coeffs().template cast<double>() - Eigen::Vector4d(v(0), v(1), v(2), b)).norm(), 16 * TestFixture::tol());
+    EXPECT_LT((f.coeffs().template cast<double>() - Eigen::Vector4d(v(0), v(1), v(2), b)).norm(),
+              16 * TestFixture::tol());
     const Eigen::Vector3d p = equation10Point(uh, ph, ut, pt, +1);
     EXPECT_LT(TestFixture::relDiff(f.point(), p), 64 * TestFixture::tol() * (1 + p.norm())) << i;
     // The printed sign is a different point wherever [u^ x] u~ matters.
@@ -363,7 +379,8 @@ TYPED_TEST(CoreFeatureQuaternionTest, Equation11SameDirection) {
     EXPECT_TRUE(f.isApprox(TestFixture::fromAngle(u, ph + pt), Scalar(8 * TestFixture::tol())));
     const double t = std::tan(ph + pt);
     if (std::abs(t) < 50) {
-      EXPECT_LT(TestFixture::relDiff(f.point(), t * u), 64 * TestFixture::tol() * (1 + std::abs(t)));
+      EXPECT_LT(TestFixture::relDiff(f.point(), t * u),
+                64 * TestFixture::tol() * (1 + std::abs(t)));
     }
     if (i % 10 == 0) {
       EXPECT_LT(f.point().dot(u.cast<Scalar>()), Scalar(0));
@@ -373,7 +390,8 @@ TYPED_TEST(CoreFeatureQuaternionTest, Equation11SameDirection) {
 
 // Eq. 12: u^ . u~ = 0 makes the denominator 1, so with the sign fixed as in eq. 10,
 //   p = tan(phi^) u^ + tan(phi~) u~ + tan(phi~) tan(phi^) [u^ x] u~
-//     = p^ + (1/cos phi^)(cos phi^ p~ + sin phi^ [u^ x] p~),   p^ = tan(phi^) u^, p~ = tan(phi~) u~:
+//     = p^ + (1/cos phi^)(cos phi^ p~ + sin phi^ [u^ x] p~),   p^ = tan(phi^) u^, p~ = tan(phi~)
+//     u~:
 // a Cartesian step p~ rotated by phi^ about +u^ and scaled by 1/cos phi^. The extracted
 // second line (rotation by phi~ about -u^, scale 1/cos phi~) is not this point.
 TYPED_TEST(CoreFeatureQuaternionTest, Equation12PerpendicularDirection) {
@@ -395,7 +413,8 @@ TYPED_TEST(CoreFeatureQuaternionTest, Equation12PerpendicularDirection) {
     EXPECT_LT(TestFixture::relDiff(f.point(), line1), 64 * TestFixture::tol() * scale);
     EXPECT_LT((line2 - line1).norm(), 1e-12 * scale);
     // The depth along u^ is unchanged by a perpendicular error.
-    EXPECT_NEAR(f.point().template cast<double>().dot(uh), std::tan(ph), 64 * TestFixture::tol() * scale);
+    EXPECT_NEAR(f.point().template cast<double>().dot(uh), std::tan(ph),
+                64 * TestFixture::tol() * scale);
     const Eigen::Vector3d printed =
         p_tilde + (std::cos(pt) * p_tilde - std::sin(pt) * uh.cross(p_tilde)) / std::cos(pt);
     if (std::abs(ph) > 0.1) {

@@ -29,15 +29,17 @@ class CoreInitializationTest : public test::TypedFixture<Scalar> {
     d.u = rng.unitVector();
     d.u0 = rng.unitVector();
     d.phi = rng.uniform(-2 * EIGEN_PI, 2 * EIGEN_PI);
-    const Eigen::Vector4d c(d.u(0) * std::sin(d.phi), d.u(1) * std::sin(d.phi), d.u(2) * std::sin(d.phi),
-                            std::cos(d.phi));
+    const Eigen::Vector4d c(d.u(0) * std::sin(d.phi), d.u(1) * std::sin(d.phi),
+                            d.u(2) * std::sin(d.phi), std::cos(d.phi));
     d.f = FeatureQuaternion<Scalar>::FromCoeffs(c.cast<Scalar>());
     d.f0 = initializeFromBearing(Eigen::Matrix<Scalar, 3, 1>(d.u0.template cast<Scalar>()));
     return d;
   }
   /// The vector part v~0 of f (x)JPL f0^-1 (eq. 30-31).
   static Eigen::Vector3d vectorError(const Draw& d) {
-    return jplProduct(d.f.coeffs(), d.f0.inverseCoeffs()).template head<3>().template cast<double>();
+    return jplProduct(d.f.coeffs(), d.f0.inverseCoeffs())
+        .template head<3>()
+        .template cast<double>();
   }
 };
 TYPED_TEST_SUITE(CoreInitializationTest, test::ScalarTypes);
@@ -57,17 +59,22 @@ TYPED_TEST(CoreInitializationTest, Equation36Bound) {
     EXPECT_NEAR(v.squaredNorm(), eq36, tol);
     EXPECT_LE(v.squaredNorm(), 1 + tol);
     const Eigen::Vector3d d0 = d.f.shortestBoxminus(d.f0).template cast<double>();
-    EXPECT_NEAR(d0.norm(), std::acos(std::abs(std::sin(d.phi) * cos_theta)), 16 * TestFixture::tol() / std::max(1e-3, std::sqrt(eq36)));
+    EXPECT_NEAR(d0.norm(), std::acos(std::abs(std::sin(d.phi) * cos_theta)),
+                16 * TestFixture::tol() / std::max(1e-3, std::sqrt(eq36)));
     EXPECT_LE(d0.norm(), EIGEN_PI / 2 + tol);
   }
   // The bound is reached at the frame origin (sin phi = 0) and for perpendicular u, u0.
   const auto f_origin = FeatureQuaternion<TypeParam>();
   const auto f0 = initializeFromBearing(Eigen::Matrix<TypeParam, 3, 1>(0, 0, 1));
-  EXPECT_NEAR(jplProduct(f_origin.coeffs(), f0.inverseCoeffs()).template head<3>().norm(), 1.0, tol);
-  const auto f_perp = FeatureQuaternion<TypeParam>::FromPoint(Eigen::Matrix<TypeParam, 3, 1>(3, 0, 0));
+  EXPECT_NEAR(jplProduct(f_origin.coeffs(), f0.inverseCoeffs()).template head<3>().norm(), 1.0,
+              tol);
+  const auto f_perp =
+      FeatureQuaternion<TypeParam>::FromPoint(Eigen::Matrix<TypeParam, 3, 1>(3, 0, 0));
   EXPECT_NEAR(jplProduct(f_perp.coeffs(), f0.inverseCoeffs()).template head<3>().norm(), 1.0, tol);
   // And is 0 for the exact bearing at infinity.
-  EXPECT_LT(initializeFromBearing(Eigen::Matrix<TypeParam, 3, 1>(0, 0, 2)).shortestBoxminus(f0).norm(), tol);
+  EXPECT_LT(
+      initializeFromBearing(Eigen::Matrix<TypeParam, 3, 1>(0, 0, 2)).shortestBoxminus(f0).norm(),
+      tol);
 }
 
 /// Sample covariance of zero-mean 3-vectors with the standard error of each entry,
@@ -98,7 +105,8 @@ void expectIsotropic(const CovarianceEstimate& est, double expected, const char*
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       const double target = i == j ? expected : 0.0;
-      EXPECT_NEAR(C(i, j), target, 4 * se(i, j)) << what << " C(" << i << "," << j << "), se " << se(i, j);
+      EXPECT_NEAR(C(i, j), target, 4 * se(i, j))
+          << what << " C(" << i << "," << j << "), se " << se(i, j);
       EXPECT_LT(se(i, j), 2e-3) << what;
     }
   }
@@ -116,9 +124,11 @@ TYPED_TEST(CoreInitializationTest, MonteCarloCovariances) {
     log_chart.add(d.f.shortestBoxminus(d.f0).template cast<double>());
   }
   // Printed so that the measured figures can be quoted (docs/core.md).
-  std::cout << "Test 2, N = " << kSamples << ": vector-part diag " << vec_part.covariance().diagonal().transpose()
-            << " (5/18 = " << kInitialVectorPartVariance << ", se " << vec_part.standardError()(0, 0)
-            << "); log-chart diag " << log_chart.covariance().diagonal().transpose() << " (constant "
+  std::cout << "Test 2, N = " << kSamples << ": vector-part diag "
+            << vec_part.covariance().diagonal().transpose()
+            << " (5/18 = " << kInitialVectorPartVariance << ", se "
+            << vec_part.standardError()(0, 0) << "); log-chart diag "
+            << log_chart.covariance().diagonal().transpose() << " (constant "
             << kInitialLogChartVariance << ", se " << log_chart.standardError()(0, 0) << ")\n";
   expectIsotropic(vec_part, kInitialVectorPartVariance, "vector part");
   expectIsotropic(log_chart, kInitialLogChartVariance, "log chart");
@@ -135,7 +145,8 @@ TYPED_TEST(CoreInitializationTest, InitialCovariance) {
             M3(TypeParam(kInitialVectorPartVariance) * M3::Identity()));
   EXPECT_EQ(initialCovariance<TypeParam>(InitialErrorChart::kLogChart),
             M3(TypeParam(kInitialLogChartVariance) * M3::Identity()));
-  EXPECT_EQ(initialCovariance<TypeParam>(), initialCovariance<TypeParam>(InitialErrorChart::kLogChart));
+  EXPECT_EQ(initialCovariance<TypeParam>(),
+            initialCovariance<TypeParam>(InitialErrorChart::kLogChart));
 }
 
 }  // namespace

@@ -51,7 +51,8 @@ using V3J = Eigen::Matrix<J3, 3, 1>;
 TEST(CoreJetTest, BoxplusBoxminusAtZero) {
   Random rng(81);
   for (int i = 0; i < 20; ++i) {
-    const FeatureQuaterniond f = i == 0 ? FeatureQuaterniond::FromBearing(rng.unitVector()) : rng.feature<double>();
+    const FeatureQuaterniond f =
+        i == 0 ? FeatureQuaterniond::FromBearing(rng.unitVector()) : rng.feature<double>();
     const FQJ fj = f.cast<J3>();
     const V3J delta = variables<3>(Eigen::Vector3d::Zero().eval(), 0);
     const FQJ y = fj.boxplus(delta);
@@ -76,14 +77,16 @@ TEST(CoreJetTest, BoxplusAtOrdinaryDelta) {
     const double t = d0.norm();
     const Eigen::Vector3d n = d0 / t;
     Eigen::Matrix<double, 4, 3> dExp;
-    dExp.topRows<3>() = std::sin(t) / t * (Eigen::Matrix3d::Identity() - n * n.transpose()) + std::cos(t) * n * n.transpose();
+    dExp.topRows<3>() = std::sin(t) / t * (Eigen::Matrix3d::Identity() - n * n.transpose()) +
+                        std::cos(t) * n * n.transpose();
     dExp.row(3) = -std::sin(t) * n.transpose();
     // p (x)JPL f is linear in p: its matrix has columns jplProduct(e_k, f).
     Eigen::Matrix4d right;
     for (int k = 0; k < 4; ++k) right.col(k) = jplProduct(Eigen::Vector4d::Unit(k), f.coeffs());
     EXPECT_LT((derivatives(Eigen::Matrix<J3, 4, 1>(y.coeffs())) - right * dExp).norm(), 1e-12);
     // And Log undoes it: d boxminus(boxplus(f, d), f) / d d = I for |d| < pi.
-    EXPECT_LT((derivatives(V3J(y.boxminus(f.cast<J3>()))) - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+    EXPECT_LT((derivatives(V3J(y.boxminus(f.cast<J3>()))) - Eigen::Matrix3d::Identity()).norm(),
+              1e-9);
   }
 }
 
@@ -125,8 +128,9 @@ TEST(CoreJetTest, So3Jacobians) {
   using M3J = Eigen::Matrix<J3, 3, 3>;
   Random rng(85);
   for (int i = 0; i < 20; ++i) {
-    const Eigen::Vector3d theta = i == 0 ? Eigen::Vector3d::Zero().eval()
-                                         : Eigen::Vector3d(rng.uniform(0.0, 3.1) * rng.unitVector());
+    const Eigen::Vector3d theta = i == 0
+                                      ? Eigen::Vector3d::Zero().eval()
+                                      : Eigen::Vector3d(rng.uniform(0.0, 3.1) * rng.unitVector());
     const V3J x = variables<3>(theta, 0);
     const M3J R_t = so3Exp(theta).transpose().cast<J3>();
     const V3J left = so3Log(M3J(so3Exp(x) * R_t));
@@ -156,8 +160,9 @@ TEST(CoreJetTest, MeasurementJacobians) {
   for (int i = 0; i < 20; ++i) {
     Eigen::Vector3d u = rng.unitVector();
     while (u(2) < 0.3) u = rng.unitVector();
-    const FeatureQuaterniond g = i == 0 ? FeatureQuaterniond::FromBearing(u)
-                                        : FeatureQuaterniond::FromBearingDepth(u, rng.uniform(0.5, 100));
+    const FeatureQuaterniond g =
+        i == 0 ? FeatureQuaterniond::FromBearing(u)
+               : FeatureQuaterniond::FromBearingDepth(u, rng.uniform(0.5, 100));
     Eigen::Matrix<double, 2, 3> J_y_g, J_px;
     ASSERT_TRUE(projectNormalized(g, &J_y_g).valid());
     ASSERT_TRUE(cam.project(g, &J_px).valid());

@@ -41,7 +41,8 @@ TYPED_TEST(CoreJplTest, ProductWithSmallErrorIsEquationNine) {
   const Eigen::Matrix<Scalar, 3, 1> d = rng.gaussian3().cast<Scalar>();
   const Eigen::Matrix<Scalar, 4, 1> e(d(0), d(1), d(2), Scalar(1));
   Eigen::Matrix<Scalar, 4, 3> F;
-  F.template topRows<3>() = f(3) * Eigen::Matrix<Scalar, 3, 3>::Identity() + skew(f.template head<3>());
+  F.template topRows<3>() =
+      f(3) * Eigen::Matrix<Scalar, 3, 3>::Identity() + skew(f.template head<3>());
   F.row(3) = -f.template head<3>().transpose();
   EXPECT_LT((jplProduct(e, f) - (F * d + f)).norm(), 8 * test::valueTolerance<Scalar>());
 }
@@ -51,7 +52,8 @@ TYPED_TEST(CoreJplTest, InverseAndSkew) {
   Random rng(13);
   const Eigen::Matrix<Scalar, 4, 1> q = rng.unitQuaternion().cast<Scalar>();
   const Eigen::Matrix<Scalar, 4, 1> one = jplProduct(q, quaternionInverse(q));
-  EXPECT_LT((one - Eigen::Matrix<Scalar, 4, 1>(0, 0, 0, 1)).norm(), 4 * test::valueTolerance<Scalar>());
+  EXPECT_LT((one - Eigen::Matrix<Scalar, 4, 1>(0, 0, 0, 1)).norm(),
+            4 * test::valueTolerance<Scalar>());
   const Eigen::Matrix<Scalar, 3, 1> a = rng.gaussian3().cast<Scalar>();
   const Eigen::Matrix<Scalar, 3, 1> b = rng.gaussian3().cast<Scalar>();
   EXPECT_LT((skew(a) * b - a.cross(b)).norm(), 8 * test::valueTolerance<Scalar>());
@@ -64,8 +66,8 @@ TYPED_TEST(CoreJplTest, ExpLogRoundTrip) {
   using V3 = Eigen::Matrix<Scalar, 3, 1>;
   const double tol = test::valueTolerance<Scalar>();
   Random rng(14);
-  const double norms[] = {0.0, 1e-20, 1e-12, 1e-9, 1e-7, 1e-5, 1e-3, 0.1, 1.0, 2.0, 3.0,
-                          EIGEN_PI - 1e-3, EIGEN_PI - 1e-5};
+  const double norms[] = {0.0, 1e-20, 1e-12,           1e-9,           1e-7, 1e-5, 1e-3, 0.1, 1.0,
+                          2.0, 3.0,   EIGEN_PI - 1e-3, EIGEN_PI - 1e-5};
   for (double n : norms) {
     for (int i = 0; i < 5; ++i) {
       const V3 d = (n * rng.unitVector()).cast<Scalar>();
@@ -116,8 +118,9 @@ TYPED_TEST(CoreJplTest, ExpLogDerivatives) {
   const Scalar t = d.norm();
   const V3 n = d / t;
   Eigen::Matrix<Scalar, 4, 3> E;
-  E.template topRows<3>() = std::sin(t) / t * (Eigen::Matrix<Scalar, 3, 3>::Identity() - n * n.transpose()) +
-                            std::cos(t) * n * n.transpose();
+  E.template topRows<3>() =
+      std::sin(t) / t * (Eigen::Matrix<Scalar, 3, 3>::Identity() - n * n.transpose()) +
+      std::cos(t) * n * n.transpose();
   E.row(3) = -std::sin(t) * n.transpose();
   EXPECT_TRUE(test::jacobianNear(E, test::numericJacobian(exp_fn, d), tol));
 }

@@ -20,11 +20,11 @@ template <typename Scalar>
 class CoreMeasurementTest : public test::TypedFixture<Scalar> {
  protected:
   using Base = test::TypedFixture<Scalar>;
+  using Base::tol;
   using typename Base::FQ;
+  using typename Base::M3;
   using typename Base::V3;
   using typename Base::V4;
-  using typename Base::M3;
-  using Base::tol;
 
   /// Features in front of the camera: random directions with z > 0.3 |w| at the given
   /// depth (infinity included), with either sign of the stored quaternion.
@@ -61,7 +61,8 @@ TYPED_TEST(CoreMeasurementTest, ProjectNormalizedValueAndJacobian) {
       // Near the camera centre (|w| ~ depth) the projection bends on the scale |w_z|.
       const Scalar h = test::centralDifferenceStep<Scalar>() * std::min(Scalar(1), g.vec()(2));
       const auto fn = [](const FQ& x) -> V2 { return projectNormalized(x).y; };
-      EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, g, h), TestFixture::jtol())) << depth;
+      EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, g, h), TestFixture::jtol()))
+          << depth;
     }
   }
 }
@@ -78,7 +79,8 @@ TYPED_TEST(CoreMeasurementTest, ProjectionValidityFlags) {
   const V3 fwd(Scalar(0.1), Scalar(-0.2), Scalar(1));
   // Finite point in front / behind, with both stored signs.
   EXPECT_EQ(projectNormalized(FQ::FromPoint(V3(2 * fwd))).status, ProjectionStatus::kValid);
-  EXPECT_EQ(projectNormalized(FQ::FromCoeffs(-FQ::FromPoint(V3(2 * fwd)).coeffs())).status, ProjectionStatus::kValid);
+  EXPECT_EQ(projectNormalized(FQ::FromCoeffs(-FQ::FromPoint(V3(2 * fwd)).coeffs())).status,
+            ProjectionStatus::kValid);
   EXPECT_EQ(projectNormalized(FQ::FromPoint(V3(-2 * fwd))).status, ProjectionStatus::kBehindCamera);
   EXPECT_EQ(projectNormalized(FQ::FromCoeffs(-FQ::FromPoint(V3(-2 * fwd)).coeffs())).status,
             ProjectionStatus::kBehindCamera);
@@ -117,8 +119,8 @@ TYPED_TEST(CoreMeasurementTest, Equation24AsPrinted) {
   const Scalar f = Scalar(450), cx = Scalar(320), cy = Scalar(240);
   const PinholeCamera<Scalar> cam(f, f, cx, cy);
   for (int i = 0; i < 20; ++i) {
-    const FQ g = TestFixture::frontFeature(rng, i == 0 ? std::numeric_limits<double>::infinity() : rng.uniform(0.5, 50),
-                                           i % 3 == 1);
+    const FQ g = TestFixture::frontFeature(
+        rng, i == 0 ? std::numeric_limits<double>::infinity() : rng.uniform(0.5, 50), i % 3 == 1);
     M23 J;
     ASSERT_TRUE(cam.project(g, &J).valid());
     const Scalar wx = g.vec()(0), wy = g.vec()(1), wz = g.vec()(2), c = g.w();
@@ -127,7 +129,8 @@ TYPED_TEST(CoreMeasurementTest, Equation24AsPrinted) {
     eq24 << (c * wz + wx * wy) / z2, -wx * wx / z2 - 1, -(c * wx - wy * wz) / z2,  //
         wy * wy / z2 + 1, (c * wz - wx * wy) / z2, -(c * wy + wx * wz) / z2;
     eq24 *= f;
-    EXPECT_LT((J - eq24).cwiseAbs().maxCoeff(), 64 * TestFixture::tol() * eq24.cwiseAbs().maxCoeff());
+    EXPECT_LT((J - eq24).cwiseAbs().maxCoeff(),
+              64 * TestFixture::tol() * eq24.cwiseAbs().maxCoeff());
   }
 }
 
@@ -158,8 +161,10 @@ TYPED_TEST(CoreMeasurementTest, PinholeCamera) {
     EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, g), TestFixture::jtol()));
   }
   // Invalid projections pass through the camera unchanged.
-  EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(1, 0, 0))).status, ProjectionStatus::kOnPrincipalPlane);
-  EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(0, 0, -1))).status, ProjectionStatus::kBehindCamera);
+  EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(1, 0, 0))).status,
+            ProjectionStatus::kOnPrincipalPlane);
+  EXPECT_EQ(cam.project(FQ::FromBearing(typename TestFixture::V3(0, 0, -1))).status,
+            ProjectionStatus::kBehindCamera);
   const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
   for (Scalar bad : {Scalar(0), Scalar(-1), nan, inf, -inf}) {
@@ -184,25 +189,31 @@ TYPED_TEST(CoreMeasurementTest, UnitVectorResidual) {
   Random rng(54);
   for (double depth : test::kDepths) {
     const V3 u = rng.unitVector<Scalar>();
-    EXPECT_LT(unitVectorResidual(FQ::FromBearingDepth(u, Scalar(depth)), u).norm(), 8 * TestFixture::tol());
-    EXPECT_LT(unitVectorResidual(FQ::FromBearingDepth(u, Scalar(-depth)), u).norm(), 8 * TestFixture::tol());
+    EXPECT_LT(unitVectorResidual(FQ::FromBearingDepth(u, Scalar(depth)), u).norm(),
+              8 * TestFixture::tol());
+    EXPECT_LT(unitVectorResidual(FQ::FromBearingDepth(u, Scalar(-depth)), u).norm(),
+              8 * TestFixture::tol());
   }
   EXPECT_LT(unitVectorResidual(FQ::FromBearing(V3(0, 0, 1)), V3(0, 0, 1)).norm(), 1e-30);
   for (int i = 0; i < 30; ++i) {
     const FQ g = (i % 5 == 0) ? FQ::FromBearing(rng.unitVector<Scalar>()) : rng.feature<Scalar>();
     // Measured bearings near and far from the feature's.
     const V3 u = (i % 2 == 0) ? rng.unitVector<Scalar>()
-                              : V3((g.bearing().template cast<double>() + 0.05 * rng.unitVector()).normalized().template cast<Scalar>());
+                              : V3((g.bearing().template cast<double>() + 0.05 * rng.unitVector())
+                                       .normalized()
+                                       .template cast<Scalar>());
     M3 J_y_g, J_y_alpha;
     const V3 y = unitVectorResidual(g, u, &J_y_g, &J_y_alpha);
     EXPECT_LT((y - u.cross(g.vec())).norm(), 4 * TestFixture::tol());
-    EXPECT_LT((J_y_g - skew(u) * g.plusJacobian().template topRows<3>()).norm(), 8 * TestFixture::tol());
+    EXPECT_LT((J_y_g - skew(u) * g.plusJacobian().template topRows<3>()).norm(),
+              8 * TestFixture::tol());
     const auto by_g = [&u](const FQ& x) -> V3 { return unitVectorResidual(x, u); };
     EXPECT_TRUE(test::jacobianNear(J_y_g, test::numericJacobian(by_g, g), TestFixture::jtol()));
     const auto by_alpha = [&g, &u](const V3& alpha) -> V3 {
       return unitVectorResidual(g, V3(so3Exp(V3(-alpha)) * u));
     };
-    EXPECT_TRUE(test::jacobianNear(J_y_alpha, test::numericJacobian(by_alpha, V3(V3::Zero())), TestFixture::jtol()));
+    EXPECT_TRUE(test::jacobianNear(J_y_alpha, test::numericJacobian(by_alpha, V3(V3::Zero())),
+                                   TestFixture::jtol()));
     // The optional outputs change nothing.
     EXPECT_EQ(unitVectorResidual(g, u), y);
   }
@@ -229,7 +240,8 @@ TYPED_TEST(CoreMeasurementTest, Equation27AsPrintedHoldsOnlyForParallelBearing) 
       const auto by_alpha = [&g, &u](const V3& alpha) -> V3 {
         return unitVectorResidual(g, V3(so3Exp(V3(-alpha)) * u));
       };
-      EXPECT_FALSE(test::jacobianNear(printed, test::numericJacobian(by_alpha, V3(V3::Zero())), 0.05));
+      EXPECT_FALSE(
+          test::jacobianNear(printed, test::numericJacobian(by_alpha, V3(V3::Zero())), 0.05));
     }
     // Parallel (the measured bearing of this very feature): both forms agree.
     const V3 u_par = g.bearing();
@@ -250,13 +262,16 @@ TYPED_TEST(CoreMeasurementTest, ReducedUnitVectorResidual) {
   Random rng(56);
   for (int i = 0; i < 40; ++i) {
     V3 u = rng.unitVector<Scalar>();
-    if (i < 6) u = (i % 2 == 0 ? Scalar(1) : Scalar(-1)) * M3::Identity().col(i / 2);  // coordinate axes
+    if (i < 6)
+      u = (i % 2 == 0 ? Scalar(1) : Scalar(-1)) * M3::Identity().col(i / 2);  // coordinate axes
     const M23 B = tangentBasis(u);
-    EXPECT_LT((B * B.transpose() - Eigen::Matrix<Scalar, 2, 2>::Identity()).norm(), 8 * TestFixture::tol());
+    EXPECT_LT((B * B.transpose() - Eigen::Matrix<Scalar, 2, 2>::Identity()).norm(),
+              8 * TestFixture::tol());
     EXPECT_LT((B * u).norm(), 8 * TestFixture::tol());
     // Also for a non-unit u (the documented domain is u != 0).
     const M23 B5 = tangentBasis(V3(Scalar(5) * u));
-    EXPECT_LT((B5 * B5.transpose() - Eigen::Matrix<Scalar, 2, 2>::Identity()).norm(), 8 * TestFixture::tol());
+    EXPECT_LT((B5 * B5.transpose() - Eigen::Matrix<Scalar, 2, 2>::Identity()).norm(),
+              8 * TestFixture::tol());
 
     const FQ g = (i % 4 == 0) ? FQ::FromBearing(rng.unitVector<Scalar>()) : rng.feature<Scalar>();
     M3 Jg3, Ja3;
@@ -270,7 +285,8 @@ TYPED_TEST(CoreMeasurementTest, ReducedUnitVectorResidual) {
     const Eigen::JacobiSVD<Eigen::Matrix<double, 2, 3>> svd2(Jg2.template cast<double>());
     EXPECT_LT(svd3.singularValues()(2), 16 * TestFixture::tol());
     EXPECT_GT(svd2.singularValues()(1), 1e-3);
-    EXPECT_LT((svd2.singularValues() - svd3.singularValues().head<2>()).norm(), 16 * TestFixture::tol());
+    EXPECT_LT((svd2.singularValues() - svd3.singularValues().head<2>()).norm(),
+              16 * TestFixture::tol());
     // Same information about g: J'^T J' == J^T J.
     EXPECT_LT((Jg2.transpose() * Jg2 - Jg3.transpose() * Jg3).norm(), 16 * TestFixture::tol());
     // The reduced Jacobians against central differences (B held fixed for alpha).
@@ -279,7 +295,8 @@ TYPED_TEST(CoreMeasurementTest, ReducedUnitVectorResidual) {
     const auto by_alpha = [&g, &u, &B](const V3& alpha) -> V2 {
       return B * unitVectorResidual(g, V3(so3Exp(V3(-alpha)) * u));
     };
-    EXPECT_TRUE(test::jacobianNear(Ja2, test::numericJacobian(by_alpha, V3(V3::Zero())), TestFixture::jtol()));
+    EXPECT_TRUE(test::jacobianNear(Ja2, test::numericJacobian(by_alpha, V3(V3::Zero())),
+                                   TestFixture::jtol()));
     // J_y_alpha keeps its information only where w is parallel to u (documented):
     // there J'^T J' == J^T J holds for alpha too, B rebuilt from the perturbed u included.
     const V3 u_par = g.bearing().norm() > 0 ? g.bearing() : u;
@@ -299,11 +316,14 @@ TYPED_TEST(CoreMeasurementTest, ReducedUnitVectorResidual) {
     for (int k = 0; k < 3; ++k) {
       for (Scalar sgn : {Scalar(-1), Scalar(1)}) {
         const V3 step = sgn * h * M3::Identity().col(k);
-        basis_stable = basis_stable && (tangentBasis(V3(so3Exp(step) * u_par)) - tangentBasis(u_par)).norm() < Scalar(0.1);
+        basis_stable =
+            basis_stable &&
+            (tangentBasis(V3(so3Exp(step) * u_par)) - tangentBasis(u_par)).norm() < Scalar(0.1);
       }
     }
     if (basis_stable) {
-      EXPECT_TRUE(test::jacobianNear(Ja2p, test::numericJacobian(by_alpha_full, V3(V3::Zero())), TestFixture::jtol()));
+      EXPECT_TRUE(test::jacobianNear(Ja2p, test::numericJacobian(by_alpha_full, V3(V3::Zero())),
+                                     TestFixture::jtol()));
     }
   }
 }

@@ -26,7 +26,8 @@ namespace test {
 /// difference: cbrt(eps), about 6e-6 for double and 5e-3 for float.
 template <typename Scalar>
 Scalar centralDifferenceStep() {
-  return static_cast<Scalar>(std::cbrt(static_cast<double>(std::numeric_limits<Scalar>::epsilon())));
+  return static_cast<Scalar>(
+      std::cbrt(static_cast<double>(std::numeric_limits<Scalar>::epsilon())));
 }
 
 /// How to step on a manifold T: kDim, Scalar, Tangent, plus(x, d) and minus(y, x).
@@ -55,16 +56,17 @@ struct Manifold<Eigen::Matrix<S, N, 1>> {
 /// plus(x, d) with d an InDim vector, minus(y, y0) returning an OutDim vector.
 template <int OutDim, int InDim, typename Scalar, typename In, typename Fn, typename Plus,
           typename Minus>
-Eigen::Matrix<Scalar, OutDim, InDim> numericJacobianWith(const Fn& fn, const In& x,
-                                                         const Plus& plus, const Minus& minus,
-                                                         Scalar h = centralDifferenceStep<Scalar>()) {
+Eigen::Matrix<Scalar, OutDim, InDim> numericJacobianWith(
+    const Fn& fn, const In& x, const Plus& plus, const Minus& minus,
+    Scalar h = centralDifferenceStep<Scalar>()) {
   const auto y0 = fn(x);
   Eigen::Matrix<Scalar, OutDim, InDim> J;
   for (int k = 0; k < InDim; ++k) {
     Eigen::Matrix<Scalar, InDim, 1> d = Eigen::Matrix<Scalar, InDim, 1>::Zero();
     d(k) = h;
     const Eigen::Matrix<Scalar, OutDim, 1> yp = minus(fn(plus(x, d)), y0);
-    const Eigen::Matrix<Scalar, OutDim, 1> ym = minus(fn(plus(x, Eigen::Matrix<Scalar, InDim, 1>(-d))), y0);
+    const Eigen::Matrix<Scalar, OutDim, 1> ym =
+        minus(fn(plus(x, Eigen::Matrix<Scalar, InDim, 1>(-d))), y0);
     J.col(k) = (yp - ym) / (Scalar(2) * h);
   }
   return J;
@@ -72,8 +74,9 @@ Eigen::Matrix<Scalar, OutDim, InDim> numericJacobianWith(const Fn& fn, const In&
 
 /// Central-difference Jacobian of fn: In -> Out through Manifold<In> and Manifold<Out>.
 template <typename In, typename Fn>
-auto numericJacobian(const Fn& fn, const In& x,
-                     typename Manifold<In>::Scalar h = centralDifferenceStep<typename Manifold<In>::Scalar>()) {
+auto numericJacobian(
+    const Fn& fn, const In& x,
+    typename Manifold<In>::Scalar h = centralDifferenceStep<typename Manifold<In>::Scalar>()) {
   using Out = std::decay_t<decltype(fn(x))>;
   using MIn = Manifold<In>;
   using MOut = Manifold<Out>;
@@ -85,13 +88,14 @@ auto numericJacobian(const Fn& fn, const In& x,
 
 /// Max absolute and relative entry error of an analytic Jacobian against a numeric one.
 struct JacobianError {
-  double max_abs = 0;    ///< max_ij |A - N|
-  double scale = 0;      ///< max_ij |N|
-  double max_rel = 0;    ///< max_abs / max(scale, 1)
+  double max_abs = 0;  ///< max_ij |A - N|
+  double scale = 0;    ///< max_ij |N|
+  double max_rel = 0;  ///< max_abs / max(scale, 1)
 };
 
 template <typename DA, typename DN>
-JacobianError jacobianError(const Eigen::MatrixBase<DA>& analytic, const Eigen::MatrixBase<DN>& numeric) {
+JacobianError jacobianError(const Eigen::MatrixBase<DA>& analytic,
+                            const Eigen::MatrixBase<DN>& numeric) {
   JacobianError e;
   const auto a = analytic.template cast<double>().eval();
   const auto n = numeric.template cast<double>().eval();
@@ -112,8 +116,10 @@ template <typename DA, typename DN>
   const JacobianError e = jacobianError(analytic, numeric);
   if (e.max_rel <= tol) return ::testing::AssertionSuccess();
   std::ostringstream os;
-  os << "Jacobian mismatch: max abs error " << e.max_abs << ", relative " << e.max_rel
-     << " > tol " << tol << "\nanalytic:\n" << analytic << "\nnumeric:\n" << numeric;
+  os << "Jacobian mismatch: max abs error " << e.max_abs << ", relative " << e.max_rel << " > tol "
+     << tol << "\nanalytic:\n"
+     << analytic << "\nnumeric:\n"
+     << numeric;
   return ::testing::AssertionFailure() << os.str();
 }
 

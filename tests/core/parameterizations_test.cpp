@@ -21,19 +21,25 @@ template <typename P>
 struct Make;
 template <typename S>
 struct Make<FeatureQuaternion<S>> {
-  static FeatureQuaternion<S> fromPoint(const Eigen::Matrix<S, 3, 1>& p) { return FeatureQuaternion<S>::FromPoint(p); }
+  static FeatureQuaternion<S> fromPoint(const Eigen::Matrix<S, 3, 1>& p) {
+    return FeatureQuaternion<S>::FromPoint(p);
+  }
   static constexpr const char* kName = "quaternion";
   static constexpr bool kAdditivePoint = false;
 };
 template <typename S>
 struct Make<CartesianPoint<S>> {
-  static CartesianPoint<S> fromPoint(const Eigen::Matrix<S, 3, 1>& p) { return CartesianPoint<S>::FromPoint(p); }
+  static CartesianPoint<S> fromPoint(const Eigen::Matrix<S, 3, 1>& p) {
+    return CartesianPoint<S>::FromPoint(p);
+  }
   static constexpr const char* kName = "cartesian";
   static constexpr bool kAdditivePoint = true;
 };
 template <typename S>
 struct Make<InverseDepthPoint<S>> {
-  static InverseDepthPoint<S> fromPoint(const Eigen::Matrix<S, 3, 1>& p) { return InverseDepthPoint<S>::FromPoint(p); }
+  static InverseDepthPoint<S> fromPoint(const Eigen::Matrix<S, 3, 1>& p) {
+    return InverseDepthPoint<S>::FromPoint(p);
+  }
   static constexpr const char* kName = "inverse_depth";
   static constexpr bool kAdditivePoint = false;
 };
@@ -71,11 +77,13 @@ TYPED_TEST(CoreParameterizationTest, InterfaceAndUpdate) {
     // boxplus(x, boxminus(y, x)) == y and boxminus(boxplus(x, d), x) == d.
     const P y = Make<P>::fromPoint(pointInFront<Scalar>(rng, depth));
     const V3 d = y.boxminus(x);
-    EXPECT_LT((x.boxplus(d).homogeneous() - y.homogeneous()).norm(), 32 * this->tol() * (1 + h.norm()));
+    EXPECT_LT((x.boxplus(d).homogeneous() - y.homogeneous()).norm(),
+              32 * this->tol() * (1 + h.norm()));
     const V3 small = (0.01 * rng.gaussian3()).cast<Scalar>();
     EXPECT_LT((x.boxplus(small).boxminus(x) - small).norm(), 32 * this->tol() * (1 + h.norm()));
     // nativeError(truth, estimate) is the error that takes the estimate to the truth.
-    EXPECT_LT((x.boxplus(nativeError(y, x)).point() - y.point()).norm(), 64 * this->tol() * depth * depth);
+    EXPECT_LT((x.boxplus(nativeError(y, x)).point() - y.point()).norm(),
+              64 * this->tol() * depth * depth);
   }
 }
 
@@ -91,14 +99,17 @@ TYPED_TEST(CoreParameterizationTest, JacobiansAgainstCentralDifferences) {
     for (int i = 0; i < 4; ++i) {
       const P x = Make<P>::fromPoint(pointInFront<Scalar>(rng, depth));
       const auto hom = [](const P& a) -> V4 { return a.homogeneous(); };
-      EXPECT_TRUE(test::jacobianNear(x.homogeneousJacobian(), test::numericJacobian(hom, x), this->jtol()));
+      EXPECT_TRUE(
+          test::jacobianNear(x.homogeneousJacobian(), test::numericJacobian(hom, x), this->jtol()));
       // point() of the quaternion and of inverse depth bends on the scale of the inverse
       // depth: shrink the step with it. The Cartesian point is linear in coordinates of
       // size depth: grow the step with them, against rounding.
-      const Scalar h = Make<P>::kAdditivePoint ? test::centralDifferenceStep<Scalar>() * Scalar(depth)
-                                               : test::centralDifferenceStep<Scalar>() / Scalar(depth);
+      const Scalar h = Make<P>::kAdditivePoint
+                           ? test::centralDifferenceStep<Scalar>() * Scalar(depth)
+                           : test::centralDifferenceStep<Scalar>() / Scalar(depth);
       const auto pt = [](const P& a) -> V3 { return a.point(); };
-      EXPECT_TRUE(test::jacobianNear(x.pointJacobian(), test::numericJacobian(pt, x, h), this->jtol()))
+      EXPECT_TRUE(
+          test::jacobianNear(x.pointJacobian(), test::numericJacobian(pt, x, h), this->jtol()))
           << "depth " << depth;
     }
   }
@@ -115,14 +126,15 @@ TYPED_TEST(CoreParameterizationTest, ProjectionChain) {
   for (int i = 0; i < 20; ++i) {
     const P x = Make<P>::fromPoint(pointInFront<Scalar>(rng, rng.uniform(2, 30)));
     // A camera near the anchor, looking roughly the same way.
-    const Eigen::Matrix<Scalar, 3, 3> R_CW =
-        so3Exp(V3((0.1 * rng.gaussian3()).cast<Scalar>()));
+    const Eigen::Matrix<Scalar, 3, 3> R_CW = so3Exp(V3((0.1 * rng.gaussian3()).cast<Scalar>()));
     const V3 p_W_C = (0.3 * rng.gaussian3()).cast<Scalar>();
     Eigen::Matrix<Scalar, 2, 4> J_y_X;
     const Projection<Scalar> y = projectHomogeneous(x.homogeneous(), R_CW, p_W_C, &J_y_X);
     ASSERT_TRUE(y.valid());
     const Eigen::Matrix<Scalar, 2, 3> J = J_y_X * x.homogeneousJacobian();
-    const auto fn = [&](const P& a) -> V2 { return projectHomogeneous(a.homogeneous(), R_CW, p_W_C).y; };
+    const auto fn = [&](const P& a) -> V2 {
+      return projectHomogeneous(a.homogeneous(), R_CW, p_W_C).y;
+    };
     EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, x), this->jtol()));
   }
 }
@@ -148,40 +160,47 @@ TYPED_TEST(CoreProjectHomogeneousTest, ValuesFlagsAndJacobian) {
     const Eigen::Vector3d p = c + R.transpose() * (rng.uniform(0.5, 100) * u);
     const V4 X = V4(Scalar(p(0)), Scalar(p(1)), Scalar(p(2)), Scalar(1));
     Eigen::Matrix<Scalar, 2, 4> J;
-    const Projection<Scalar> y = projectHomogeneous(X, R.cast<Scalar>().eval(), V3(c.cast<Scalar>()), &J);
+    const Projection<Scalar> y =
+        projectHomogeneous(X, R.cast<Scalar>().eval(), V3(c.cast<Scalar>()), &J);
     ASSERT_TRUE(y.valid());
     const Eigen::Vector3d P = R * (p - c);
     EXPECT_LT((y.y.template cast<double>() - Eigen::Vector2d(P(0) / P(2), P(1) / P(2))).norm(),
               64 * TestFixture::tol() * (1 + p.norm() + c.norm()));
     // X and -3 X are the same point: same projection, same status.
-    const Projection<Scalar> y_neg = projectHomogeneous(V4(Scalar(-3) * X), R.cast<Scalar>().eval(), V3(c.cast<Scalar>()));
+    const Projection<Scalar> y_neg =
+        projectHomogeneous(V4(Scalar(-3) * X), R.cast<Scalar>().eval(), V3(c.cast<Scalar>()));
     EXPECT_TRUE(y_neg.valid());
     EXPECT_LT((y_neg.y - y.y).norm(), 64 * TestFixture::tol() * (1 + y.y.norm()));
-    const auto fn = [&](const V4& a) -> V2 { return projectHomogeneous(a, R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).y; };
+    const auto fn = [&](const V4& a) -> V2 {
+      return projectHomogeneous(a, R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).y;
+    };
     EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, X), TestFixture::jtol()));
     // The mirrored point is behind; at infinity the direction decides.
     const Eigen::Vector3d p_behind = c - R.transpose() * (2.0 * u);
-    EXPECT_EQ(projectHomogeneous(V4(Scalar(p_behind(0)), Scalar(p_behind(1)), Scalar(p_behind(2)), Scalar(1)),
-                                 R.cast<Scalar>().eval(), V3(c.cast<Scalar>()))
+    EXPECT_EQ(projectHomogeneous(
+                  V4(Scalar(p_behind(0)), Scalar(p_behind(1)), Scalar(p_behind(2)), Scalar(1)),
+                  R.cast<Scalar>().eval(), V3(c.cast<Scalar>()))
                   .status,
               ProjectionStatus::kBehindCamera);
     const Eigen::Vector3d dir = R.transpose() * u;
     const V4 X_inf(Scalar(dir(0)), Scalar(dir(1)), Scalar(dir(2)), Scalar(0));
-    EXPECT_EQ(projectHomogeneous(X_inf, R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).status, ProjectionStatus::kValid);
+    EXPECT_EQ(projectHomogeneous(X_inf, R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).status,
+              ProjectionStatus::kValid);
     EXPECT_EQ(projectHomogeneous(V4(-X_inf), R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).status,
               ProjectionStatus::kBehindCamera);
   }
   // On the principal plane of the camera: flagged, y = 0, Jacobian untouched; a double
   // literal tolerance works for float.
   Eigen::Matrix<Scalar, 2, 4> J = Eigen::Matrix<Scalar, 2, 4>::Constant(Scalar(7));
-  const Projection<Scalar> on = projectHomogeneous(V4(1, 1, 0, 1), Eigen::Matrix<Scalar, 3, 3>::Identity().eval(),
-                                                   V3(V3::Zero()), &J, 1e-9);
+  const Projection<Scalar> on = projectHomogeneous(
+      V4(1, 1, 0, 1), Eigen::Matrix<Scalar, 3, 3>::Identity().eval(), V3(V3::Zero()), &J, 1e-9);
   EXPECT_EQ(on.status, ProjectionStatus::kOnPrincipalPlane);
   EXPECT_EQ(on.y, V2::Zero());
   EXPECT_EQ(J, (Eigen::Matrix<Scalar, 2, 4>::Constant(Scalar(7))));
   // The tolerance is relative to |X|.
-  EXPECT_EQ(projectHomogeneous(V4(Scalar(1e6), 0, Scalar(1e-3), 1), Eigen::Matrix<Scalar, 3, 3>::Identity().eval(),
-                               V3(V3::Zero()), nullptr, 1e-6)
+  EXPECT_EQ(projectHomogeneous(V4(Scalar(1e6), 0, Scalar(1e-3), 1),
+                               Eigen::Matrix<Scalar, 3, 3>::Identity().eval(), V3(V3::Zero()),
+                               nullptr, 1e-6)
                 .status,
             ProjectionStatus::kOnPrincipalPlane);
 }
@@ -200,7 +219,8 @@ TYPED_TEST(CoreInverseDepthTest, ConversionsAndThrows) {
   EXPECT_LT((x.point() - V3(4, -2, 20)).norm(), 64 * TestFixture::tol());
   EXPECT_EQ(x.homogeneous(), V4(Scalar(0.2), Scalar(-0.1), 1, Scalar(0.05)));
   ID y;
-  ASSERT_TRUE(ID::FromHomogeneous(V4(Scalar(-8), Scalar(4), Scalar(-40), Scalar(-2)), &y));  // -2 [4 -2 20 1]
+  ASSERT_TRUE(ID::FromHomogeneous(V4(Scalar(-8), Scalar(4), Scalar(-40), Scalar(-2)),
+                                  &y));  // -2 [4 -2 20 1]
   EXPECT_LT((y.coeffs() - x.coeffs()).norm(), 8 * TestFixture::tol());
   // At infinity (rho = 0) and behind (rho < 0) it still has a homogeneous point.
   ASSERT_TRUE(ID::FromHomogeneous(V4(1, 2, 4, 0), &y));
@@ -211,7 +231,8 @@ TYPED_TEST(CoreInverseDepthTest, ConversionsAndThrows) {
   const ID before = y;
   EXPECT_FALSE(ID::FromHomogeneous(V4(1, 2, 0, 1), &y));
   EXPECT_FALSE(ID::FromHomogeneous(V4(1, std::numeric_limits<Scalar>::quiet_NaN(), 1, 1), &y));
-  EXPECT_FALSE(ID::FromHomogeneous(V4(1, 1, std::numeric_limits<Scalar>::min(), std::numeric_limits<Scalar>::max()), &y));
+  EXPECT_FALSE(ID::FromHomogeneous(
+      V4(1, 1, std::numeric_limits<Scalar>::min(), std::numeric_limits<Scalar>::max()), &y));
   EXPECT_EQ(y.coeffs(), before.coeffs());
   const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
@@ -236,9 +257,11 @@ TYPED_TEST(CoreInverseDepthTest, QuaternionNativeErrorIsSignFree) {
     const FQ truth = rng.feature<Scalar>();
     const FQ est = truth.boxplus((0.2 * rng.gaussian3()).cast<Scalar>());
     const FQ est_neg = FQ::FromCoeffs(-est.coeffs());
-    EXPECT_LT((nativeError(truth, est) - nativeError(truth, est_neg)).norm(), 16 * TestFixture::tol());
+    EXPECT_LT((nativeError(truth, est) - nativeError(truth, est_neg)).norm(),
+              16 * TestFixture::tol());
     EXPECT_LE(nativeError(truth, est_neg).norm(), Scalar(EIGEN_PI / 2) + Scalar(1e-6));
-    EXPECT_TRUE(est_neg.boxplus(nativeError(truth, est_neg)).isApprox(truth, Scalar(16 * TestFixture::tol())));
+    EXPECT_TRUE(est_neg.boxplus(nativeError(truth, est_neg))
+                    .isApprox(truth, Scalar(16 * TestFixture::tol())));
   }
 }
 

@@ -17,7 +17,8 @@ TEST(CoreReadmeExample, BearingTransformProjectUpdate) {
   Eigen::Matrix3d P = initialCovariance<double>();  // 0.5317 I, for boxplus errors
   // Camera B: 1 m to the right of A (p_A_B, in A), turned 5 degrees (R_BA); it sees the
   // feature at (358.97, 217.42). One EKF update with B's measurement:
-  const Eigen::Matrix3d R_BA = Eigen::AngleAxisd(0.087, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d R_BA =
+      Eigen::AngleAxisd(0.087, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Vector3d p_A_B(1.0, 0.0, 0.0);
   const Eigen::Vector2d z_B(358.97, 217.42);
   Eigen::Matrix3d J_g_f;  // d g~ / d f~ (eq. 22)
@@ -38,8 +39,8 @@ TEST(CoreReadmeExample, BearingTransformProjectUpdate) {
   // after the update the feature reprojects closer to z_B, has left infinity, and its
   // covariance has shrunk.
   const Eigen::Vector3d u0 = Eigen::Vector3d(xn.x(), xn.y(), 1.0).normalized();
-  const quatfeat::Projection<double> truth_in_b =
-      cam.project(quatfeat::transform(quatfeat::FeatureQuaterniond::FromPoint(10.0 * u0), R_BA, p_A_B));
+  const quatfeat::Projection<double> truth_in_b = cam.project(
+      quatfeat::transform(quatfeat::FeatureQuaterniond::FromPoint(10.0 * u0), R_BA, p_A_B));
   EXPECT_LT((truth_in_b.y - z_B).norm(), 0.01);
   const quatfeat::Projection<double> after = cam.project(quatfeat::transform(f, R_BA, p_A_B));
   ASSERT_TRUE(y.valid());

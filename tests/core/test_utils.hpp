@@ -45,7 +45,9 @@ class Random {
  public:
   explicit Random(unsigned seed) : gen_(seed) {}
 
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(gen_);
+  }
   double normal() { return std::normal_distribution<double>(0.0, 1.0)(gen_); }
 
   Eigen::Vector3d gaussian3() { return Eigen::Vector3d(normal(), normal(), normal()); }
@@ -65,7 +67,9 @@ class Random {
   Eigen::Matrix3d rotation() { return Eigen::Quaterniond(unitQuaternion()).toRotationMatrix(); }
 
   template <typename Scalar>
-  Eigen::Matrix<Scalar, 3, 1> unitVector() { return unitVector().cast<Scalar>(); }
+  Eigen::Matrix<Scalar, 3, 1> unitVector() {
+    return unitVector().cast<Scalar>();
+  }
   template <typename Scalar>
   FeatureQuaternion<Scalar> feature() {
     return FeatureQuaternion<Scalar>::FromCoeffs(unitQuaternion().cast<Scalar>());

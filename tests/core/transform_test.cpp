@@ -20,12 +20,12 @@ template <typename Scalar>
 class CoreTransformTest : public test::TypedFixture<Scalar> {
  protected:
   using Base = test::TypedFixture<Scalar>;
+  using Base::tol;
   using typename Base::FQ;
+  using typename Base::M3;
   using typename Base::V3;
   using typename Base::V4;
-  using typename Base::M3;
   using typename Base::V6;
-  using Base::tol;
 
   /// Checks G's identities and both Jacobians of transform(f, R, p) against central
   /// differences; the pose error is R = so3Exp(-theta) R^, p = p^ + p~ (docs/math.md section 3).
@@ -47,7 +47,8 @@ class CoreTransformTest : public test::TypedFixture<Scalar> {
     T.template topRightCorner<3, 1>() = -R * p;
     const Scalar s = (T * f.coeffs()).norm();
     const M3 eq22 = G.transpose() * T * f.plusJacobian() / s;
-    EXPECT_LT((J_g_f - eq22).norm(), 16 * tol() * (1 + double(p.norm())) * std::max(1.0, double(J_g_f.norm())));
+    EXPECT_LT((J_g_f - eq22).norm(),
+              16 * tol() * (1 + double(p.norm())) * std::max(1.0, double(J_g_f.norm())));
     // The paper's ratio c^/b^ is 1/s where b != 0.
     if (std::abs(double(f.w())) > 1e-3) {
       EXPECT_NEAR(double(g.w() / f.w()), 1.0 / double(s), 16 * tol() / std::abs(double(f.w())));
@@ -140,15 +141,16 @@ TYPED_TEST(CoreTransformTest, JacobiansAgainstCentralDifferences) {
   using V3 = typename TestFixture::V3;
   Random rng(43);
   for (int i = 0; i < 20; ++i) {
-    TestFixture::checkJacobians(rng.feature<Scalar>(), rng.rotation<Scalar>(), V3(rng.gaussian3().cast<Scalar>()),
-                                "random " + std::to_string(i));
+    TestFixture::checkJacobians(rng.feature<Scalar>(), rng.rotation<Scalar>(),
+                                V3(rng.gaussian3().cast<Scalar>()), "random " + std::to_string(i));
   }
   for (double depth : test::kDepths) {
     const V3 p = (2.0 * rng.gaussian3()).cast<Scalar>();
-    TestFixture::checkJacobians(FQ::FromPoint((depth * rng.unitVector()).cast<Scalar>()), rng.rotation<Scalar>(), p,
-                                "depth " + std::to_string(depth));
+    TestFixture::checkJacobians(FQ::FromPoint((depth * rng.unitVector()).cast<Scalar>()),
+                                rng.rotation<Scalar>(), p, "depth " + std::to_string(depth));
     TestFixture::checkJacobians(FQ::FromBearingDepth(rng.unitVector<Scalar>(), Scalar(-depth)),
-                                rng.rotation<Scalar>(), p, "negative depth " + std::to_string(depth));
+                                rng.rotation<Scalar>(), p,
+                                "negative depth " + std::to_string(depth));
   }
   for (int i = 0; i < 5; ++i) {
     // At infinity (b = 0): J_g_pose has no translation block and no 0/0.
@@ -165,12 +167,14 @@ TYPED_TEST(CoreTransformTest, JacobiansAgainstCentralDifferences) {
   // of 1/L: the point at K's origin, a far camera against a near point, and a point at
   // infinity along the baseline.
   const V3 pK = rng.gaussian3().cast<Scalar>();
-  TestFixture::checkJacobians(FQ::FromPoint(V3(pK + V3(Scalar(1e-4), 0, 0))), rng.rotation<Scalar>(), pK,
-                              "point near K's origin");
-  TestFixture::checkJacobians(FQ::FromPoint(pK), rng.rotation<Scalar>(), pK, "point exactly at K's origin");
+  TestFixture::checkJacobians(FQ::FromPoint(V3(pK + V3(Scalar(1e-4), 0, 0))),
+                              rng.rotation<Scalar>(), pK, "point near K's origin");
+  TestFixture::checkJacobians(FQ::FromPoint(pK), rng.rotation<Scalar>(), pK,
+                              "point exactly at K's origin");
   const double L = std::is_same<Scalar, float>::value ? 20.0 : 1e3;
   const V3 far = (L * rng.unitVector()).cast<Scalar>();
-  TestFixture::checkJacobians(FQ::FromPoint(far), rng.rotation<Scalar>(), far, "point at a far K's origin", L);
+  TestFixture::checkJacobians(FQ::FromPoint(far), rng.rotation<Scalar>(), far,
+                              "point at a far K's origin", L);
   TestFixture::checkJacobians(FQ::FromPoint(V3(Scalar(0.01), 0, 0)), rng.rotation<Scalar>(), far,
                               "camera far from a near point", L);
   TestFixture::checkJacobians(FQ::FromBearing(far), rng.rotation<Scalar>(), far,
@@ -217,14 +221,14 @@ static_assert(std::is_same<decltype(&transform<double>), TransformFn<double>>::v
               "transform<double> is a single function with Matrix parameters");
 static_assert(std::is_same<decltype(&transform<float>), TransformFn<float>>::value,
               "transform<float> is a single function with Matrix parameters");
-static_assert(std::is_same<decltype(transform(std::declval<const FeatureQuaterniond&>(),
-                                              Eigen::Matrix3d::Identity(),
-                                              Eigen::Vector3d::Zero())),
-                           FeatureQuaterniond>::value,
-              "transform(f, Identity(), Zero()) deduces Scalar from f");
+static_assert(
+    std::is_same<decltype(transform(std::declval<const FeatureQuaterniond&>(),
+                                    Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero())),
+                 FeatureQuaterniond>::value,
+    "transform(f, Identity(), Zero()) deduces Scalar from f");
 static_assert(std::is_same<decltype(transform(std::declval<const FeatureQuaternionf&>(),
-                                              Eigen::Matrix3f::Identity(),
-                                              Eigen::Vector3f::Zero(), nullptr, nullptr)),
+                                              Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero(),
+                                              nullptr, nullptr)),
                            FeatureQuaternionf>::value,
               "float features with float expressions and nullptr outputs");
 static_assert(std::is_same<decltype(transformHomogeneous(std::declval<const Eigen::Vector4f&>(),
@@ -288,9 +292,9 @@ TYPED_TEST(CoreTransformTest, ExpressionArgumentsMatchExplicitMatrices) {
     T.template topLeftCorner<3, 3>() = R1;
     T.template topRightCorner<3, 1>() = p1;
     const Eigen::Map<const V3> p_map(p1.data());
-    EXPECT_EQ(transform(f, T.template topLeftCorner<3, 3>(), T.template topRightCorner<3, 1>())
-                  .coeffs(),
-              transform(f, R1, p1).coeffs());
+    EXPECT_EQ(
+        transform(f, T.template topLeftCorner<3, 3>(), T.template topRightCorner<3, 1>()).coeffs(),
+        transform(f, R1, p1).coeffs());
     EXPECT_EQ(transform(f, R1, p_map).coeffs(), transform(f, R1, p1).coeffs());
 
     // The homogeneous form takes expressions too, and normalizes to transform().
@@ -351,14 +355,15 @@ TEST(CoreTransformDeduction, FloatFeatureWithFloatPose) {
     EXPECT_EQ(gf.coeffs(), gf_expr.coeffs());
     Eigen::Matrix3d Ad;
     Eigen::Matrix<double, 3, 6> Bd;
-    const FeatureQuaterniond gd = transform(ff.cast<double>(), Rf.cast<double>(), pf.cast<double>(), &Ad, &Bd);
+    const FeatureQuaterniond gd =
+        transform(ff.cast<double>(), Rf.cast<double>(), pf.cast<double>(), &Ad, &Bd);
     EXPECT_LT((gf.coeffs().cast<double>() - gd.coeffs()).norm(), 1e-5) << i;
     EXPECT_LT((A.cast<double>() - Ad).norm(), 1e-4 * (1 + Ad.norm())) << i;
     EXPECT_LT((B.cast<double>() - Bd).norm(), 1e-4 * (1 + Bd.norm())) << i;
-    EXPECT_LT((transform(ff, Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero()).coeffs() -
-               ff.coeffs())
-                  .norm(),
-              4 * test::valueTolerance<float>());
+    EXPECT_LT(
+        (transform(ff, Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero()).coeffs() - ff.coeffs())
+            .norm(),
+        4 * test::valueTolerance<float>());
   }
 }
 

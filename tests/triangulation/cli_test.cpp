@@ -84,8 +84,9 @@ TEST(TriangulationCli, PinnedCommandLineWritesPinnedJson) {
   Scratch scratch;
   const std::string json = scratch.path("t.json");
   const std::string csv = scratch.path("csv");
-  const RunResult r = runApp(QUATFEAT_TRIANGULATION_APP,
-                             "--trials 3 --seed 9 --json '" + json + "' --csv '" + csv + "' --quiet", scratch);
+  const RunResult r =
+      runApp(QUATFEAT_TRIANGULATION_APP,
+             "--trials 3 --seed 9 --json '" + json + "' --csv '" + csv + "' --quiet", scratch);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ifstream in(json);
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -94,8 +95,8 @@ TEST(TriangulationCli, PinnedCommandLineWritesPinnedJson) {
     EXPECT_EQ(row["trials"].get<long>(), 3);
     EXPECT_EQ(row["anees_bounds"].size(), 2u);
     EXPECT_EQ(row["rms_native_error"].size(), 3u);
-    for (const char* key : {"depth", "parameterization", "converged_fraction", "anees", "median_rel_depth_error",
-                            "seconds"}) {
+    for (const char* key : {"depth", "parameterization", "converged_fraction", "anees",
+                            "median_rel_depth_error", "seconds"}) {
       EXPECT_TRUE(row.contains(key)) << key;
     }
   }
@@ -104,10 +105,8 @@ TEST(TriangulationCli, PinnedCommandLineWritesPinnedJson) {
 
 TEST(InitBoundCli, RejectsBadFlagsWithExitCode2) {
   const BadFlag cases[] = {
-      {"--samples 0", "--samples"},
-      {"--samples -3", "--samples"},
-      {"--samples many", "--samples"},
-      {"--csv-samples -1", "--csv-samples"},
+      {"--samples 0", "--samples"},    {"--samples -3", "--samples"},
+      {"--samples many", "--samples"}, {"--csv-samples -1", "--csv-samples"},
       {"--bogus", "--bogus"},
   };
   for (const BadFlag& bad : cases) expectRejected(QUATFEAT_INIT_BOUND_APP, bad);
@@ -116,9 +115,10 @@ TEST(InitBoundCli, RejectsBadFlagsWithExitCode2) {
 TEST(InitBoundCli, PinnedCommandLineWritesPinnedJson) {
   Scratch scratch;
   const std::string json = scratch.path("b.json");
-  const RunResult r = runApp(QUATFEAT_INIT_BOUND_APP,
-                             "--samples 2000 --seed 4 --json '" + json + "' --csv '" + scratch.path("s.csv") + "'",
-                             scratch);
+  const RunResult r =
+      runApp(QUATFEAT_INIT_BOUND_APP,
+             "--samples 2000 --seed 4 --json '" + json + "' --csv '" + scratch.path("s.csv") + "'",
+             scratch);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ifstream in(json);
   const nlohmann::json j = nlohmann::json::parse(in);

@@ -48,8 +48,9 @@ TEST(TriangulationTest1, ReproducesThePapersOutcome) {
     for (Parameterization p : {Parameterization::kInverseDepth, Parameterization::kQuaternion}) {
       const CellResult& c = cell(r, d, p);
       EXPECT_GE(c.converged_fraction, 0.95) << parameterizationName(p) << " " << d;
-      EXPECT_TRUE(c.anees_inside) << parameterizationName(p) << " " << d << ": " << c.anees << " not in ["
-                                  << c.anees_band.lo << ", " << c.anees_band.hi << "]";
+      EXPECT_TRUE(c.anees_inside) << parameterizationName(p) << " " << d << ": " << c.anees
+                                  << " not in [" << c.anees_band.lo << ", " << c.anees_band.hi
+                                  << "]";
       EXPECT_LT(c.median_rel_depth_error, 0.5) << d;
       EXPECT_LE(c.median_iterations, 5.0);
     }
@@ -79,7 +80,8 @@ TEST(TriangulationTest1, IdenticalForAnyThreadCount) {
       EXPECT_EQ(a.anees, b.anees);
       EXPECT_EQ(a.converged, b.converged);
       for (std::size_t t = 0; t < a.records.size(); ++t) {
-        EXPECT_EQ(a.records[t].native_error, b.records[t].native_error) << threads << " threads, trial " << t;
+        EXPECT_EQ(a.records[t].native_error, b.records[t].native_error)
+            << threads << " threads, trial " << t;
         EXPECT_EQ(a.records[t].nees, b.records[t].nees);
         EXPECT_EQ(a.records[t].iterations_to_converge, b.records[t].iterations_to_converge);
       }
@@ -105,11 +107,14 @@ TEST(TriangulationTest1, RejectsBadConfigs) {
     return c;
   };
   EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.baseline = 0; })), std::invalid_argument);
-  EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.noise = std::nan(""); })), std::invalid_argument);
+  EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.noise = std::nan(""); })),
+               std::invalid_argument);
   EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.depths = {10, -1}; })), std::invalid_argument);
   EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.trials = 0; })), std::invalid_argument);
-  EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.converge_probability = 1; })), std::invalid_argument);
-  EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.parameterizations.clear(); })), std::invalid_argument);
+  EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.converge_probability = 1; })),
+               std::invalid_argument);
+  EXPECT_THROW(runTest1(bad([](Test1Config& c) { c.parameterizations.clear(); })),
+               std::invalid_argument);
 }
 
 TEST(TriangulationTest1, ParameterizationNamesRoundTrip) {
@@ -131,8 +136,9 @@ TEST(TriangulationTest1, JsonAndCsvLayout) {
   ASSERT_TRUE(j.contains("results"));
   ASSERT_EQ(j["results"].size(), r.cells.size());
   for (const auto& row : j["results"]) {
-    for (const char* key : {"depth", "parameterization", "trials", "converged_fraction", "anees", "anees_bounds",
-                            "median_rel_depth_error", "rms_native_error", "seconds"}) {
+    for (const char* key :
+         {"depth", "parameterization", "trials", "converged_fraction", "anees", "anees_bounds",
+          "median_rel_depth_error", "rms_native_error", "seconds"}) {
       EXPECT_TRUE(row.contains(key)) << key;
     }
     EXPECT_EQ(row["anees_bounds"].size(), 2u);
@@ -147,7 +153,10 @@ TEST(TriangulationTest1, JsonAndCsvLayout) {
   std::ifstream in(dir / "trials.csv");
   std::string header;
   std::getline(in, header);
-  EXPECT_EQ(header.rfind("depth,parameterization,trial,ok,converged,iterations_to_converge,e0,e1,e2,bound0", 0), 0u);
+  EXPECT_EQ(
+      header.rfind(
+          "depth,parameterization,trial,ok,converged,iterations_to_converge,e0,e1,e2,bound0", 0),
+      0u);
   long rows = 0;
   for (std::string line; std::getline(in, line);) ++rows;
   EXPECT_EQ(rows, static_cast<long>(r.cells.size()) * c.trials);

@@ -25,9 +25,9 @@ InitBoundResult run(long samples, std::uint64_t seed = 11) {
 
 TEST(InitBound, ErrorsLieInTheUnitSphere) {
   const InitBoundResult r = run(200000);
-  EXPECT_LE(r.max_norm, 1.0 + 1e-12);            // eq. 36
-  EXPECT_GT(r.max_norm, 0.999);                  // and the bound is reached
-  EXPECT_LT(r.max_eq36_residual, 1e-12);         // |v|^2 = 1 - sin^2(phi) cos^2(theta)
+  EXPECT_LE(r.max_norm, 1.0 + 1e-12);     // eq. 36
+  EXPECT_GT(r.max_norm, 0.999);           // and the bound is reached
+  EXPECT_LT(r.max_eq36_residual, 1e-12);  // |v|^2 = 1 - sin^2(phi) cos^2(theta)
   EXPECT_LE(r.max_log_chart_norm, 0.5 * kPi + 1e-12);
 }
 
@@ -38,11 +38,13 @@ TEST(InitBound, CovarianceIsFiveEighteenths) {
     for (int j = 0; j < 3; ++j) {
       const double expected = i == j ? 5.0 / 18.0 : 0.0;
       // 5 Monte Carlo standard errors (about 5e-4 here): a wrong factor fails by far.
-      EXPECT_NEAR(r.covariance(i, j), expected, 5.0 * r.covariance_standard_error(i, j) + 1e-12) << i << j;
+      EXPECT_NEAR(r.covariance(i, j), expected, 5.0 * r.covariance_standard_error(i, j) + 1e-12)
+          << i << j;
     }
   }
   // quatfeat's Log chart: about 0.5317 I (initialization.hpp), not 5/18.
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.log_chart_covariance(i, i), kInitialLogChartVariance, 6e-3);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(r.log_chart_covariance(i, i), kInitialLogChartVariance, 6e-3);
 }
 
 TEST(InitBound, DeterministicAndKeepsTheFirstSamples) {
@@ -70,8 +72,8 @@ TEST(InitBound, JsonAndCsv) {
   EXPECT_DOUBLE_EQ(j["max_norm"].get<double>(), r.max_norm);
   EXPECT_DOUBLE_EQ(j["analytic"].get<double>(), 5.0 / 18.0);
 
-  const std::filesystem::path path =
-      std::filesystem::temp_directory_path() / ("quatfeat_init_bound_" + std::to_string(::getpid()) + ".csv");
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("quatfeat_init_bound_" + std::to_string(::getpid()) + ".csv");
   writeCsv(path.string(), r);
   std::ifstream in(path);
   long lines = 0;

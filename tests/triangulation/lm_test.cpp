@@ -41,7 +41,8 @@ TYPED_TEST_SUITE(TriangulationLmTyped, Parameterizations);
 TYPED_TEST(TriangulationLmTyped, JacobianMatchesCentralDifferences) {
   using P = TypeParam;
   // Near, far, lateral and behind-the-first-camera points, all projectable in both views.
-  const Eigen::Vector3d points[] = {{0.5, 0.0, 10.0}, {0.3, -0.2, 1000.0}, {-3.0, 2.0, 5.0}, {0.5, 0.1, -20.0}};
+  const Eigen::Vector3d points[] = {
+      {0.5, 0.0, 10.0}, {0.3, -0.2, 1000.0}, {-3.0, 2.0, 5.0}, {0.5, 0.1, -20.0}};
   for (const Eigen::Vector3d& p : points) {
     const std::array<View, 2> views = noiseFreeViews(Eigen::Vector3d(0.4, 0.1, 30.0));
     const P x = P::FromPoint(p);
@@ -58,8 +59,10 @@ TYPED_TEST(TriangulationLmTyped, JacobianMatchesCentralDifferences) {
     const Eigen::Matrix<double, 4, 3> numeric = test::numericJacobian(predicted, x);
     // Scale-aware: entries span many orders of magnitude at depth 1000.
     const double scale = numeric.cwiseAbs().maxCoeff();
-    EXPECT_LE((J - numeric).cwiseAbs().maxCoeff(), 1e-6 * scale) << P::name() << " at " << p.transpose()
-                                                                  << "\nanalytic\n" << J << "\nnumeric\n" << numeric;
+    EXPECT_LE((J - numeric).cwiseAbs().maxCoeff(), 1e-6 * scale)
+        << P::name() << " at " << p.transpose() << "\nanalytic\n"
+        << J << "\nnumeric\n"
+        << numeric;
   }
 }
 
@@ -71,9 +74,8 @@ TYPED_TEST(TriangulationLmTyped, NoiseFreeDataGiveTheTruth) {
   // within 100 fixed-lambda iterations only at this short range (the paper's point).
   const P x0 = P::FromPoint(2.0 * p);
   int calls = 0;
-  const LmResult<P> lm = solveLevenbergMarquardt(x0, views, LmOptions{1e-5, 100}, [&](int k, const P&) {
-    EXPECT_EQ(k, ++calls);
-  });
+  const LmResult<P> lm = solveLevenbergMarquardt(x0, views, LmOptions{1e-5, 100},
+                                                 [&](int k, const P&) { EXPECT_EQ(k, ++calls); });
   ASSERT_TRUE(lm.ok);
   EXPECT_EQ(lm.iterations_done, 100);
   EXPECT_EQ(calls, 100);
@@ -90,7 +92,8 @@ TYPED_TEST(TriangulationLmTyped, NoiseFreeDataGiveTheTruth) {
 TEST(TriangulationLm, StopsOnThePrincipalPlane) {
   // A point with z = 0 in camera 1 cannot be projected: the solver must stop, not NaN.
   const std::array<View, 2> views = noiseFreeViews(Eigen::Vector3d(0.5, 0.0, 10.0));
-  const CartesianPoint<double> x0 = CartesianPoint<double>::FromPoint(Eigen::Vector3d(1.0, 1.0, 0.0));
+  const CartesianPoint<double> x0 =
+      CartesianPoint<double>::FromPoint(Eigen::Vector3d(1.0, 1.0, 0.0));
   const LmResult<CartesianPoint<double>> lm =
       solveLevenbergMarquardt(x0, views, LmOptions{}, [](int, const CartesianPoint<double>&) {});
   EXPECT_FALSE(lm.ok);

@@ -35,7 +35,7 @@ TEST(TriangulationSweep, CartesianConvergesOnlyNearTenBaselines) {
   EXPECT_EQ(cart.nonconverging.first_ratio, 1.0);
   EXPECT_EQ(cart.nonconverging.count, 3);
   EXPECT_TRUE(std::isnan(cart.nonconverging.tail_from_ratio));  // the largest ratio passes
-  EXPECT_TRUE(r.cells[1 * np].converges);  // ratio 10, cartesian
+  EXPECT_TRUE(r.cells[1 * np].converges);                       // ratio 10, cartesian
   // ... and again at d/b = 1e4, where the start is within the noise: |rho0 - rho| = 0.9e-4
   // is below sigma_rho = sqrt(2) sigma / b, so the truth test (rightly) cannot reject it.
   EXPECT_TRUE(r.cells[4 * np].converges);
@@ -63,7 +63,8 @@ TEST(TriangulationSweep, CartesianConversionBreaksAtLargeNoiseTimesRatio) {
   const SweepResult r = runSweep(c);
   for (const SweepBoundary& b : r.boundaries) {
     EXPECT_EQ(b.nonconverging.count, 0);
-    EXPECT_EQ(b.cartesian_inconsistent.tail_from_ratio, 1e4) << parameterizationName(b.parameterization);
+    EXPECT_EQ(b.cartesian_inconsistent.tail_from_ratio, 1e4)
+        << parameterizationName(b.parameterization);
   }
   for (const SweepCell& cell : r.cells) {
     if (cell.ratio >= 1e4) {

@@ -77,8 +77,8 @@ TEST(VioApp, TinyRunWritesPinnedJsonAndTumFiles) {
     std::ofstream out(config);
     out << "{\"duration\": 2.0, \"max-features\": 10}\n";
   }
-  const Result r = runApp("--config " + config + " --runs 1 --seed 5 --duration 3 --json " + json_path +
-                          " --out " + dir);
+  const Result r = runApp("--config " + config + " --runs 1 --seed 5 --duration 3 --json " +
+                          json_path + " --out " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(json_path);
   const nlohmann::json j = nlohmann::json::parse(in);

@@ -29,7 +29,8 @@ TEST(VioEkfConsistency, PropagationOnlyDriftMatchesCovariance) {
     const SimRun run = simulate(sim, 1000 + k);
     const SensorSetup sensors = SensorSetup::FromSimRun(run, config);
     QuaternionCameraEkf ekf(config, sensors);
-    ekf.initialize(initialEstimate(run, config, 77 + k), initialImuCovariance(config, sensors.imu.noise));
+    ekf.initialize(initialEstimate(run, config, 77 + k),
+                   initialImuCovariance(config, sensors.imu.noise));
     std::size_t c = 0;
     for (std::size_t i = 0; i + 1 < run.imu.size() && c < check_times.size(); ++i) {
       ImuSample s = run.imu[i];
@@ -105,7 +106,8 @@ TEST_P(VioEkfShortRun, PositionNeesWithinBandAndErrorSmall) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Variants, VioEkfShortRun,
-                         ::testing::Values("inverse_depth", "quaternion_camera", "quaternion_global"));
+                         ::testing::Values("inverse_depth", "quaternion_camera",
+                                           "quaternion_global"));
 
 }  // namespace
 }  // namespace quatfeat::vio

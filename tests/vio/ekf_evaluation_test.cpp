@@ -66,7 +66,8 @@ TEST(VioEkfConfig, BadValuesAreRejectedWithTheirName) {
   expectRejected(with([](EkfConfig& c) { c.max_features = -1; }), "max_features");
   expectRejected(with([](EkfConfig& c) { c.gate_probability = 1.0; }), "gate_probability");
   expectRejected(with([](EkfConfig& c) { c.max_gate_rejections = 0; }), "max_gate_rejections");
-  expectRejected(with([](EkfConfig& c) { c.init.inverse_depth_sigma_rho = 0.0; }), "inverse_depth_sigma_rho");
+  expectRejected(with([](EkfConfig& c) { c.init.inverse_depth_sigma_rho = 0.0; }),
+                 "inverse_depth_sigma_rho");
   expectRejected(with([](EkfConfig& c) { c.init.inverse_depth_rho0 = NAN; }), "inverse_depth_rho0");
   expectRejected(with([](EkfConfig& c) { c.imu_noise_scale = -2.0; }), "imu_noise_scale");
   expectRejected(with([](EkfConfig& c) { c.sigma_position0 = INFINITY; }), "sigma_position0");
@@ -88,7 +89,8 @@ TEST(VioEkfConfig, BadSensorsAndNamesAreRejected) {
   expectRejected([&] { makeFilter("cartesian", c, test::testSensors()); }, "known: inverse_depth");
   QuaternionCameraEkf ekf(c, test::testSensors());
   expectRejected([&] { ekf.propagate(ImuSample{}, 0.0); }, "dt");
-  expectRejected([&] { ekf.resetState(ImuState{}, {}, Eigen::MatrixXd::Identity(3, 3)); }, "15 + 3 n");
+  expectRejected([&] { ekf.resetState(ImuState{}, {}, Eigen::MatrixXd::Identity(3, 3)); },
+                 "15 + 3 n");
 }
 
 }  // namespace

@@ -59,7 +59,9 @@ TEST(VioEkfJacobian, ImuStepNoiseMatchesNumeric) {
       t.accel -= n;
       return imuStep(x, t, dt, model);
     };
-    auto vecPlus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) { return Eigen::Vector3d(a + d); };
+    auto vecPlus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) {
+      return Eigen::Vector3d(a + d);
+    };
     const Eigen::Matrix<double, 15, 3> Gg = numericJacobianWith<kImuDim, 3, double>(
         gyroFn, Eigen::Vector3d::Zero().eval(), vecPlus, imuMinus);
     const Eigen::Matrix<double, 15, 3> Ga = numericJacobianWith<kImuDim, 3, double>(
@@ -67,8 +69,10 @@ TEST(VioEkfJacobian, ImuStepNoiseMatchesNumeric) {
     const double vg = std::pow(model.noise.gyro_noise_density, 2) / dt;
     const double va = std::pow(model.noise.accel_noise_density, 2) / dt;
     Matrix15 Qn = vg * Gg * Gg.transpose() + va * Ga * Ga.transpose();
-    Qn.block<3, 3>(kGyroBias, kGyroBias) += std::pow(model.noise.gyro_bias_walk, 2) * dt * Eigen::Matrix3d::Identity();
-    Qn.block<3, 3>(kAccelBias, kAccelBias) += std::pow(model.noise.accel_bias_walk, 2) * dt * Eigen::Matrix3d::Identity();
+    Qn.block<3, 3>(kGyroBias, kGyroBias) +=
+        std::pow(model.noise.gyro_bias_walk, 2) * dt * Eigen::Matrix3d::Identity();
+    Qn.block<3, 3>(kAccelBias, kAccelBias) +=
+        std::pow(model.noise.accel_bias_walk, 2) * dt * Eigen::Matrix3d::Identity();
     // Q's entries are tiny: compare relative to its own scale.
     const double scale = Qn.cwiseAbs().maxCoeff();
     EXPECT_TRUE(jacobianNear(Q / scale, Qn / scale, 1e-5)) << "trial " << trial;
@@ -115,18 +119,22 @@ TEST(VioEkfJacobian, GlobalInitializationAttitudeJacobianMatchesNumeric) {
       const Eigen::Matrix3d R_BG = so3Exp(Eigen::Vector3d(-theta)) * x.R_BG;
       return FeatureQuaternion<double>::FromBearing(R_BG.transpose() * u_B);
     };
-    const auto plus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) { return Eigen::Vector3d(a + d); };
+    const auto plus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) {
+      return Eigen::Vector3d(a + d);
+    };
     const auto minus = [](const FeatureQuaternion<double>& a, const FeatureQuaternion<double>& b) {
       return a.boxminus(b);
     };
-    const auto num = numericJacobianWith<3, 3, double>(fn, Eigen::Vector3d::Zero().eval(), plus, minus);
+    const auto num =
+        numericJacobianWith<3, 3, double>(fn, Eigen::Vector3d::Zero().eval(), plus, minus);
     EXPECT_TRUE(jacobianNear(globalBearingAttitudeJacobian(f0.vec(), x.R_BG), num, kTol));
   }
 }
 
 template <typename Model>
 class VioEkfModelJacobian : public ::testing::Test {};
-using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
+using Models =
+    ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
 TYPED_TEST_SUITE(VioEkfModelJacobian, Models);
 
 TYPED_TEST(VioEkfModelJacobian, FeatureMoveMatchesNumeric) {
@@ -166,7 +174,8 @@ TYPED_TEST(VioEkfModelJacobian, FeatureMoveMatchesNumeric) {
         return scratch;
       };
       const auto posePlus = [](const Pose& a, const Pose& d) { return Pose(a + d); };
-      const auto numP = numericJacobianWith<3, 6, double>(byPose, Pose::Zero().eval(), posePlus, featMinus);
+      const auto numP =
+          numericJacobianWith<3, 6, double>(byPose, Pose::Zero().eval(), posePlus, featMinus);
       EXPECT_TRUE(jacobianNear(J_g_pose, numP, kTol)) << "depth " << depth;
     }
   }
@@ -184,7 +193,8 @@ TYPED_TEST(VioEkfModelJacobian, MeasurementMatchesNumeric) {
     for (int trial = 0; trial < 3; ++trial) {
       Joint s;
       s.x = test::randomImuState(rng);
-      s.f.push_back(test::makeFeature<Model>(Eigen::Vector3d(0.2 * trial - 0.2, 0.15, 1.0), depth, s.x, R_CB));
+      s.f.push_back(test::makeFeature<Model>(Eigen::Vector3d(0.2 * trial - 0.2, 0.15, 1.0), depth,
+                                             s.x, R_CB));
       Eigen::Vector2d y;
       Eigen::Matrix<double, 2, 3> H_f, H_t;
       ASSERT_TRUE(predictMeasurement<Model>(s.f[0], s.x, R_CB, &y, &H_f, &H_t));
@@ -197,8 +207,12 @@ TYPED_TEST(VioEkfModelJacobian, MeasurementMatchesNumeric) {
         predictMeasurement<Model>(a.f[0], a.x, R_CB, &ya, &A, &B);
         return ya;
       };
-      const auto plus = [](const Joint& a, const Eigen::Matrix<double, kDim, 1>& d) { return a.boxplus(d); };
-      const auto minus = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return Eigen::Vector2d(a - b); };
+      const auto plus = [](const Joint& a, const Eigen::Matrix<double, kDim, 1>& d) {
+        return a.boxplus(d);
+      };
+      const auto minus = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+        return Eigen::Vector2d(a - b);
+      };
       const auto num = numericJacobianWith<2, kDim, double>(fn, s, plus, minus);
       EXPECT_TRUE(jacobianNear(H, num, kTol)) << "depth " << depth;
     }

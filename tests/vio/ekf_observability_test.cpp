@@ -35,13 +35,15 @@ class VioEkfObservability : public ::testing::Test {
     const double depths[kFeatures] = {6.0, 150.0, 2000.0, 1e6};
     for (int k = 0; k < kFeatures; ++k) {
       dirs_.push_back(Eigen::Vector3d(0.15 * (k - 1.5), 0.1 * (k % 2) - 0.05, 1.0).normalized());
-      start_.f.push_back(test::makeFeature<Model>(dirs_.back(), depths[k], start_.x, sensors_.R_CB));
+      start_.f.push_back(
+          test::makeFeature<Model>(dirs_.back(), depths[k], start_.x, sensors_.R_CB));
     }
   }
 
   /// The joint state after rotating the world by `angle` about its z axis (gravity's).
   static Joint rotateWorld(const Joint& s, double angle) {
-    const Eigen::Matrix3d Rz = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d Rz =
+        Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     Joint out;
     out.x = s.x;
     out.x.R_BG = s.x.R_BG * Rz.transpose();
@@ -62,7 +64,8 @@ class VioEkfObservability : public ::testing::Test {
   std::vector<Eigen::Vector3d> dirs_;
 };
 
-using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
+using Models =
+    ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
 TYPED_TEST_SUITE(VioEkfObservability, Models);
 
 TYPED_TEST(VioEkfObservability, YawNullspaceIsTheDerivativeOfAWorldRotation) {
@@ -74,9 +77,10 @@ TYPED_TEST(VioEkfObservability, YawNullspaceIsTheDerivativeOfAWorldRotation) {
   const Joint plus = TestFixture::rotateWorld(this->start_, h);
   const Joint minus = TestFixture::rotateWorld(this->start_, -h);
   const Eigen::Matrix<double, kDim, 1> numeric =
-      (plus.template boxminus<kDim>(this->start_) - minus.template boxminus<kDim>(this->start_)) / (2.0 * h);
-  EXPECT_LT((numeric - u).norm(), 1e-6 * (1.0 + u.norm())) << "numeric " << numeric.transpose()
-                                                          << "\nanalytic " << u.transpose();
+      (plus.template boxminus<kDim>(this->start_) - minus.template boxminus<kDim>(this->start_)) /
+      (2.0 * h);
+  EXPECT_LT((numeric - u).norm(), 1e-6 * (1.0 + u.norm()))
+      << "numeric " << numeric.transpose() << "\nanalytic " << u.transpose();
   EXPECT_NEAR(u.template segment<3>(kTheta).norm(), 1.0, 1e-12);  // constrainYaw() relies on it
 }
 
@@ -86,11 +90,13 @@ TYPED_TEST(VioEkfObservability, MeasurementsDoNotSeeTheWorldRotation) {
   for (int k = 0; k < TestFixture::kFeatures; ++k) {
     Eigen::Vector2d y, y_rot;
     Eigen::Matrix<double, 2, 3> H_f, H_t, unused_f, unused_t;
-    ASSERT_TRUE(predictMeasurement<TypeParam>(this->start_.f[k], this->start_.x, this->sensors_.R_CB, &y, &H_f, &H_t));
-    ASSERT_TRUE(predictMeasurement<TypeParam>(rotated.f[k], rotated.x, this->sensors_.R_CB, &y_rot, &unused_f,
-                                              &unused_t));
+    ASSERT_TRUE(predictMeasurement<TypeParam>(this->start_.f[k], this->start_.x,
+                                              this->sensors_.R_CB, &y, &H_f, &H_t));
+    ASSERT_TRUE(predictMeasurement<TypeParam>(rotated.f[k], rotated.x, this->sensors_.R_CB, &y_rot,
+                                              &unused_f, &unused_t));
     EXPECT_LT((y - y_rot).norm(), 1e-12) << "feature " << k;
-    const Eigen::Vector2d Hu = H_t * u.template segment<3>(kTheta) + H_f * u.template segment<3>(kImuDim + 3 * k);
+    const Eigen::Vector2d Hu =
+        H_t * u.template segment<3>(kTheta) + H_f * u.template segment<3>(kImuDim + 3 * k);
     EXPECT_LT(Hu.norm(), 1e-10 * (1.0 + H_f.norm() + H_t.norm())) << "feature " << k;
   }
 }
@@ -128,13 +134,16 @@ TYPED_TEST(VioEkfObservability, PropagationCommutesWithTheWorldRotation) {
 }
 
 /// Information along u: u^T P^-1 u.
-double information(const Eigen::MatrixXd& P, const Eigen::VectorXd& u) { return u.dot(P.ldlt().solve(u)); }
+double information(const Eigen::MatrixXd& P, const Eigen::VectorXd& u) {
+  return u.dot(P.ldlt().solve(u));
+}
 
 /// The relative change of the yaw information u^T P^-1 u over one update with every
 /// feature observed (no marginalization, no new features), u taken at the estimate before
 /// and after.
 template <typename Model, typename Fixture>
-double yawInformationGain(const Fixture& fx, bool constrained, double mature_ratio, std::int64_t* young) {
+double yawInformationGain(const Fixture& fx, bool constrained, double mature_ratio,
+                          std::int64_t* young) {
   std::mt19937 rng(43);
   EkfConfig config;
   config.max_features = Fixture::kFeatures;

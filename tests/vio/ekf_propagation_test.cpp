@@ -32,8 +32,8 @@ class VioEkfPropagation : public ::testing::Test {
     const bool id = std::is_same_v<Feature, InverseDepthPoint<double>>;
     const double depths[kFeatures] = {8.0, 200.0, id ? 3000.0 : -1.0};  // -1: at infinity
     for (int k = 0; k < kFeatures; ++k) {
-      start_.f.push_back(test::makeFeature<Model>(Eigen::Vector3d(0.2 * (k - 1), 0.1, 1.0), depths[k],
-                                                  start_.x, sensors_.R_CB));
+      start_.f.push_back(test::makeFeature<Model>(Eigen::Vector3d(0.2 * (k - 1), 0.1, 1.0),
+                                                  depths[k], start_.x, sensors_.R_CB));
     }
     for (int s = 0; s < kSteps; ++s) samples_.push_back(test::randomSample(rng));
     P0_ = test::randomCovariance(rng, kDim, 0.05);
@@ -73,7 +73,8 @@ class VioEkfPropagation : public ::testing::Test {
   Eigen::MatrixXd P0_;
 };
 
-using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
+using Models =
+    ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
 TYPED_TEST_SUITE(VioEkfPropagation, Models);
 
 TYPED_TEST(VioEkfPropagation, BlockwiseImageRateEqualsDenseImuRate) {
@@ -119,7 +120,8 @@ TYPED_TEST(VioEkfPropagation, ComposedTransitionMatchesNumeric) {
   const auto composed = [this](const Joint& a) {
     Joint out;
     out.x = a.x;
-    for (const ImuSample& sample : this->samples_) out.x = imuStep(out.x, sample, Self::kDt, this->sensors_.imu);
+    for (const ImuSample& sample : this->samples_)
+      out.x = imuStep(out.x, sample, Self::kDt, this->sensors_.imu);
     const RelativeMotion rel = relativeMotion(a.x, out.x, this->sensors_.R_CB, Model::kGlobalAxes);
     for (const auto& f : a.f) {
       typename Self::Feature g;
@@ -139,7 +141,9 @@ TYPED_TEST(VioEkfPropagation, ComposedTransitionMatchesNumeric) {
     s = this->denseStep(s, sample, &Phi_full, &G_full, &Q);
     Phi_total = Phi_full * Phi_total;
   }
-  const auto plus = [](const Joint& a, const Eigen::Matrix<double, kDim, 1>& d) { return a.boxplus(d); };
+  const auto plus = [](const Joint& a, const Eigen::Matrix<double, kDim, 1>& d) {
+    return a.boxplus(d);
+  };
   const auto minus = [](const Joint& a, const Joint& b) { return a.template boxminus<kDim>(b); };
   const auto num = numericJacobianWith<kDim, kDim, double>(composed, this->start_, plus, minus);
   EXPECT_TRUE(jacobianNear(Phi_total, num, 1e-6));

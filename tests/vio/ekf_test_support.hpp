@@ -22,7 +22,8 @@ inline Eigen::Matrix3d testR_CB() {
   R_BC0.col(0) = -Eigen::Vector3d::UnitY();
   R_BC0.col(1) = -Eigen::Vector3d::UnitZ();
   R_BC0.col(2) = Eigen::Vector3d::UnitX();
-  const Eigen::Matrix3d pitch = Eigen::AngleAxisd(10.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d pitch =
+      Eigen::AngleAxisd(10.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
   return (pitch * R_BC0).transpose();
 }
 
@@ -76,11 +77,13 @@ typename Model::Feature makeFeature(const Eigen::Vector3d& dir_C, double depth, 
   const Eigen::Vector3d u_C = dir_C.normalized();
   if constexpr (Model::kGlobalAxes) {
     const Eigen::Vector3d u_G = x.R_BG.transpose() * R_CB.transpose() * u_C;
-    return depth > 0.0 ? Model::Feature::FromBearingDepth(u_G, depth) : Model::Feature::FromBearing(u_G);
+    return depth > 0.0 ? Model::Feature::FromBearingDepth(u_G, depth)
+                       : Model::Feature::FromBearing(u_G);
   } else if constexpr (std::is_same_v<typename Model::Feature, InverseDepthPoint<double>>) {
     return Model::Feature::FromPoint(u_C * depth);
   } else {
-    return depth > 0.0 ? Model::Feature::FromBearingDepth(u_C, depth) : Model::Feature::FromBearing(u_C);
+    return depth > 0.0 ? Model::Feature::FromBearingDepth(u_C, depth)
+                       : Model::Feature::FromBearing(u_C);
   }
 }
 

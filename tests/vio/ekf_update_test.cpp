@@ -103,7 +103,7 @@ class VioEkfUpdate : public ::testing::Test {
   /// The filter's update of the same state and frame.
   Ekf<Model> filterUpdate(double ratio) const {
     EkfConfig config;
-    config.max_features = kFeatures;  // no new features
+    config.max_features = kFeatures;           // no new features
     config.observability_constrained = false;  // the reference has no constraint
     config.mature_ratio = ratio;
     Ekf<Model> ekf(config, sensors_);
@@ -123,7 +123,8 @@ class VioEkfUpdate : public ::testing::Test {
   CameraFrame frame_;
 };
 
-using Models = ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
+using Models =
+    ::testing::Types<InverseDepthCameraModel, QuaternionCameraModel, QuaternionGlobalModel>;
 TYPED_TEST_SUITE(VioEkfUpdate, Models);
 
 TYPED_TEST(VioEkfUpdate, BatchUpdateEqualsDenseReference) {
@@ -138,7 +139,8 @@ TYPED_TEST(VioEkfUpdate, BatchUpdateEqualsDenseReference) {
     EXPECT_LT((ekf.covariance() - P).cwiseAbs().maxCoeff(), 1e-9 * scale) << "ratio " << ratio;
     EXPECT_LT(ekf.imuState().boxminus(x).norm(), 1e-9) << "ratio " << ratio;
     for (int k = 0; k < TestFixture::kFeatures; ++k) {
-      EXPECT_LT(ekf.tracks()[k].f.boxminus(f[k]).norm(), 1e-9) << "ratio " << ratio << " feature " << k;
+      EXPECT_LT(ekf.tracks()[k].f.boxminus(f[k]).norm(), 1e-9)
+          << "ratio " << ratio << " feature " << k;
     }
   }
 }
@@ -187,15 +189,19 @@ TYPED_TEST(VioEkfUpdate, InverseDistanceSigmaMatchesCentralDifferences) {
       J(i) = (rho(f.boxplus(e)) - rho(f.boxplus(-e))) / (2.0 * step);
     }
     const double expected = std::sqrt(J * P_ff * J.transpose()) / rho(f);
-    EXPECT_NEAR(inverseDistanceRelativeSigma(f, P_ff), expected, 1e-6 * expected) << "feature " << k;
+    EXPECT_NEAR(inverseDistanceRelativeSigma(f, P_ff), expected, 1e-6 * expected)
+        << "feature " << k;
   }
   // At infinity (quaternions: b = 0; inverse depth: rho = 0) nothing is known; a point
   // behind (rho < 0) is judged by |rho|, and a quaternion and its negative agree.
   const double inf = std::numeric_limits<double>::infinity();
   const Eigen::Vector3d u = this->dirs_[0];
   if constexpr (std::is_same_v<Feature, InverseDepthPoint<double>>) {
-    EXPECT_EQ(inverseDistanceRelativeSigma(Feature::FromCoeffs(Eigen::Vector3d(0.1, 0.0, 0.0)), P_ff), inf);
-    const double behind = inverseDistanceRelativeSigma(Feature::FromCoeffs(Eigen::Vector3d(0.1, 0.0, -0.01)), P_ff);
+    EXPECT_EQ(
+        inverseDistanceRelativeSigma(Feature::FromCoeffs(Eigen::Vector3d(0.1, 0.0, 0.0)), P_ff),
+        inf);
+    const double behind =
+        inverseDistanceRelativeSigma(Feature::FromCoeffs(Eigen::Vector3d(0.1, 0.0, -0.01)), P_ff);
     EXPECT_TRUE(std::isfinite(behind) && behind > 0.0);
   } else {
     EXPECT_EQ(inverseDistanceRelativeSigma(Feature::FromBearing(u), P_ff), inf);

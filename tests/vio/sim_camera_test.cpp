@@ -50,15 +50,16 @@ TEST(VioSimCamera, NadirViewSeesTheConfiguredNumber) {
     int n = 0;
     for (int i = 0; i < 20; ++i) {
       for (int j = 0; j < 20; ++j) {
-        sum += cam.countInView(Eigen::Matrix3d::Identity(), Eigen::Vector3d(300.0 * i, 300.0 * j, h));
+        sum +=
+            cam.countInView(Eigen::Matrix3d::Identity(), Eigen::Vector3d(300.0 * i, 300.0 * j, h));
         ++n;
       }
     }
-    const double expected = c.features_in_nadir_view * (h / c.nadir_altitude) * (h / c.nadir_altitude);
+    const double expected =
+        c.features_in_nadir_view * (h / c.nadir_altitude) * (h / c.nadir_altitude);
     EXPECT_NEAR(sum / n, expected, 5.0 * std::sqrt(expected / n));
   }
-  EXPECT_NEAR(c.featureDensity(),
-              20.0 / std::pow(2.0 * 95.0 * std::tan(20.0 * kDeg), 2.0), 1e-15);
+  EXPECT_NEAR(c.featureDensity(), 20.0 / std::pow(2.0 * 95.0 * std::tan(20.0 * kDeg), 2.0), 1e-15);
 }
 
 // Noise-free observations are the library's pinhole projection (quatfeat::projectHomogeneous,
@@ -110,9 +111,9 @@ TEST(VioSimCamera, FramesContainEveryVisibleFeature) {
     for (const double yaw_deg : {0.0, 33.0, 200.0}) {
       SCOPED_TRACE("pitch " + std::to_string(pitch_deg) + " yaw " + std::to_string(yaw_deg));
       // Body pitch > 0 noses down here (rotation about +y_B with x forward, z up).
-      const Eigen::Matrix3d R_GB =
-          (Eigen::AngleAxisd(yaw_deg * kDeg, Eigen::Vector3d::UnitZ()) *
-           Eigen::AngleAxisd(pitch_deg * kDeg, Eigen::Vector3d::UnitY())).toRotationMatrix();
+      const Eigen::Matrix3d R_GB = (Eigen::AngleAxisd(yaw_deg * kDeg, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(pitch_deg * kDeg, Eigen::Vector3d::UnitY()))
+                                       .toRotationMatrix();
       const CameraFrame f = cam.observe(0.0, R_GB, p);
       std::set<std::int64_t> seen;
       for (const auto& o : f.observations) seen.insert(o.id);
@@ -137,11 +138,14 @@ TEST(VioSimCamera, NothingBehindTheCameraOrFromBelowGround) {
   CameraConfig c;
   c.pitch_below_horizon_deg = -60.0;  // looking up, into the sky
   CameraModel up(c, 1, 2);
-  EXPECT_TRUE(up.observe(0.0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 100)).observations.empty());
+  EXPECT_TRUE(up.observe(0.0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 100))
+                  .observations.empty());
   CameraModel down(CameraConfig{}, 1, 2);
-  EXPECT_TRUE(down.observe(0.0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -5)).observations.empty());
+  EXPECT_TRUE(down.observe(0.0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -5))
+                  .observations.empty());
   // Upside down: the default camera then looks up.
-  const Eigen::Matrix3d flipped = Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d flipped =
+      Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()).toRotationMatrix();
   EXPECT_EQ(down.countInView(flipped, Eigen::Vector3d(0, 0, 100)), 0);
   EXPECT_GT(down.countInView(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 100)), 0);
 }
@@ -163,7 +167,8 @@ TEST(VioSimCamera, BearingNoiseHasTheConfiguredSigma) {
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t j = 0; j < a.size(); ++j) {
       ASSERT_EQ(a[j].id, b[j].id);
-      const double angle = std::atan2(a[j].bearing.cross(b[j].bearing).norm(), a[j].bearing.dot(b[j].bearing));
+      const double angle =
+          std::atan2(a[j].bearing.cross(b[j].bearing).norm(), a[j].bearing.dot(b[j].bearing));
       sum2 += angle * angle;
       // Image-plane directions at the bearing: x_C and y_C projected onto its tangent plane.
       const Eigen::Vector3d d = a[j].bearing - b[j].bearing;
@@ -189,8 +194,10 @@ TEST(VioSimCamera, BearingNoiseHasTheConfiguredSigma) {
 TEST(VioSimCamera, GroundFeaturesAreLazyAndDeterministic) {
   const GroundFeatures w(CameraConfig().featureDensity(), 99);
   std::vector<std::pair<std::int64_t, Eigen::Vector3d>> big, small;
-  w.forEachInBox(-300, 300, -200, 400, [&](std::int64_t id, const Eigen::Vector3d& p) { big.emplace_back(id, p); });
-  w.forEachInBox(-10, 50, 0, 80, [&](std::int64_t id, const Eigen::Vector3d& p) { small.emplace_back(id, p); });
+  w.forEachInBox(-300, 300, -200, 400,
+                 [&](std::int64_t id, const Eigen::Vector3d& p) { big.emplace_back(id, p); });
+  w.forEachInBox(-10, 50, 0, 80,
+                 [&](std::int64_t id, const Eigen::Vector3d& p) { small.emplace_back(id, p); });
   ASSERT_GT(small.size(), 5u);
   std::set<std::int64_t> ids;
   for (const auto& [id, p] : big) {

@@ -71,7 +71,9 @@ class AllanAccumulator {
       }
     }
   }
-  double avar(std::size_t i) const { return s_[i].sum_sq / (2.0 * static_cast<double>(s_[i].diffs)); }
+  double avar(std::size_t i) const {
+    return s_[i].sum_sq / (2.0 * static_cast<double>(s_[i].diffs));
+  }
   long diffs(std::size_t i) const { return s_[i].diffs; }
 
  private:
@@ -168,8 +170,7 @@ TEST(VioSimImu, WhiteNoiseDensityIsRateIndependent) {
   const ImuNoise noise = ImuNoise::Adis16448();
   for (const double rate : {100.0, 1000.0}) {
     SCOPED_TRACE("rate " + std::to_string(rate));
-    const AllanResult r =
-        staticAllan(noise, rate, 600.0, {1, static_cast<long>(0.1 * rate)}, 7);
+    const AllanResult r = staticAllan(noise, rate, 600.0, {1, static_cast<long>(0.1 * rate)}, 7);
     for (std::size_t i = 0; i < 2; ++i) {
       EXPECT_NEAR(r.gyro_ratio[i], 1.0, 5.0 * r.gyro_sd[i]);
       EXPECT_NEAR(r.accel_ratio[i], 1.0, 5.0 * r.accel_sd[i]);

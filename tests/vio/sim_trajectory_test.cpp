@@ -24,8 +24,8 @@ struct Strapdown {
   Eigen::Vector3d v, p;
 };
 
-void cubicInputs(const std::vector<ImuSample>& s, std::size_t k, double tau,
-                 Eigen::Vector3d* w, Eigen::Vector3d* f) {
+void cubicInputs(const std::vector<ImuSample>& s, std::size_t k, double tau, Eigen::Vector3d* w,
+                 Eigen::Vector3d* f) {
   std::size_t i0 = k == 0 ? 0 : k - 1;
   if (i0 + 3 >= s.size()) i0 = s.size() - 4;
   const double x = tau + static_cast<double>(k - i0);  // nodes at 0, 1, 2, 3
@@ -124,8 +124,9 @@ TEST(VioSimTrajectory, RunHasConsistentTimesAndFields) {
   for (std::size_t k = 0; k < n; ++k) {
     EXPECT_DOUBLE_EQ(run.imu[k].t, static_cast<double>(k) / 200.0);
     EXPECT_DOUBLE_EQ(run.truth[k].t, run.imu[k].t);
-    EXPECT_LT((run.truth[k].R_GB.transpose() * run.truth[k].R_GB -
-               Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    EXPECT_LT(
+        (run.truth[k].R_GB.transpose() * run.truth[k].R_GB - Eigen::Matrix3d::Identity()).norm(),
+        1e-12);
   }
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     EXPECT_DOUBLE_EQ(run.frames[i].t, run.imu[10 * i].t);  // a camera time is an IMU time

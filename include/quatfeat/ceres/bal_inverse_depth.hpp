@@ -190,13 +190,13 @@ class BalInverseDepthAnchorAnalyticCost final
                 double** jacobians) const override {
     const double* anchor = parameters[0];
     const double* q = parameters[1];
-    const double intrinsics_only[kBalCameraSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                                                    anchor[6], anchor[7], anchor[8]};
+    const double intrinsics_only[kBalCameraSize] = {0.0, 0.0,       0.0,       0.0,      0.0,
+                                                    0.0, anchor[6], anchor[7], anchor[8]};
     const double m[3] = {q[0], q[1], -1.0};
     const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
     if (!want) {
-      return internal::balEvaluate(intrinsics_only, m, 0.0, observed_, residuals, nullptr,
-                                   nullptr, nullptr);
+      return internal::balEvaluate(intrinsics_only, m, 0.0, observed_, residuals, nullptr, nullptr,
+                                   nullptr);
     }
     double J_anchor_scratch[2 * kBalCameraSize];
     double* J_anchor = jacobians[0] != nullptr ? jacobians[0] : J_anchor_scratch;
@@ -213,8 +213,7 @@ class BalInverseDepthAnchorAnalyticCost final
       J.leftCols<6>().setZero();
     }
     if (jacobians[1] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 2, kBalInverseDepthSize, Eigen::RowMajor>> J_q(
-          jacobians[1]);
+      Eigen::Map<Eigen::Matrix<double, 2, kBalInverseDepthSize, Eigen::RowMajor>> J_q(jacobians[1]);
       J_q.leftCols<2>() = J_r_P.leftCols<2>();
       J_q.col(2).setZero();
     }
@@ -266,8 +265,8 @@ class BalInverseDepthAnalyticCost final
     const internal::BalRotation rotation_a{omega_a};
     Eigen::Vector3d z;
     const Eigen::Vector3d x = internal::balInverseDepthWorldPoint(anchor, q, rotation_a, &z);
-    const bool want = jacobians != nullptr && (jacobians[0] != nullptr ||
-                                               jacobians[1] != nullptr || jacobians[2] != nullptr);
+    const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr ||
+                                               jacobians[2] != nullptr);
     if (!want) {
       return internal::balEvaluate(camera, x.data(), rho, observed_, residuals, nullptr, nullptr,
                                    nullptr);
@@ -296,8 +295,7 @@ class BalInverseDepthAnalyticCost final
     if (jacobians[2] != nullptr) {
       const Eigen::Map<const Eigen::Vector3d> t_i(camera + 3);
       const Eigen::Map<const Eigen::Vector3d> t_a(anchor + 3);
-      Eigen::Map<Eigen::Matrix<double, 2, kBalInverseDepthSize, Eigen::RowMajor>> J_q(
-          jacobians[2]);
+      Eigen::Map<Eigen::Matrix<double, 2, kBalInverseDepthSize, Eigen::RowMajor>> J_q(jacobians[2]);
       J_q.leftCols<2>() = AB.leftCols<2>();
       J_q.col(2) = A * t_i - AB * t_a;
     }

@@ -95,11 +95,11 @@ struct BalRotation : So3Coefficients<double> {
 ///
 /// Rotation: d(R x)/d omega = -[R x]x J_l(omega), from Exp(omega + d) = Exp(J_l d) Exp(omega).
 /// Projection: with p = -P/P_z, r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2,
-///   du/dp = f (d I + 2 (k1 + 2 k2 r2) p p^T),  dp/dP = [-1/P_z, 0, P_x/P_z^2; 0, -1/P_z, P_y/P_z^2],
-///   du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p, du/dt = (du/dP) w.
-inline bool balEvaluate(const double* camera, const double* x, double w,
-                        const double* observed, double* residual, double* J_r_camera,
-                        Eigen::Matrix<double, 2, 3>* J_r_P, Eigen::Matrix3d* R_out) {
+///   du/dp = f (d I + 2 (k1 + 2 k2 r2) p p^T),  dp/dP = [-1/P_z, 0, P_x/P_z^2; 0, -1/P_z,
+///   P_y/P_z^2], du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p, du/dt = (du/dP) w.
+inline bool balEvaluate(const double* camera, const double* x, double w, const double* observed,
+                        double* residual, double* J_r_camera, Eigen::Matrix<double, 2, 3>* J_r_P,
+                        Eigen::Matrix3d* R_out) {
   const Eigen::Map<const Eigen::Vector3d> omega(camera);
   const Eigen::Map<const Eigen::Vector3d> t(camera + 3);
   const BalRotation rotation{Eigen::Vector3d(omega)};
@@ -129,7 +129,7 @@ inline bool balEvaluate(const double* camera, const double* x, double w,
   *J_r_P = A;
 
   const Eigen::Matrix3d K = skew(omega);
-  *R_out = so3Polynomial(K, rotation.a, rotation.b);                          // so3Exp(omega)
+  *R_out = so3Polynomial(K, rotation.a, rotation.b);                     // so3Exp(omega)
   const Eigen::Matrix3d J_l = so3Polynomial(K, rotation.b, rotation.c);  // so3LeftJacobian(omega)
   const Eigen::Matrix<double, 2, 3> J_r_omega = -(A * skew(Rx)) * J_l;
 
@@ -170,8 +170,7 @@ class BalAnalyticCost final : public ceres::SizedCostFunction<2, kBalCameraSize,
     const double w = PointSize == 4 ? X[PointSize - 1] : 1.0;
     const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
     if (!want) {
-      return internal::balEvaluate(camera, X, w, observed_, residuals, nullptr, nullptr,
-                                   nullptr);
+      return internal::balEvaluate(camera, X, w, observed_, residuals, nullptr, nullptr, nullptr);
     }
     double J_camera_scratch[2 * kBalCameraSize];
     double* J_camera = jacobians[0] != nullptr ? jacobians[0] : J_camera_scratch;

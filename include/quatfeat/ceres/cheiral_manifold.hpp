@@ -80,9 +80,9 @@ class CheiralBoundary {
 ///   the step quality ratio drops, and the trust region shrinks for every parameter.
 /// - Tracking (TrackBoundary{}; one object per point, used with CheiralityActiveSet): the
 ///   active set marks a point at infinity whose cost pushes outward as held ("pinned").
-///   While pinned and at b = 0 the outward/inward direction +-v is taken out of the model: PlusJacobian's
-///   last row (d b) is zero, F = [[v x]; 0], and Plus drops the step's component along v,
-///   so the point moves only along the plane at infinity (its direction) and Ceres' model
+///   While pinned and at b = 0 the outward/inward direction +-v is taken out of the model:
+///   PlusJacobian's last row (d b) is zero, F = [[v x]; 0], and Plus drops the step's component
+///   along v, so the point moves only along the plane at infinity (its direction) and Ceres' model
 ///   is exact for it again. CheiralityActiveSet releases the point as soon as its cost
 ///   would decrease inward (toward finite depth). This is an active-set method for the
 ///   one inequality b >= 0.
@@ -153,7 +153,6 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public Ch
     return base_.MinusJacobian(x, jacobian);
   }
 
-
  private:
   FeatureQuaternionManifold base_;
 };
@@ -222,9 +221,9 @@ class CheiralInverseDepthManifold final : public ceres::Manifold, public Cheiral
 /// boundary (x[k] = 0) it computes the ambient gradient g of the point's cost (robust losses
 /// included) and holds the point when sign * g[k] >= 0, i.e. when moving inward would not
 /// lower the cost. For the quaternion (k = b) this is the tangent-space test g_t . v <= 0,
-/// the inward step being d = -v: F v = [0; -1] at b = 0, so g_t . v = -g[3]. The work is proportional to the observations of the points at
-/// infinity only. Not compatible with Solver::Options::use_inner_iterations (Ceres forbids
-/// an evaluation callback there).
+/// the inward step being d = -v: F v = [0; -1] at b = 0, so g_t . v = -g[3]. The work is
+/// proportional to the observations of the points at infinity only. Not compatible with
+/// Solver::Options::use_inner_iterations (Ceres forbids an evaluation callback there).
 class CheiralityActiveSet final : public ceres::EvaluationCallback {
  public:
   /// The problem whose residual blocks are read; it must outlive the solve.

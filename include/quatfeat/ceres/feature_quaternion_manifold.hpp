@@ -50,10 +50,18 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
     // F = [b I + [v x]; -v^T], eq. 16, written out row by row.
     const double vx = x[0], vy = x[1], vz = x[2], b = x[3];
     double* J = jacobian;
-    J[0] = b;    J[1] = -vz;  J[2] = vy;
-    J[3] = vz;   J[4] = b;    J[5] = -vx;
-    J[6] = -vy;  J[7] = vx;   J[8] = b;
-    J[9] = -vx;  J[10] = -vy; J[11] = -vz;
+    J[0] = b;
+    J[1] = -vz;
+    J[2] = vy;
+    J[3] = vz;
+    J[4] = b;
+    J[5] = -vx;
+    J[6] = -vy;
+    J[7] = vx;
+    J[8] = b;
+    J[9] = -vx;
+    J[10] = -vy;
+    J[11] = -vz;
     return true;
   }
 
@@ -88,9 +96,18 @@ class FeatureQuaternionManifold final : public ceres::Manifold {
     // F^T: the transpose of PlusJacobian, row-major 3x4.
     const double vx = x[0], vy = x[1], vz = x[2], b = x[3];
     double* J = jacobian;
-    J[0] = b;    J[1] = vz;   J[2] = -vy;  J[3] = -vx;
-    J[4] = -vz;  J[5] = b;    J[6] = vx;   J[7] = -vy;
-    J[8] = vy;   J[9] = -vx;  J[10] = b;   J[11] = -vz;
+    J[0] = b;
+    J[1] = vz;
+    J[2] = -vy;
+    J[3] = -vx;
+    J[4] = -vz;
+    J[5] = b;
+    J[6] = vx;
+    J[7] = -vy;
+    J[8] = vy;
+    J[9] = -vx;
+    J[10] = b;
+    J[11] = -vz;
     return true;
   }
 };

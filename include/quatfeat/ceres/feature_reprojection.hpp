@@ -86,8 +86,8 @@ class FeatureReprojectionAnalyticCost final : public ceres::SizedCostFunction<2,
         Eigen::Quaterniond(q_unit(3), q_unit(0), q_unit(1), q_unit(2)).toRotationMatrix();
     const FeatureQuaterniond f = FeatureQuaterniond::FromUnitCoeffsUnchecked(fc / fc.norm());
 
-    const bool want = jacobians != nullptr &&
-                      (jacobians[0] != nullptr || jacobians[1] != nullptr || jacobians[2] != nullptr);
+    const bool want = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr ||
+                                               jacobians[2] != nullptr);
     Eigen::Matrix3d J_g_f;
     Eigen::Matrix<double, 3, 6> J_g_pose;
     const FeatureQuaterniond g = transform(f, R_CW, p_W_C, want ? &J_g_f : nullptr,
@@ -107,18 +107,15 @@ class FeatureReprojectionAnalyticCost final : public ceres::SizedCostFunction<2,
       const Eigen::Matrix<double, 2, 3> J_y_d = -2.0 * J_y_g_s * J_g_pose.leftCols<3>();
       // The autodiff functor normalizes q, so the ambient derivative scales with 1/|q|.
       Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> J_r_q(jacobians[0]);
-      J_r_q =
-          (J_y_d * Q.transpose()) / q.norm();
+      J_r_q = (J_y_d * Q.transpose()) / q.norm();
     }
     if (jacobians[1] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J_r_p(jacobians[1]);
-      J_r_p =
-          J_y_g_s * J_g_pose.rightCols<3>();
+      J_r_p = J_y_g_s * J_g_pose.rightCols<3>();
     }
     if (jacobians[2] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> J_r_f(jacobians[2]);
-      J_r_f =
-          (J_y_g_s * J_g_f) * f.minusJacobian() / fc.norm();  // J_tangent F^T
+      J_r_f = (J_y_g_s * J_g_f) * f.minusJacobian() / fc.norm();  // J_tangent F^T
     }
     return true;
   }

@@ -39,7 +39,8 @@ int main() {
     V3 d = V3::Zero();
     d(i) = 1e-6;
     const V3 col = (quatfeat::transform(f.boxplus(d), R, t).boxminus(g) -
-                    quatfeat::transform(f.boxplus(-d), R, t).boxminus(g)) / 2e-6;
+                    quatfeat::transform(f.boxplus(-d), R, t).boxminus(g)) /
+                   2e-6;
     check((col - J_g_f.col(i)).norm() < 1e-7, "J_g_f column");
   }
 

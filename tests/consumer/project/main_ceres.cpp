@@ -30,8 +30,8 @@ int main() {
   const Eigen::Vector3d target = Eigen::Vector3d(-0.2, 0.3, 1.0).normalized();
   ceres::Problem problem;
   problem.AddResidualBlock(
-      new ceres::AutoDiffCostFunction<BearingResidual, 3, 4>(new BearingResidual(target)),
-      nullptr, x.data());
+      new ceres::AutoDiffCostFunction<BearingResidual, 3, 4>(new BearingResidual(target)), nullptr,
+      x.data());
   problem.SetManifold(x.data(), new quatfeat::FeatureQuaternionManifold);
   ceres::Solver::Options options;
   ceres::Solver::Summary summary;
