@@ -15,6 +15,7 @@
 
 #include "quatfeat/ceres.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
+#include "cheiral_test_problem.hpp"
 
 namespace quatfeat {
 namespace {
@@ -202,11 +203,6 @@ TEST(CeresCheiralInverseDepthManifold, HeldPointKeepsRhoAtZero) {
   EXPECT_EQ(plus(shared, x, Eigen::Vector3d(0.0, 0.0, 0.5))(2), 0.5);
 }
 
-// A BAL camera looking down -z from `centre`, no rotation, f = 500, no distortion.
-std::vector<double> balCamera(const Eigen::Vector3d& centre) {
-  return {0.0, 0.0, 0.0, -centre.x(), -centre.y(), -centre.z(), 500.0, 0.0, 0.0};
-}
-
 // Three cameras on the x axis observing the homogeneous `truth` exactly; the inverse-depth
 // point q, anchored in camera 0, starts at `start`.
 struct TinyProblem {
@@ -215,7 +211,7 @@ struct TinyProblem {
   std::vector<Eigen::Vector2d> observations;
 
   TinyProblem(const Eigen::Vector4d& truth, const Eigen::Vector3d& start) : q(start) {
-    for (const double x : {-1.0, 0.0, 1.0}) cameras.push_back(balCamera({x, 0.0, 0.0}));
+    cameras = testing::cheiralTestCameras();
     for (auto& c : cameras) {
       double u[2] = {0.0, 0.0};
       EXPECT_TRUE(balProjectHomogeneous(c.data(), truth.data(), truth(3), u));
@@ -251,23 +247,12 @@ struct TinyProblem {
       active_set->watch(&problem);
       active_set->add(q.data(), manifold);
     }
-    ceres::Solver::Options so;
-    so.max_num_iterations = 200;
-    so.function_tolerance = 1e-14;
-    so.gradient_tolerance = 1e-16;
-    so.parameter_tolerance = 1e-14;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    return summary;
+    return testing::solveTinyProblem(&problem);
   }
 };
 
-// Observations of a far point behind the cameras (BAL cameras look down -z), and a start far
-// in front, its mirror image through the middle camera: it fits that camera, but its
-// parallax has the wrong sign. The Euclidean block reaches the point behind by taking rho
-// through zero; the best point in front of the anchor is at infinity.
-const Eigen::Vector4d kBehind = Eigen::Vector4d(0.3, 0.2, 400.0, 1.0).normalized();
-const Eigen::Vector4d kFarInFront = Eigen::Vector4d(-0.3, -0.2, -400.0, 1.0).normalized();
+using testing::kBehind;
+using testing::kFarInFront;
 
 TEST(CeresCheiralInverseDepthManifold, EuclideanBlockCrossesInfinityButCheiralDoesNot) {
   TinyProblem plain_problem(kBehind, Eigen::Vector3d::Zero());

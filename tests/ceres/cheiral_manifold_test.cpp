@@ -14,6 +14,7 @@
 
 #include "quatfeat/ceres.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
+#include "cheiral_test_problem.hpp"
 
 namespace quatfeat {
 namespace {
@@ -139,11 +140,6 @@ TEST(CeresCheiralManifold, HeldPointMovesOnlyAlongThePlaneAtInfinity) {
   EXPECT_FALSE(shared.pinned());
 }
 
-// A BAL camera looking down -z from `centre`, no rotation, f = 500, no distortion.
-std::vector<double> balCamera(const Eigen::Vector3d& centre) {
-  return {0.0, 0.0, 0.0, -centre.x(), -centre.y(), -centre.z(), 500.0, 0.0, 0.0};
-}
-
 // Three cameras on the x axis observing `truth` exactly; the point block starts at `start`.
 struct TinyProblem {
   std::vector<std::vector<double>> cameras;
@@ -151,7 +147,7 @@ struct TinyProblem {
   std::vector<Eigen::Vector2d> observations;
 
   TinyProblem(const Eigen::Vector4d& truth, const Eigen::Vector4d& start) : point(start) {
-    for (const double x : {-1.0, 0.0, 1.0}) cameras.push_back(balCamera({x, 0.0, 0.0}));
+    cameras = testing::cheiralTestCameras();
     for (auto& c : cameras) {
       double u[2] = {0.0, 0.0};
       EXPECT_TRUE(balProjectHomogeneous(c.data(), truth.data(), truth(3), u));
@@ -176,23 +172,12 @@ struct TinyProblem {
       active_set->watch(&problem);
       active_set->add(point.data(), static_cast<CheiralFeatureQuaternionManifold*>(manifold));
     }
-    ceres::Solver::Options so;
-    so.max_num_iterations = 200;
-    so.function_tolerance = 1e-14;
-    so.gradient_tolerance = 1e-16;
-    so.parameter_tolerance = 1e-14;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    return summary;
+    return testing::solveTinyProblem(&problem);
   }
 };
 
-// Observations of a far point behind the cameras (BAL cameras look down -z), and a start far
-// in front, its mirror image through the middle camera: it fits that camera, but its
-// parallax has the wrong sign. The unconstrained manifold reaches the point behind by
-// passing through infinity; the best point in front is at infinity.
-const Eigen::Vector4d kBehind = Eigen::Vector4d(0.3, 0.2, 400.0, 1.0).normalized();
-const Eigen::Vector4d kFarInFront = Eigen::Vector4d(-0.3, -0.2, -400.0, 1.0).normalized();
+using testing::kBehind;
+using testing::kFarInFront;
 
 TEST(CeresCheiralManifold, UnconstrainedManifoldCrossesInfinityButCheiralDoesNot) {
   TinyProblem plain_problem(kBehind, kFarInFront);
