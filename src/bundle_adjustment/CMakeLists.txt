@@ -7,9 +7,11 @@ endif()
 # .bz2 BAL files are read with libbz2 (Debian: libbz2-dev).
 find_package(BZip2 REQUIRED)
 
-add_library(quatfeat_bundle_adjustment STATIC bal_problem.cpp benchmark.cpp bundle_adjuster.cpp triangulate.cpp)
+add_library(quatfeat_bundle_adjustment STATIC
+  bal_problem.cpp benchmark.cpp bundle_adjuster.cpp triangulate.cpp
+  bundle_adjust_app.cpp ba_benchmark_app.cpp)
 target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bundle_adjustment
-  PUBLIC quatfeat::ceres nlohmann_json::nlohmann_json
+  PUBLIC quatfeat::ceres quatfeat_common nlohmann_json::nlohmann_json
   PRIVATE BZip2::BZip2)
 quatfeat_add_dev_target(quatfeat_bundle_adjustment)

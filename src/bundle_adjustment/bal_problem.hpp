@@ -38,10 +38,11 @@ struct BalProblem {
 };
 
 /// A malformed, truncated or unreadable BAL file. what() is "<file>:<line>: <problem>"
-/// (or "<file>: <problem>" when no line applies).
-class BalParseError : public std::runtime_error {
+/// (or "<file>: <problem>" when no line applies). An std::invalid_argument: bad input,
+/// which the apps report with exit code 2.
+class BalParseError : public std::invalid_argument {
  public:
-  using std::runtime_error::runtime_error;
+  using std::invalid_argument::invalid_argument;
 };
 
 /// Reads a BAL file; names ending in .bz2 are decompressed with libbz2. Checks the

@@ -1,4 +1,4 @@
-add_library(quatfeat_common STATIC chi_square.cpp cli.cpp plot.cpp progress.cpp)
+add_library(quatfeat_common STATIC chi_square.cpp cli.cpp output.cpp plot.cpp progress.cpp)
 target_include_directories(quatfeat_common PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_common PUBLIC quatfeat::quatfeat CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(quatfeat_common PRIVATE

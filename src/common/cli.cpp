@@ -1,41 +1,39 @@
 #include "common/cli.hpp"
 
-#include <filesystem>
-#include <fstream>
-#include <iostream>
+#include <algorithm>
+#include <exception>
+#include <ostream>
 #include <stdexcept>
 
 namespace quatfeat::apps {
 
-bool parseCommandLine(CLI::App& app, int argc, char** argv, int* exit_code) {
+std::vector<std::string> arguments(int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  return args;
+}
+
+std::optional<int> parseArguments(CLI::App& app, const std::vector<std::string>& args,
+                                  std::ostream& out, std::ostream& err) {
+  // CLI11 takes a vector in reverse order (it pops from the back).
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
-    app.parse(argc, argv);
+    app.parse(reversed);
   } catch (const CLI::CallForHelp& e) {
-    *exit_code = app.exit(e);
-    return false;
+    return app.exit(e, out, err);
   } catch (const CLI::CallForAllHelp& e) {
-    *exit_code = app.exit(e);
-    return false;
+    return app.exit(e, out, err);
   } catch (const CLI::ParseError& e) {
-    std::cerr << app.get_name() << ": " << e.what() << "\n"
-              << "Run '" << app.get_name() << " --help' for the flags and their ranges.\n";
-    *exit_code = kExitBadInput;
-    return false;
+    err << app.get_name() << ": " << e.what() << "\n"
+        << "Run '" << app.get_name() << " --help' for the flags and their ranges.\n";
+    return kExitBadInput;
   }
-  return true;
+  return std::nullopt;
 }
 
-void writeJson(const nlohmann::json& json, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  out << json.dump(2) << "\n";
-  if (!out) throw std::runtime_error("error while writing " + path);
-}
-
-void makeDirectories(const std::string& path) {
-  std::error_code ec;
-  std::filesystem::create_directories(path, ec);
-  if (ec) throw std::runtime_error("cannot create directory " + path + ": " + ec.message());
+int reportError(const std::string& name, const std::exception& e, std::ostream& err) {
+  err << name << ": " << e.what() << "\n";
+  return dynamic_cast<const std::invalid_argument*>(&e) != nullptr ? kExitBadInput : kExitFailure;
 }
 
 }  // namespace quatfeat::apps

@@ -1,27 +1,42 @@
-// Shared command-line conventions of the quatfeat apps (CLI11 underneath):
-// bad flags and out-of-range values print one clear message and exit with code 2.
+// Shared command-line conventions of the quatfeat apps (CLI11 underneath).
+//
+// Every app is a module in src/ with the same three parts, so that its main() is one call
+// and the Python package and the fuzzers drive exactly the code the executable runs:
+//   struct Options;                                     // every flag's value
+//   std::optional<int> parse(args, Options*, out, err); // flags -> Options, or an exit code
+//   int run(const Options&, out, report, err);          // the work; exit code, JSON report
+//
+// Exit codes, the same in every app: 0 success; 1 failure (a solve, an output file or a
+// plot that could not be made); 2 bad input (a flag out of range, a malformed or
+// unreadable input file), with one message naming the flag or file.
 #pragma once
 
+#include <iosfwd>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 namespace quatfeat::apps {
 
-/// Exit code for bad input (flags, files).
+inline constexpr int kExitSuccess = 0;
+inline constexpr int kExitFailure = 1;
 inline constexpr int kExitBadInput = 2;
 
-/// Parses argv with app. On --help returns 0 through *exit_code; on an error prints
-/// "<app name>: <message>" and a hint to stderr and sets *exit_code to kExitBadInput.
-/// Returns true when the program should go on.
-bool parseCommandLine(CLI::App& app, int argc, char** argv, int* exit_code);
+/// argv[1..argc-1] as strings.
+std::vector<std::string> arguments(int argc, char** argv);
 
-/// Writes json (pretty, 2 spaces) to path. Throws std::runtime_error naming the path when
-/// the file cannot be written.
-void writeJson(const nlohmann::json& json, const std::string& path);
+/// Parses args (without the program name) into app. Returns std::nullopt when the program
+/// should go on; otherwise the exit code: 0 after --help (the help went to out), or
+/// kExitBadInput after "<app name>: <message>" and a hint went to err. Never throws for
+/// bad flags.
+std::optional<int> parseArguments(CLI::App& app, const std::vector<std::string>& args,
+                                  std::ostream& out, std::ostream& err);
 
-/// Creates the directory (and parents); throws std::runtime_error naming it on failure.
-void makeDirectories(const std::string& path);
+/// The exit code of an exception that ended a run: kExitBadInput for
+/// std::invalid_argument (and the input-file errors derived from it), kExitFailure
+/// otherwise; "<name>: <what>" goes to err.
+int reportError(const std::string& name, const std::exception& e, std::ostream& err);
 
 }  // namespace quatfeat::apps

@@ -3,8 +3,10 @@
 add_library(quatfeat_triangulation STATIC
   experiment.cpp
   init_bound.cpp
+  init_bound_app.cpp
   report.cpp
-  sweep.cpp)
+  sweep.cpp
+  triangulation_app.cpp)
 target_include_directories(quatfeat_triangulation PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_triangulation PUBLIC quatfeat::quatfeat quatfeat_common
   nlohmann_json::nlohmann_json Threads::Threads)

@@ -10,7 +10,8 @@
 #include "quatfeat/feature_quaternion.hpp"
 #include "quatfeat/initialization.hpp"
 #include "quatfeat/jpl.hpp"
-#include "triangulation/output_util.hpp"
+#include "common/output.hpp"
+#include "common/progress.hpp"
 #include "triangulation/rng.hpp"
 
 namespace quatfeat::triangulation {
@@ -33,7 +34,13 @@ InitBoundResult runInitBound(const InitBoundConfig& config) {
   Eigen::Vector3d m1 = Eigen::Vector3d::Zero();
   RandomStream rng(config.seed, 0, 0);
   const auto t0 = std::chrono::steady_clock::now();
+  constexpr long kProgressChunk = 1 << 16;
+  apps::Progress progress(
+      "init bound",
+      static_cast<std::size_t>((config.samples + kProgressChunk - 1) / kProgressChunk),
+      config.progress);
   for (long i = 0; i < config.samples; ++i) {
+    if (i % kProgressChunk == 0 && i > 0) progress.advance();
     InitBoundSample s;
     // Test 2, step 1: f = [u sin(phi); cos(phi)] (eq. 6), u uniform, phi ~ U[-2 pi, 2 pi].
     s.u = rng.unitVector();
@@ -61,6 +68,7 @@ InitBoundResult runInitBound(const InitBoundConfig& config) {
     r.max_eq36_residual = std::max(r.max_eq36_residual, std::abs(s.eq36_residual));
     if (i < config.keep_samples) r.kept.push_back(s);
   }
+  progress.finish();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double n = static_cast<double>(config.samples);
   r.mean = m1 / n;
@@ -121,7 +129,7 @@ nlohmann::json toJson(const InitBoundResult& r) {
 
 void writeCsv(const std::string& path, const InitBoundResult& r) {
   using output::csvNumber;
-  std::ofstream out = output::openCsv(path);
+  std::ofstream out = output::openForWriting(path);
   out << "index,u_x,u_y,u_z,phi,u0_x,u0_y,u0_z,v_x,v_y,v_z,v_norm,d_x,d_y,d_z,eq36_residual\n";
   for (std::size_t i = 0; i < r.kept.size(); ++i) {
     const InitBoundSample& s = r.kept[i];
@@ -134,7 +142,7 @@ void writeCsv(const std::string& path, const InitBoundResult& r) {
     for (int k = 0; k < 3; ++k) out << ',' << csvNumber(s.d(k));
     out << ',' << csvNumber(s.eq36_residual) << '\n';
   }
-  output::closeCsv(out, path);
+  output::finishWriting(out, path);
 }
 
 }  // namespace quatfeat::triangulation

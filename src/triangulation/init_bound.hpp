@@ -16,6 +16,7 @@ struct InitBoundConfig {
   long samples = 1000000;
   std::uint64_t seed = 1;
   long keep_samples = 100;  ///< how many samples to keep for the CSV / Fig. 5
+  bool progress = false;    ///< a progress line on stderr
 };
 
 /// One sample of the experiment.

@@ -4,17 +4,16 @@
 #include <fstream>
 #include <utility>
 
-#include "common/cli.hpp"
-#include "triangulation/output_util.hpp"
+#include "common/output.hpp"
 
 namespace quatfeat::triangulation {
 namespace {
 
-using output::closeCsv;
 using output::csvNumber;
+using output::finishWriting;
 using output::format;
 using output::number;
-using output::openCsv;
+using output::openForWriting;
 using output::vector3;
 
 nlohmann::json configJson(const Test1Config& c) {
@@ -118,9 +117,9 @@ nlohmann::json toJson(const Test1Result& r) {
 }
 
 void writeCsv(const std::string& dir, const Test1Result& r) {
-  apps::makeDirectories(dir);
+  output::makeDirectories(dir);
   const std::string trials_path = dir + "/trials.csv";
-  std::ofstream t = openCsv(trials_path);
+  std::ofstream t = openForWriting(trials_path);
   t << "depth,parameterization,trial,ok,converged,iterations_to_converge,e0,e1,e2,bound0,bound1,"
        "bound2,"
        "P00,P01,P02,P11,P12,P22,nees,truth_mahalanobis2,rel_depth_error\n";
@@ -137,10 +136,10 @@ void writeCsv(const std::string& dir, const Test1Result& r) {
         << csvNumber(rec.rel_depth_error) << '\n';
     }
   }
-  closeCsv(t, trials_path);
+  finishWriting(t, trials_path);
 
   const std::string summary_path = dir + "/summary.csv";
-  std::ofstream s = openCsv(summary_path);
+  std::ofstream s = openForWriting(summary_path);
   s << "depth,parameterization,trials,converged_fraction,anees,anees_lo,anees_hi,anees_inside,"
        "anees_converged,anees_cartesian,anees_cartesian_inside,rms_e0,rms_e1,rms_e2,median_rel_"
        "depth_error,"
@@ -155,7 +154,7 @@ void writeCsv(const std::string& dir, const Test1Result& r) {
     s << ',' << csvNumber(cell.median_rel_depth_error) << ',' << csvNumber(cell.median_iterations)
       << ',' << cell.failed << ',' << csvNumber(cell.seconds) << '\n';
   }
-  closeCsv(s, summary_path);
+  finishWriting(s, summary_path);
 }
 
 void printTable(std::ostream& os, const SweepResult& r) {
@@ -219,9 +218,9 @@ nlohmann::json toJson(const SweepResult& r) {
 }
 
 void writeCsv(const std::string& dir, const SweepResult& r) {
-  apps::makeDirectories(dir);
+  output::makeDirectories(dir);
   const std::string cells_path = dir + "/sweep_cells.csv";
-  std::ofstream c = openCsv(cells_path);
+  std::ofstream c = openForWriting(cells_path);
   c << "noise,ratio,parameterization,trials,converged_fraction,anees,anees_lo,anees_hi,converges,"
        "consistent,"
        "anees_cartesian,consistent_cartesian,median_rel_depth_error\n";
@@ -233,9 +232,9 @@ void writeCsv(const std::string& dir, const SweepResult& r) {
       << ',' << s.consistent << ',' << csvNumber(s.anees_cartesian) << ',' << s.consistent_cartesian
       << ',' << csvNumber(s.median_rel_depth_error) << '\n';
   }
-  closeCsv(c, cells_path);
+  finishWriting(c, cells_path);
   const std::string bounds_path = dir + "/sweep_boundaries.csv";
-  std::ofstream b = openCsv(bounds_path);
+  std::ofstream b = openForWriting(bounds_path);
   b << "parameterization,noise,test,first_ratio,tail_from_ratio,count\n";
   for (const SweepBoundary& s : r.boundaries) {
     const std::pair<const char*, const SweepFailures*> tests[] = {
@@ -248,7 +247,7 @@ void writeCsv(const std::string& dir, const SweepResult& r) {
         << f->count << '\n';
     }
   }
-  closeCsv(b, bounds_path);
+  finishWriting(b, bounds_path);
 }
 
 }  // namespace quatfeat::triangulation

@@ -5,7 +5,8 @@ set(QUATFEAT_VIO_FILTER_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/ekf.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/evaluation.cpp)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sim.cmake)
-add_library(quatfeat_vio STATIC ${QUATFEAT_VIO_FILTER_SOURCES} ${QUATFEAT_VIO_SIM_SOURCES})
+add_library(quatfeat_vio STATIC ${QUATFEAT_VIO_FILTER_SOURCES} ${QUATFEAT_VIO_SIM_SOURCES}
+  ${CMAKE_CURRENT_SOURCE_DIR}/vio_app.cpp)
 target_include_directories(quatfeat_vio PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_vio PUBLIC quatfeat::quatfeat quatfeat_common)
 quatfeat_add_dev_target(quatfeat_vio)

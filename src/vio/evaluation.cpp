@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "common/chi_square.hpp"
+#include "common/output.hpp"
 #include "quatfeat/constants.hpp"
 #include "quatfeat/jpl.hpp"
 
@@ -199,17 +200,8 @@ FilterSummary summarize(const std::vector<RunResult>& runs, TimeSeries* series) 
 
 // ---------------------------------------------------------------- files
 
-namespace {
-std::ofstream openForWriting(const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  return out;
-}
-void finishWriting(std::ofstream& out, const std::string& path) {
-  out.flush();
-  if (!out) throw std::runtime_error("error while writing " + path);
-}
-}  // namespace
+using output::finishWriting;
+using output::openForWriting;
 
 void writeTum(const std::string& path, const std::vector<double>& t,
               const std::vector<Eigen::Matrix3d>& R_GB, const std::vector<Eigen::Vector3d>& p_G) {

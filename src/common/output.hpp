@@ -1,4 +1,5 @@
-// Small output helpers shared by the Test 1, sweep and Test 2 reports.
+// Writing the apps' results: numbers for JSON and CSV, tables, and files opened and closed
+// with errors that name the path. Every app and report module writes through these.
 #pragma once
 
 #include <cmath>
@@ -6,13 +7,12 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-namespace quatfeat::triangulation::output {
+namespace quatfeat::output {
 
 /// A JSON number, or null when not finite (JSON has no NaN or infinity).
 inline nlohmann::json number(double x) {
@@ -48,15 +48,16 @@ inline std::string csvNumber(double x) {
   return os.str();
 }
 
-inline std::ofstream openCsv(const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  return out;
-}
+/// Opens path for writing; throws std::runtime_error("cannot write <path>") on failure.
+std::ofstream openForWriting(const std::string& path);
 
-inline void closeCsv(std::ofstream& out, const std::string& path) {
-  out.close();
-  if (!out) throw std::runtime_error("error while writing " + path);
-}
+/// Closes out; throws std::runtime_error("error while writing <path>") when any write failed.
+void finishWriting(std::ofstream& out, const std::string& path);
 
-}  // namespace quatfeat::triangulation::output
+/// Writes json (pretty, 2 spaces) to path, with the errors of openForWriting/finishWriting.
+void writeJson(const nlohmann::json& json, const std::string& path);
+
+/// Creates the directory (and parents); throws std::runtime_error naming it on failure.
+void makeDirectories(const std::string& path);
+
+}  // namespace quatfeat::output

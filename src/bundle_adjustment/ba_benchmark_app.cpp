@@ -1,0 +1,201 @@
+#include "bundle_adjustment/ba_benchmark_app.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <ostream>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+#include "bundle_adjustment/bal_problem.hpp"
+#include "bundle_adjustment/bundle_adjuster.hpp"
+#include "common/cli.hpp"
+#include "common/output.hpp"
+#include "common/plot.hpp"
+#include "common/progress.hpp"
+
+namespace quatfeat::apps::ba_benchmark {
+namespace {
+
+namespace ba = quatfeat::bundle_adjustment;
+using output::format;
+
+const char* onOff(bool on) { return on ? "on" : "off"; }
+
+/// An output path whose folder does not exist, found before the benchmark rather than
+/// after it.
+void checkOutputPath(const std::string& flag, const std::string& path) {
+  if (path.empty()) return;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+    throw std::invalid_argument(flag + ": the folder " + dir.string() + " does not exist");
+  }
+}
+
+/// A depth factor: finite and > 0 (CLI::PositiveNumber lets inf and nan through, and its
+/// message spells out the largest double).
+const CLI::Validator kDepthFactor(
+    [](std::string& value) -> std::string {
+      char* end = nullptr;
+      const double k = std::strtod(value.c_str(), &end);
+      if (end == value.c_str() || *end != '\0' || !std::isfinite(k) || k <= 0.0) {
+        return "Value " + value + " is not a finite factor > 0";
+      }
+      return "";
+    },
+    "K > 0");
+
+void addFlags(CLI::App& app, Options* o) {
+  app.add_option("--bal", o->flags.bal, "BAL problem files (plain text or .bz2)")->required();
+  app.add_option("--points", o->flags.points, "point parameterizations")
+      ->check(CLI::IsMember(ba::pointModelNames()))
+      ->capture_default_str();
+  app.add_option("--perturb-depth", o->benchmark.perturb_depths,
+                 "depth factors K > 0: every point moved along the ray from its first camera to "
+                 "about K times its distance (K = 1: the file's start, one run)")
+      ->check(kDepthFactor)
+      ->capture_default_str();
+  app.add_option("--modes", o->flags.modes,
+                 "full: cameras and points free; structure: cameras fixed, one joint solve")
+      ->check(CLI::IsMember(ba::benchmarkModeNames()))
+      ->capture_default_str();
+  app.add_option("--seeds", o->benchmark.seeds, "seeded perturbations per cell")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--seed", o->benchmark.seed, "the first seed (then seed + 1, ...)")
+      ->capture_default_str();
+  app.add_option("--max-iterations", o->benchmark.max_iterations, "iteration budget of every solve")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--threads", o->benchmark.threads, "Ceres threads")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--cheirality", o->flags.cheirality,
+                 "enforce: homogeneous and inverse-depth points cannot pass through infinity "
+                 "to the far side of their cameras; ignore: unconstrained")
+      ->check(CLI::IsMember({"enforce", "ignore"}))
+      ->capture_default_str();
+  app.add_option("--structure-first", o->flags.structure_first,
+                 "before every solve, re-triangulate each point from its observations with the "
+                 "cameras as given, kept where that lowers its cost and keeps its side (on: "
+                 "most perturbed points are replaced so before the solve starts)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--hold-at-infinity", o->flags.hold_at_infinity,
+                 "with --cheirality enforce and quaternion points: hold points at infinity "
+                 "while their cost pushes outward (the active set)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--json", o->flags.json, "write the results as JSON to this path");
+  app.add_option("--csv", o->flags.csv, "write the table as CSV to this path");
+  app.add_option("--plot", o->flags.plot,
+                 "draw success fractions and final costs to this PNG (the JSON goes to --json, "
+                 "or beside the PNG)");
+  app.add_flag("--quiet", o->flags.quiet, "no progress line on stderr");
+}
+
+}  // namespace
+
+std::optional<int> parse(const std::vector<std::string>& args, Options* options, std::ostream& out,
+                         std::ostream& err) {
+  ba::BenchmarkOptions& b = options->benchmark;
+  Options::Flags& f = options->flags;
+  f.points.clear();
+  f.modes.clear();
+  for (const ba::PointModel p : b.points) f.points.push_back(ba::toString(p));
+  for (const ba::BenchmarkMode m : b.modes) f.modes.push_back(ba::toString(m));
+  f.cheirality = ba::toString(b.cheirality);
+  f.structure_first = onOff(b.structure_first);
+  f.hold_at_infinity = onOff(b.hold_at_infinity);
+  CLI::App app(
+      "Convergence of bundle adjustment with every point parameterization: each BAL "
+      "problem solved from its own start and from seeded depth perturbations, in full "
+      "bundle adjustment and structure only, each run compared with the lowest "
+      "unperturbed cost that keeps every point on its side of the camera.",
+      kName);
+  addFlags(app, options);
+  if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
+  try {
+    b.points.clear();
+    for (const std::string& p : f.points) b.points.push_back(ba::parsePointModel(p));
+    b.modes.clear();
+    for (const std::string& m : f.modes) b.modes.push_back(ba::parseBenchmarkMode(m));
+    b.cheirality = ba::parseCheirality(f.cheirality);
+    b.structure_first = f.structure_first == "on";
+    b.hold_at_infinity = f.hold_at_infinity == "on";
+    ba::validate(b);
+    checkOutputPath("--json", f.json);
+    checkOutputPath("--csv", f.csv);
+    checkOutputPath("--plot", f.plot);
+    if (!f.plot.empty() && f.json.empty()) f.json = f.plot + ".json";
+  } catch (const std::exception& e) {
+    return reportError(kName, e, err);
+  }
+  return std::nullopt;
+}
+
+int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostream& err) {
+  const Options::Flags& f = o.flags;
+  const ba::BenchmarkOptions& options = o.benchmark;
+  std::vector<ba::BenchmarkProblem> problems;
+  ba::BenchmarkResults results;
+  try {
+    for (const std::string& path : f.bal) problems.push_back({path, ba::readBalFile(path)});
+    const int solves = ba::benchmarkSolveCount(static_cast<int>(problems.size()), options);
+    Progress progress("ba benchmark", static_cast<std::size_t>(solves), !f.quiet);
+    results = ba::runBenchmark(problems, options, [&progress] { progress.advance(); });
+    progress.finish();
+  } catch (const std::exception& e) {
+    return reportError(kName, e, err);
+  }
+
+  out << format(
+      "%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
+      "cheirality %s, structure-first %s, hold-at-infinity %s\n  success: final cost "
+      "within %g (relative) or %g (absolute) of the reference, no point changed "
+      "side\n\n",
+      kName, problems.size(), options.max_iterations, options.seeds,
+      static_cast<unsigned>(options.seed), options.threads, ba::toString(options.cheirality),
+      onOff(options.structure_first), onOff(options.hold_at_infinity), ba::kSuccessTolerance,
+      ba::kSuccessFloor);
+  ba::writeTable(results, out);
+  out << "\n";
+  for (const ba::BenchmarkReference& r : results.references) {
+    const std::string label = r.bal + " (" + ba::toString(r.mode) + ")";
+    if (r.points) {
+      out << format("reference %s: %s, cost %.6e\n", label.c_str(), ba::toString(*r.points),
+                    *r.cost);
+    } else {
+      out << format("reference %s: none\n", label.c_str());
+      err << kName << ": " << label << ": every unperturbed solution moved a point to "
+          << "the other side of its camera, so there is no reference and no run counts as "
+          << "a success\n";
+    }
+  }
+
+  try {
+    const nlohmann::json j = ba::toJson(results);
+    if (report != nullptr) *report = j;
+    if (!f.json.empty()) output::writeJson(j, f.json);
+    if (!f.csv.empty()) {
+      std::ofstream csv = output::openForWriting(f.csv);
+      ba::writeCsv(results, csv);
+      output::finishWriting(csv, f.csv);
+    }
+  } catch (const std::exception& e) {
+    err << kName << ": " << e.what() << "\n";
+    return kExitFailure;
+  }
+  if (!f.plot.empty()) {
+    out.flush();  // the plot script shares stdout
+    if (!runPlotScript("ba_benchmark_plots.py", {"--json", f.json, "--out", f.plot})) {
+      return kExitFailure;
+    }
+    out << "wrote " << f.plot << "\n";
+  }
+  return kExitSuccess;
+}
+
+}  // namespace quatfeat::apps::ba_benchmark

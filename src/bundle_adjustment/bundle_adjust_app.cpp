@@ -1,0 +1,307 @@
+#include "bundle_adjustment/bundle_adjust_app.hpp"
+
+#include <exception>
+#include <memory>
+#include <ostream>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+#include "bundle_adjustment/bal_problem.hpp"
+#include "bundle_adjustment/bundle_adjuster.hpp"
+#include "common/cli.hpp"
+#include "common/output.hpp"
+#include "common/plot.hpp"
+#include "common/progress.hpp"
+
+namespace quatfeat::apps::bundle_adjust {
+namespace {
+
+namespace ba = quatfeat::bundle_adjustment;
+using output::format;
+
+ba::SolveOptions solveOptions(const Options& f) {
+  ba::SolveOptions o;
+  o.points = ba::parsePointModel(f.points);
+  o.jacobians = ba::parseJacobianMode(f.jacobians);
+  o.cheirality = ba::parseCheirality(f.cheirality);
+  o.structure_first = f.structure_first == "on";
+  o.hold_at_infinity = f.hold_at_infinity == "on";
+  o.fix_cameras = f.fix_cameras;
+  o.max_iterations = f.max_iterations;
+  o.threads = f.threads;
+  o.linear_solver = f.solver;
+  o.loss = f.loss;
+  o.loss_scale = f.loss_scale;
+  o.verbose = f.verbose;
+  o.structure_solver =
+      f.structure_solver == "joint" ? ba::StructureSolver::kJoint : ba::StructureSolver::kPerPoint;
+  return o;
+}
+
+void addFlags(CLI::App& app, Options* o) {
+  app.add_option("--bal", o->bal, "BAL problem file (plain text or .bz2)");
+  app.add_option("--points", o->points, "point parameterization")
+      ->check(CLI::IsMember(ba::pointModelNames()))
+      ->capture_default_str();
+  app.add_option("--cheirality", o->cheirality,
+                 "enforce: homogeneous and inverse-depth points stop at infinity instead of "
+                 "passing through it to the far side of their cameras; ignore: unconstrained")
+      ->check(CLI::IsMember({"enforce", "ignore"}))
+      ->capture_default_str();
+  app.add_option("--structure-first", o->structure_first,
+                 "before the solve, re-triangulate every point from its observations with the "
+                 "cameras held, keeping it where that lowers its cost and keeps its side")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--hold-at-infinity", o->hold_at_infinity,
+                 "with --cheirality enforce and quaternion or inverse-depth points: hold points at "
+                 "infinity "
+                 "while their cost pushes outward (the active set)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--jacobians", o->jacobians, "analytic cost functions or Ceres autodiff")
+      ->check(CLI::IsMember({"analytic", "autodiff"}))
+      ->capture_default_str();
+  app.add_option("--perturb-depth", o->perturb_depth,
+                 "move every point along the ray from its first camera to about K times its "
+                 "distance (K > 0, factor K exp(0.2 N(0,1)) seeded by --seed)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--fix-cameras", o->fix_cameras, "hold the cameras constant (structure only)");
+  app.add_option("--structure-solver", o->structure_solver,
+                 "with --fix-cameras: an independent Levenberg-Marquardt run per point, or one "
+                 "joint run over all points")
+      ->check(CLI::IsMember({"per-point", "joint"}))
+      ->capture_default_str();
+  app.add_option("--seed", o->seed, "random seed (perturbation, synthetic problem)")
+      ->capture_default_str();
+  app.add_option("--max-iterations", o->max_iterations, "iteration budget")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  app.add_option("--threads", o->threads, "Ceres threads")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--solver", o->solver, "Ceres linear solver")
+      ->check(CLI::IsMember(ba::linearSolverNames()))
+      ->capture_default_str();
+  app.add_option("--loss", o->loss, "robust loss")
+      ->check(CLI::IsMember(ba::lossNames()))
+      ->capture_default_str();
+  app.add_option("--loss-scale", o->loss_scale, "robust loss scale in pixels (> 0)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--json", o->json, "write the figures as JSON to this path");
+  app.add_option("--csv", o->csv, "write the per-iteration trace as CSV to this path");
+  app.add_option("--points-csv", o->points_csv,
+                 "write every point's start and end (homogeneous, side of its first camera, "
+                 "cost) as CSV to this path");
+  app.add_flag("--compare-unperturbed", o->compare_unperturbed,
+               "with --perturb-depth: also solve from the unperturbed start and report how "
+               "many points return to that optimum");
+  app.add_option("--synthetic-cameras", o->synthetic_cameras, "synthetic problem: cameras")
+      ->check(CLI::Range(2, 1000))
+      ->capture_default_str();
+  app.add_option("--synthetic-points", o->synthetic_points, "synthetic problem: points")
+      ->check(CLI::Range(10, 1000000))
+      ->capture_default_str();
+  app.add_option("--noise", o->noise, "synthetic problem: pixel noise sigma (>= 0)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--plot", o->plot,
+                 "draw the convergence (cost and gradient against iteration and time) to this "
+                 "PNG; the trace goes to --csv, or beside the PNG");
+  app.add_flag("--verbose", o->verbose, "Ceres' per-iteration log");
+  app.add_flag("--quiet", o->quiet, "no progress line on stderr");
+}
+
+void printRow(std::ostream& out, const char* name, const std::string& value) {
+  out << format("  %-36s %s\n", name, value.c_str());
+}
+
+std::string num(double v, const char* fmt = "%.6e") { return format(fmt, v); }
+
+void writeTraceCsv(const std::string& path, const ba::SolveReport& r) {
+  std::ofstream out = output::openForWriting(path);
+  out << "iteration,cost,gradient_max_norm,step_norm,cumulative_seconds,step_accepted\n";
+  for (const auto& it : r.trace) {
+    out << it.iteration << ',' << num(it.cost, "%.17g") << ',' << num(it.gradient_max_norm, "%.6g")
+        << ',' << num(it.step_norm, "%.6g") << ',' << num(it.cumulative_seconds, "%.6f") << ','
+        << (it.step_accepted ? 1 : 0) << '\n';
+  }
+  output::finishWriting(out, path);
+}
+
+void writePointsCsv(const std::string& path, const ba::BalProblem& start,
+                    const ba::BalProblem& end) {
+  std::ofstream out = output::openForWriting(path);
+  const std::vector<bool> front0 = ba::inFrontOfFirstCamera(start);
+  const std::vector<bool> front1 = ba::inFrontOfFirstCamera(end);
+  const std::vector<double> cost0 = ba::pointCosts(start);
+  const std::vector<double> cost1 = ba::pointCosts(end);
+  out << "point,x0,y0,z0,w0,x1,y1,z1,w1,in_front_start,in_front_end,cost_start,cost_end\n";
+  for (std::size_t j = 0; j < end.points.size(); ++j) {
+    const Eigen::Vector4d a = start.points[j] / start.points[j].norm();
+    const Eigen::Vector4d b = end.points[j] / end.points[j].norm();
+    out << j;
+    for (int i = 0; i < 4; ++i) out << ',' << num(a(i), "%.17g");
+    for (int i = 0; i < 4; ++i) out << ',' << num(b(i), "%.17g");
+    out << ',' << (front0[j] ? 1 : 0) << ',' << (front1[j] ? 1 : 0) << ',' << num(cost0[j], "%.17g")
+        << ',' << num(cost1[j], "%.17g") << '\n';
+  }
+  output::finishWriting(out, path);
+}
+
+}  // namespace
+
+std::optional<int> parse(const std::vector<std::string>& args, Options* options, std::ostream& out,
+                         std::ostream& err) {
+  CLI::App app(
+      "Bundle adjustment of a BAL problem with the points as Cartesian, inverse-depth, feature "
+      "quaternion or SphereManifold<4> parameters (Ceres). Without --bal it solves a "
+      "synthetic problem with far and at-infinity points.",
+      kName);
+  addFlags(app, options);
+  if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
+  if (options->compare_unperturbed && !options->perturb_depth) {
+    err << kName << ": --compare-unperturbed needs --perturb-depth\n";
+    return kExitBadInput;
+  }
+  return std::nullopt;
+}
+
+int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostream& err) {
+  ba::BalProblem problem;
+  std::string source;
+  std::optional<ba::BalProblem> reference;
+  std::optional<ba::SolveReport> reference_report;
+  ba::SolveReport r;
+  double fraction = -1.0;
+  std::string csv = f.csv;
+  try {
+    if (!f.bal.empty()) {
+      problem = ba::readBalFile(f.bal);
+      source = f.bal;
+    } else {
+      problem = ba::makeSyntheticProblem(f.synthetic_cameras, f.synthetic_points, f.noise, f.seed);
+      source = "synthetic (" + std::to_string(f.synthetic_cameras) + " cameras, " +
+               std::to_string(f.synthetic_points) + " points, a tenth far, a tenth at infinity)";
+    }
+    const ba::SolveOptions options = solveOptions(f);
+    if (f.perturb_depth) {
+      if (f.compare_unperturbed) {
+        reference = problem;
+        reference_report = ba::solveBundleAdjustment(&*reference, options);
+      }
+      ba::perturbDepth(&problem, *f.perturb_depth, f.seed);
+    }
+    const ba::BalProblem start = problem;
+    ba::SolveOptions solve = options;
+    Progress progress("bundle adjustment",
+                      static_cast<std::size_t>(ba::progressUnits(problem, solve)),
+                      !f.quiet && !f.verbose);
+    solve.on_progress = [&progress](int, double) { progress.advance(); };
+    r = ba::solveBundleAdjustment(&problem, solve);
+    progress.finish();
+
+    out << kName << ": " << source << "\n";
+    out << format(
+        "  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  "
+        "max-iterations=%d\n",
+        f.points.c_str(), f.cheirality.c_str(), f.jacobians.c_str(), f.solver.c_str(), f.threads,
+        f.loss.c_str(), f.max_iterations);
+    out << format("  cameras %d  points %d  observations %d  perturb-depth %s  fix-cameras %s\n\n",
+                  r.num_cameras, r.num_points, r.num_observations,
+                  f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
+                  f.fix_cameras ? "yes" : "no");
+    printRow(out, "quantity", "value");
+    printRow(out,
+             f.structure_first == "on" ? "initial cost (after structure-first)" : "initial cost",
+             num(r.initial_cost));
+    printRow(out, "final cost", num(r.final_cost));
+    printRow(out, "initial RMS reprojection error [px]", num(r.initial_rms, "%.6f"));
+    printRow(out, "final RMS reprojection error [px]", num(r.final_rms, "%.6f"));
+    printRow(out, r.mean_point_iterations > 0.0 ? "iterations (most of any point)" : "iterations",
+             std::to_string(r.iterations));
+    if (r.mean_point_iterations > 0.0) {
+      printRow(out, "iterations (mean per point)", num(r.mean_point_iterations, "%.2f"));
+    }
+    printRow(out, "solve time [s]", num(r.solve_seconds, "%.4f"));
+    printRow(out, "time per iteration [s]", num(r.seconds_per_iteration, "%.5f"));
+    printRow(out, "CPU time per iteration [s]", num(r.cpu_seconds_per_iteration, "%.5f"));
+    printRow(out, "termination", r.termination);
+    printRow(out, "observations behind camera initial", std::to_string(r.behind_camera_initial));
+    printRow(out, "observations behind camera final", std::to_string(r.behind_camera_final));
+    printRow(out, "points re-triangulated first", std::to_string(r.points_retriangulated));
+    printRow(out, "points at infinity final", std::to_string(r.points_at_infinity_final));
+    printRow(out, "points that changed side of camera", std::to_string(r.points_changed_side));
+    printRow(out, "  their share of the final cost", num(r.final_cost_changed_side));
+    if (r.failed_projections_final > 0) {
+      printRow(out, "observations on a camera plane", std::to_string(r.failed_projections_final));
+    }
+    if (reference) {
+      fraction = ba::fractionOfPointsAt(problem, *reference, 1e-3);
+      printRow(out, "unperturbed optimum: final cost", num(reference_report->final_cost));
+      printRow(out, "points back at it (1e-3 rel.)", num(100.0 * fraction, "%.2f%%"));
+    }
+    if (r.termination == "FAILURE") out << "  Ceres: " << r.message << "\n";
+
+    nlohmann::json j;
+    j["bal"] = f.bal.empty() ? nlohmann::json() : nlohmann::json(f.bal);
+    j["points"] = f.points;
+    j["jacobians"] = f.jacobians;
+    j["cheirality"] = f.cheirality;
+    j["structure_first"] = f.structure_first == "on";
+    j["hold_at_infinity"] = f.hold_at_infinity == "on";
+    j["solver"] = f.solver;
+    j["threads"] = f.threads;
+    j["loss"] = f.loss;
+    j["max_iterations"] = f.max_iterations;
+    j["perturb_depth"] = f.perturb_depth ? nlohmann::json(*f.perturb_depth) : nlohmann::json();
+    j["fix_cameras"] = f.fix_cameras;
+    j["seed"] = f.seed;
+    j["num_cameras"] = r.num_cameras;
+    j["num_points"] = r.num_points;
+    j["num_observations"] = r.num_observations;
+    j["initial_cost"] = r.initial_cost;
+    j["final_cost"] = r.final_cost;
+    j["initial_rms_reprojection_error"] = r.initial_rms;
+    j["rms_reprojection_error"] = r.final_rms;
+    j["iterations"] = r.iterations;
+    j["structure_solver"] = f.fix_cameras ? nlohmann::json(f.structure_solver) : nlohmann::json();
+    if (r.mean_point_iterations > 0.0) j["mean_point_iterations"] = r.mean_point_iterations;
+    j["solve_seconds"] = r.solve_seconds;
+    j["seconds_per_iteration"] = r.seconds_per_iteration;
+    j["cpu_seconds_per_iteration"] = r.cpu_seconds_per_iteration;
+    j["termination"] = r.termination;
+    j["message"] = r.message;
+    j["behind_camera_initial"] = r.behind_camera_initial;
+    j["behind_camera_final"] = r.behind_camera_final;
+    j["failed_projections_final"] = r.failed_projections_final;
+    j["points_changed_side"] = r.points_changed_side;
+    j["points_at_infinity_final"] = r.points_at_infinity_final;
+    j["points_retriangulated"] = r.points_retriangulated;
+    j["final_cost_changed_side"] = r.final_cost_changed_side;
+    if (reference) {
+      j["reference_final_cost"] = reference_report->final_cost;
+      j["points_at_reference_fraction"] = fraction;
+    }
+    if (report != nullptr) *report = j;
+    if (!f.json.empty()) output::writeJson(j, f.json);
+    if (!f.plot.empty() && csv.empty()) csv = f.plot + ".csv";
+    if (!csv.empty()) writeTraceCsv(csv, r);
+    if (!f.points_csv.empty()) writePointsCsv(f.points_csv, start, problem);
+  } catch (const std::exception& e) {
+    return reportError(kName, e, err);
+  }
+  if (!f.plot.empty()) {
+    out.flush();  // the plot script shares stdout
+    if (!runPlotScript("bundle_adjust_plots.py",
+                       {"--out", f.plot, "--trace", csv, "--label", f.points})) {
+      return kExitFailure;
+    }
+    out << "wrote " << f.plot << "\n";
+  }
+  return kExitSuccess;
+}
+
+}  // namespace quatfeat::apps::bundle_adjust

@@ -1,0 +1,60 @@
+// quatfeat-bundle-adjust as a library: bundle adjustment of a BAL problem (or a synthetic
+// one) with the points as Cartesian, inverse-depth, feature-quaternion or
+// SphereManifold<4> parameters. apps/bundle_adjust's main() and the Python package's
+// bundle_adjust() both run it (the conventions are in common/cli.hpp).
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace quatfeat::apps::bundle_adjust {
+
+inline constexpr const char* kName = "quatfeat-bundle-adjust";
+
+/// Every flag's value; the defaults are the flags' defaults.
+struct Options {
+  std::string bal;
+  std::string points = "quaternion";
+  std::string jacobians = "analytic";
+  std::string cheirality = "enforce";
+  std::string structure_first = "on";
+  std::string hold_at_infinity = "on";
+  std::optional<double> perturb_depth;
+  bool fix_cameras = false;
+  std::uint32_t seed = 1;
+  int max_iterations = 50;
+  int threads = 1;
+  std::string solver = "sparse_schur";
+  std::string loss = "none";
+  double loss_scale = 1.0;
+  std::string json;
+  std::string csv;
+  std::string points_csv;
+  std::string plot;
+  bool compare_unperturbed = false;
+  std::string structure_solver = "per-point";
+  int synthetic_cameras = 8;
+  int synthetic_points = 300;
+  double noise = 0.5;
+  bool verbose = false;
+  bool quiet = false;
+};
+
+/// Parses the flags (args without the program name) into *options. std::nullopt: go on;
+/// otherwise the exit code (0 after --help, 2 after a bad flag, the message on err).
+std::optional<int> parse(const std::vector<std::string>& args, Options* options,
+                         std::ostream& out = std::cout, std::ostream& err = std::cerr);
+
+/// Reads (or makes) the problem, solves it, prints the table to out and writes the files
+/// the flags ask for. *report (when given) receives the document --json writes. Returns
+/// the exit code.
+int run(const Options& options, std::ostream& out = std::cout, nlohmann::json* report = nullptr,
+        std::ostream& err = std::cerr);
+
+}  // namespace quatfeat::apps::bundle_adjust

@@ -1,0 +1,396 @@
+#include "vio/vio_app.hpp"
+
+#include <chrono>
+#include <exception>
+#include <fstream>
+#include <map>
+#include <ostream>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+#include "common/cli.hpp"
+#include "common/output.hpp"
+#include "common/plot.hpp"
+#include "common/progress.hpp"
+#include "quatfeat/constants.hpp"
+#include "vio/evaluation.hpp"
+
+namespace quatfeat::apps::vio {
+namespace {
+
+using namespace quatfeat::vio;
+using output::format;
+constexpr double kDeg = quatfeat::kPi<double> / 180.0;
+
+/// --config FILE: a JSON object whose keys are flag names (without "--"). Its entries become
+/// flags placed before the command line's, so the command line wins (options take the last
+/// value). Returns false (message printed) for an unreadable or malformed file.
+bool expandConfigFile(std::vector<std::string>* args, std::ostream& err) {
+  std::string path;
+  for (std::size_t i = 0; i < args->size(); ++i) {
+    const std::string& a = (*args)[i];
+    if (a == "--config" && i + 1 < args->size()) path = (*args)[i + 1];
+    if (a.rfind("--config=", 0) == 0) path = a.substr(9);
+  }
+  if (path.empty()) return true;
+  std::ifstream in(path);
+  if (!in) {
+    err << kName << ": cannot read config file " << path << "\n";
+    return false;
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    err << kName << ": " << path << ": malformed JSON: " << e.what() << "\n";
+    return false;
+  }
+  if (!j.is_object()) {
+    err << kName << ": " << path << ": the config must be a JSON object of flag: value\n";
+    return false;
+  }
+  std::vector<std::string> extra;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string flag = "--" + it.key();
+    if (it.key() == "config") {
+      err << kName << ": " << path << ": a config file cannot name another config\n";
+      return false;
+    }
+    const nlohmann::json& v = it.value();
+    if (v.is_boolean()) {
+      if (v.get<bool>()) extra.push_back(flag);
+    } else if (v.is_array()) {
+      extra.push_back(flag);
+      for (const auto& e : v) extra.push_back(e.is_string() ? e.get<std::string>() : e.dump());
+    } else if (v.is_string()) {
+      extra.push_back(flag + "=" + v.get<std::string>());
+    } else if (v.is_number()) {
+      extra.push_back(flag + "=" + v.dump());
+    } else {
+      err << kName << ": " << path << ": value of '" << it.key()
+          << "' must be a number, string, boolean or array\n";
+      return false;
+    }
+  }
+  args->insert(args->begin(), extra.begin(), extra.end());
+  return true;
+}
+
+void printTable(std::ostream& out, const FilterSummary& s, int runs, double duration) {
+  out << format("\n== %s  (%d run%s x %.0f s)\n", s.name.c_str(), runs, runs == 1 ? "" : "s",
+                duration);
+  out << format("  %-34s %12.3f m\n", "position RMSE", s.position_rmse);
+  out << format("  %-34s %12.4f deg\n", "orientation RMSE", s.orientation_rmse_deg);
+  out << format("  %-34s %12.3f   band [%.3f, %.3f], %.0f%% of times inside\n",
+                "ANEES position (3 dof)", s.anees_position, s.anees_bounds(0), s.anees_bounds(1),
+                100.0 * s.fraction_in_band_position);
+  out << format("  %-34s %12.3f   band [%.3f, %.3f], %.0f%% of times inside\n",
+                "ANEES orientation (3 dof)", s.anees_orientation, s.anees_bounds(0),
+                s.anees_bounds(1), 100.0 * s.fraction_in_band_orientation);
+  out << format("  %-34s %12.3f %%\n", "final drift / distance flown", s.final_drift_percent);
+  out << format("  %-34s %12.1f\n", "mean tracked features", s.mean_features);
+  out << format("  %-34s %12.1f %%\n", "measurements from young features",
+                100.0 * s.young_measurement_fraction);
+  out << format("  %-34s %12.2f s for %.0f s of data\n", "run time", s.wall_seconds,
+                s.data_seconds);
+  out << format("  %-34s %12.1f x\n", "real-time factor (wall clock)", s.real_time_factor);
+  out << format("  %-34s %12.1f x   (%.2f s CPU)\n", "real-time factor (CPU time)",
+                s.real_time_factor_cpu, s.cpu_seconds);
+  out << format("  %-34s %12.2f us\n", "per IMU step (mean + Phi, Q)", s.us_per_imu_step);
+  out << format("  %-34s %12.2f us\n", "per image propagation (feat + P)", s.us_per_propagation);
+  out << format("  %-34s %12.2f us\n", "per update (gate + Joseph)", s.us_per_update);
+  out << format("  %-34s %12.2f us\n", "per image management (marg/init)",
+                s.us_per_frame_management);
+}
+
+nlohmann::json summaryJson(const FilterSummary& s) {
+  return {{"name", s.name},
+          {"runs", s.runs},
+          {"position_rmse", s.position_rmse},
+          {"orientation_rmse_deg", s.orientation_rmse_deg},
+          {"anees_position", s.anees_position},
+          {"anees_orientation", s.anees_orientation},
+          {"young_measurement_fraction", s.young_measurement_fraction},
+          {"anees_bounds", {s.anees_bounds(0), s.anees_bounds(1)}},
+          {"fraction_in_band_position", s.fraction_in_band_position},
+          {"fraction_in_band_orientation", s.fraction_in_band_orientation},
+          {"final_drift_percent", s.final_drift_percent},
+          {"mean_features", s.mean_features},
+          {"wall_seconds", s.wall_seconds},
+          {"data_seconds", s.data_seconds},
+          {"real_time_factor", s.real_time_factor},
+          {"cpu_seconds", s.cpu_seconds},
+          {"real_time_factor_cpu", s.real_time_factor_cpu},
+          {"us_per_imu_step", s.us_per_imu_step},
+          {"us_per_propagation", s.us_per_propagation},
+          {"us_per_update", s.us_per_update},
+          {"us_per_frame_management", s.us_per_frame_management}};
+}
+
+void addFlags(CLI::App& app, Options* o) {
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  app.add_option("--config", o->config_path, "JSON file of flag: value pairs (command line wins)");
+  app.add_option("--runs", o->runs, "number of simulated trajectories")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--seed", o->seed, "seed of run 0 (run k uses seed + k)")->capture_default_str();
+  app.add_option("--duration", o->sim.duration, "seconds of data per run")
+      ->check(CLI::Range(1.0, 36000.0))
+      ->capture_default_str();
+  app.add_option("--json", o->json_path, "write the summary JSON here");
+  app.add_option("--out", o->out_dir, "output folder: CSV, TUM trajectories, plots")
+      ->capture_default_str();
+  app.add_flag("--plot", o->plot, "draw Fig. 6 (trajectories, RMSE and NEES vs time) into --out");
+  app.add_option("--filters", o->filters, "filters to run")
+      ->check(CLI::IsMember(filterNames()))
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->expected(1, 3);
+  // Simulator
+  app.add_option("--imu-rate", o->sim.imu_rate, "IMU rate (Hz)")
+      ->check(CLI::Range(10.0, 10000.0))
+      ->capture_default_str();
+  app.add_option("--internal-rate", o->sim.internal_rate, "simulator integration rate (Hz)")
+      ->check(CLI::Range(10.0, 100000.0))
+      ->capture_default_str();
+  app.add_option("--camera-rate", o->sim.camera.rate,
+                 "camera rate (Hz); imu-rate / camera-rate must be an integer")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+  app.add_option("--fov-deg", o->sim.camera.fov_deg, "camera field of view (deg)")
+      ->check(CLI::Range(1.0, 170.0))
+      ->capture_default_str();
+  app.add_option("--pitch-deg", o->sim.camera.pitch_below_horizon_deg,
+                 "camera pitch below the horizon (deg)")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  app.add_option("--bearing-sigma-deg", o->sim.camera.bearing_sigma_deg,
+                 "bearing noise, 1 sigma (deg)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  app.add_option("--features-in-view", o->sim.camera.features_in_nadir_view,
+                 "features in view looking straight down")
+      ->check(CLI::Range(1.0, 10000.0))
+      ->capture_default_str();
+  app.add_option("--max-range", o->sim.camera.max_range,
+                 "features farther than this are not detected (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--min-altitude", o->sim.quad.min_altitude, "lowest altitude of the path (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-altitude", o->sim.quad.max_altitude, "highest altitude of the path (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--min-speed", o->sim.quad.min_speed, "slowest segment speed (m/s)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-speed", o->sim.quad.max_speed, "fastest segment speed (m/s)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--gyro-noise", o->sim.imu_noise.gyro_noise_density,
+                 "gyro noise density (rad/s/sqrt(Hz))")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--accel-noise", o->sim.imu_noise.accel_noise_density,
+                 "accel noise density (m/s^2/sqrt(Hz))")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--gyro-bias-walk", o->sim.imu_noise.gyro_bias_walk,
+                 "gyro bias random walk (rad/s^2/sqrt(Hz))")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--accel-bias-walk", o->sim.imu_noise.accel_bias_walk,
+                 "accel bias random walk (m/s^3/sqrt(Hz))")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--gyro-turn-on", o->sim.imu_noise.gyro_turn_on_sigma,
+                 "gyro turn-on bias sigma (rad/s)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--accel-turn-on", o->sim.imu_noise.accel_turn_on_sigma,
+                 "accel turn-on bias sigma (m/s^2)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  // Filter
+  app.add_option("--max-features", o->ekf.max_features, "cap on tracked features")
+      ->check(CLI::Range(0, 500))
+      ->capture_default_str();
+  app.add_option("--gate-prob", o->ekf.gate_probability,
+                 "chi^2 gate probability per feature (2 dof)")
+      ->check(CLI::Range(0.5, 0.999999999))
+      ->capture_default_str();
+  app.add_option("--max-rejections", o->ekf.max_gate_rejections,
+                 "consecutive gate rejections before a track is dropped")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--rho0", o->ekf.init.inverse_depth_rho0, "inverse depth: initial rho (1/m)")
+      ->check(CLI::Range(-10.0, 10.0))
+      ->capture_default_str();
+  app.add_option("--sigma-rho", o->ekf.init.inverse_depth_sigma_rho,
+                 "inverse depth: initial sigma of rho (1/m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--quat-init-chart", o->quat_chart,
+                 "quaternion initial covariance: log (0.5317 I, the boxplus chart) or vector (5/18 "
+                 "I, the paper's)")
+      ->check(CLI::IsMember({"log", "vector"}))
+      ->capture_default_str();
+  app.add_option("--quat-init", o->quat_init,
+                 "quaternion initial covariance: measured (initialCovariance along the bearing, "
+                 "bearing noise "
+                 "across it) or isotropic (the paper's initialCovariance on all axes)")
+      ->check(CLI::IsMember({"measured", "isotropic"}))
+      ->capture_default_str();
+  app.add_option("--imu-noise-scale", o->ekf.imu_noise_scale, "filter's IMU noise / simulated")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--bearing-noise-scale", o->ekf.bearing_sigma_scale,
+                 "filter's bearing noise / simulated")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-attitude0-deg", o->sigma_attitude0_deg, "initial attitude sigma (deg)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-velocity0", o->ekf.sigma_velocity0, "initial velocity sigma (m/s)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-position0", o->ekf.sigma_position0, "initial position sigma (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--linearization", o->linearization,
+                 "oc: observability-constrained (the update does not add yaw information); "
+                 "standard: plain EKF Jacobians")
+      ->check(CLI::IsMember({"oc", "standard"}))
+      ->capture_default_str();
+  app.add_option("--mature-ratio", o->ekf.mature_ratio,
+                 "young features (sigma(rho)/rho above this) correct only young features; 0: off "
+                 "(plain EKF)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  app.add_flag("--zoh", o->zoh, "hold each IMU sample over its step instead of the trapezoid");
+
+  app.add_flag("--quiet", o->quiet, "no progress line on stderr");
+}
+
+}  // namespace
+
+std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::ostream& out,
+                         std::ostream& err) {
+  std::vector<std::string> expanded = args;
+  if (!expandConfigFile(&expanded, err)) return kExitBadInput;
+  o->sigma_attitude0_deg = o->ekf.sigma_attitude0 / kDeg;
+  CLI::App app{
+      "quatfeat-vio: simulated quadcopter VIO with an EKF over three feature "
+      "parameterizations (paper Test 3, section IV-C)",
+      kName};
+  addFlags(app, o);
+  if (const std::optional<int> code = parseArguments(app, expanded, out, err)) return code;
+  o->sim.seed = o->seed;
+  o->sim.runs = o->runs;
+  o->ekf.sigma_attitude0 = o->sigma_attitude0_deg * kDeg;
+  o->ekf.observability_constrained = o->linearization == "oc";
+  o->ekf.init.quaternion_measured_bearing = o->quat_init == "measured";
+  o->ekf.init.quaternion_chart =
+      o->quat_chart == "vector" ? InitialErrorChart::kVectorPart : InitialErrorChart::kLogChart;
+  try {
+    o->sim.validate();
+    o->ekf.validate();
+    if (o->sim.camera.bearing_sigma_deg <= 0.0) {
+      throw std::invalid_argument(
+          "--bearing-sigma-deg must be > 0 for the filter's measurement noise");
+    }
+  } catch (const std::exception& e) {
+    return reportError(kName, e, err);
+  }
+  return std::nullopt;
+}
+
+int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostream& err) {
+  const SimConfig& sim = o.sim;
+  const EkfConfig& ekf = o.ekf;
+  const std::vector<std::string>& filters = o.filters;
+  const std::string& out_dir = o.out_dir;
+  const std::string& quat_chart = o.quat_chart;
+  const std::string& quat_init = o.quat_init;
+  const std::string& linearization = o.linearization;
+  const bool zoh = o.zoh;
+  const int runs = sim.runs;
+  const std::uint64_t seed = sim.seed;
+  try {
+    output::makeDirectories(out_dir);
+    std::map<std::string, std::vector<RunResult>> results;
+    RunOptions options;
+    options.trapezoid = !zoh;
+    Progress progress(kName, static_cast<std::size_t>(runs) * (filters.size() + 1), !o.quiet);
+    double sim_seconds = 0.0;  // wall clock spent in simulate(), all runs
+    for (int k = 0; k < runs; ++k) {
+      const auto sim_t0 = std::chrono::steady_clock::now();
+      const SimRun run = simulate(sim, runSeed(sim, k));
+      sim_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - sim_t0).count();
+      progress.advance();
+      const std::string run_dir = out_dir + "/run_" + std::to_string(k);
+      output::makeDirectories(run_dir);
+      options.init_seed = runSeed(sim, k) * 7919u + 17u;
+      for (const std::string& name : filters) {
+        RunResult r = runFilter(run, name, ekf, options);
+        if (name == filters.front()) writeTumTruth(run_dir + "/groundtruth.tum", run, r);
+        writeTumEstimate(run_dir + "/" + name + ".tum", r);
+        writeRunCsv(run_dir + "/" + name + ".csv", r);
+        // Keep only what the summary needs.
+        for (EvalSample& s : r.samples) s.R_GB_est = Eigen::Matrix3d::Identity();
+        results[name].push_back(std::move(r));
+        progress.advance();
+      }
+    }
+    progress.finish();
+
+    nlohmann::json json;
+    json["filters"] = nlohmann::json::array();
+    for (const std::string& name : filters) {
+      TimeSeries series;
+      const FilterSummary s = summarize(results[name], &series);
+      printTable(out, s, runs, sim.duration);
+      writeSeriesCsv(out_dir + "/" + name + "_series.csv", series, s.anees_bounds);
+      json["filters"].push_back(summaryJson(s));
+    }
+    json["config"] = {{"runs", runs},
+                      {"seed", seed},
+                      {"duration", sim.duration},
+                      {"imu_rate", sim.imu_rate},
+                      {"camera_rate", sim.camera.rate},
+                      {"max_features", ekf.max_features},
+                      {"gate_probability", ekf.gate_probability},
+                      {"rho0", ekf.init.inverse_depth_rho0},
+                      {"sigma_rho", ekf.init.inverse_depth_sigma_rho},
+                      {"quat_init_chart", quat_chart},
+                      {"quat_init", quat_init},
+                      {"trapezoid", !zoh},
+                      {"linearization", linearization},
+                      {"mature_ratio", ekf.mature_ratio}};
+    json["out"] = out_dir;
+    json["sim_seconds"] = sim_seconds;
+    out << format("\nsimulator: %.2f s wall clock for %d run%s (%.3f s per run)\n", sim_seconds,
+                  runs, runs == 1 ? "" : "s", sim_seconds / runs);
+    output::writeJson(json, out_dir + "/summary.json");
+    if (report != nullptr) *report = json;
+    if (!o.json_path.empty()) output::writeJson(json, o.json_path);
+    out << format(
+        "\nwrote %s/{summary.json, <filter>_series.csv, run_<k>/{groundtruth,<filter>}.tum, "
+        "run_<k>/<filter>.csv}\n",
+        out_dir.c_str());
+    if (o.plot) {
+      std::vector<std::string> plot_args = {out_dir};
+      plot_args.insert(plot_args.end(), filters.begin(), filters.end());
+      out.flush();  // the plot script shares stdout
+      if (!runPlotScript("vio_plots.py", plot_args)) return kExitFailure;
+      out << format("wrote %s/fig6_vio.png\n", out_dir.c_str());
+    }
+  } catch (const std::exception& e) {
+    return reportError(kName, e, err);
+  }
+  return kExitSuccess;
+}
+
+}  // namespace quatfeat::apps::vio
