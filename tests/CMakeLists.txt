@@ -15,6 +15,7 @@ endfunction()
 
 add_subdirectory(common)
 add_subdirectory(core)
+add_subdirectory(headers)            # every header stands alone
 add_subdirectory(ceres)              # quatfeat::ceres only
 add_subdirectory(triangulation)
 add_subdirectory(bundle_adjustment)  # quatfeat_bundle_adjustment (Ceres) only

@@ -1,37 +1,64 @@
-// quatfeat: projecting a homogeneous point through a posed pinhole camera, the measurement
-// every parameterization shares (paper eq. 4-5, 37).
+// quatfeat: pinhole intrinsics, the pixel projection of a feature quaternion (paper eq.
+// 24) and the conversions between pixel and normalized coordinates.
 #pragma once
+
+#include <cmath>
+#include <stdexcept>
 
 #include <Eigen/Core>
 
-#include "quatfeat/measurement.hpp"
+#include "quatfeat/feature_quaternion.hpp"
+#include "quatfeat/projection.hpp"
 
 namespace quatfeat {
 
-/// Projects the homogeneous point X = [x; w] given in frame W (p = x / w) into a camera
-/// with rotation R_CW (W-coordinates to camera coordinates) and centre p_W_C (in W), in
-/// normalized coordinates: P = R_CW (x - w p_W_C) (eq. 4), y = [P_x/P_z, P_y/P_z] (eq. 5).
-/// Valid when the point is in front (P_z / w > 0, or P_z > 0 at w = 0, as in
-/// internal::cheirality) and |P_z| > tolerance * |X|.
-/// J_y_X (2x4, optional) = dproj(P) [R_CW, -R_CW p_W_C]; chain it with a
-/// parameterization's homogeneousJacobian() for the Jacobian with respect to its error.
-template <typename Scalar, typename Derived>
-Projection<Scalar> projectHomogeneous(
-    const Eigen::MatrixBase<Derived>& X, const Eigen::Matrix<Scalar, 3, 3>& R_CW,
-    const Eigen::Matrix<Scalar, 3, 1>& p_W_C,
-    internal::NonDeducedT<Eigen::Matrix<Scalar, 2, 4>>* J_y_X = nullptr,
-    const internal::NonDeducedT<Scalar>& tolerance = Scalar(1e-12)) {
-  Projection<Scalar> out;
-  const Eigen::Matrix<Scalar, 3, 1> P = R_CW * (X.template head<3>() - X(3) * p_W_C);
-  out.status = internal::cheirality(P(2), Scalar(X(3)), Scalar(tolerance * X.norm()));
-  if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
-  out.y << P(0) / P(2), P(1) / P(2);
-  if (J_y_X != nullptr) {
-    const Eigen::Matrix<Scalar, 2, 3> D = perspectiveJacobian(P);
-    J_y_X->template leftCols<3>() = D * R_CW;
-    J_y_X->template rightCols<1>() = -D * (R_CW * p_W_C);
+/// Pinhole intrinsics: y_px = [fx x + cx, fy y + cy] for normalized coordinates [x, y].
+template <typename Scalar>
+class PinholeCamera {
+ public:
+  /// Throws std::invalid_argument unless fx, fy are finite and > 0 and cx, cy finite.
+  PinholeCamera(const Scalar& fx, const Scalar& fy, const Scalar& cx, const Scalar& cy)
+      : fx_(fx), fy_(fy), cx_(cx), cy_(cy) {
+    using std::isfinite;
+    if (!(isfinite(fx) && isfinite(fy) && fx > Scalar(0) && fy > Scalar(0))) {
+      throw std::invalid_argument("quatfeat::PinholeCamera: focal lengths must be finite and > 0");
+    }
+    if (!(isfinite(cx) && isfinite(cy))) {
+      throw std::invalid_argument("quatfeat::PinholeCamera: principal point must be finite");
+    }
   }
-  return out;
-}
+
+  /// Pixel projection of g (eq. 24): y = f [w_x/w_z, w_y/w_z] + c, with J_y_g (2x3)
+  /// with respect to the boxplus error of g. Same domain and flag as projectNormalized.
+  Projection<Scalar> project(const FeatureQuaternion<Scalar>& g,
+                             Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
+                             const Scalar& tolerance = Scalar(1e-12)) const {
+    Projection<Scalar> out = projectNormalized(g, J_y_g, tolerance);
+    if (out.status == ProjectionStatus::kOnPrincipalPlane) return out;
+    out.y = toPixels(out.y);
+    if (J_y_g != nullptr) {
+      J_y_g->row(0) *= fx_;
+      J_y_g->row(1) *= fy_;
+    }
+    return out;
+  }
+
+  /// Normalized -> pixel coordinates.
+  Eigen::Matrix<Scalar, 2, 1> toPixels(const Eigen::Matrix<Scalar, 2, 1>& xn) const {
+    return Eigen::Matrix<Scalar, 2, 1>(fx_ * xn(0) + cx_, fy_ * xn(1) + cy_);
+  }
+  /// Pixel -> normalized coordinates.
+  Eigen::Matrix<Scalar, 2, 1> toNormalized(const Eigen::Matrix<Scalar, 2, 1>& px) const {
+    return Eigen::Matrix<Scalar, 2, 1>((px(0) - cx_) / fx_, (px(1) - cy_) / fy_);
+  }
+
+  const Scalar& fx() const { return fx_; }
+  const Scalar& fy() const { return fy_; }
+  const Scalar& cx() const { return cx_; }
+  const Scalar& cy() const { return cy_; }
+
+ private:
+  Scalar fx_, fy_, cx_, cy_;
+};
 
 }  // namespace quatfeat

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "quatfeat/constants.hpp"
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat {
@@ -17,6 +18,18 @@ enum class Side {
   kBehind,            ///< in the other half-space
   kOnPrincipalPlane,  ///< on the camera's principal plane (w_z = 0): no projection
 };
+
+/// The side of a homogeneous point [w; b] in camera coordinates from its depth component
+/// wz = w_z (times the viewing sign) and weight b: on the principal plane when |wz| <=
+/// tolerance (or wz is NaN); otherwise in front when b wz > 0, and for b = 0 (infinity)
+/// when wz > 0. The one cheirality test behind sideOf() and the projections' status.
+template <typename Scalar>
+Side sideOfDepth(const Scalar& wz, const Scalar& b, const Scalar& tolerance = Scalar(0)) {
+  using std::abs;
+  if (!(abs(wz) > tolerance)) return Side::kOnPrincipalPlane;
+  const bool in_front = (b == Scalar(0)) ? (wz > Scalar(0)) : ((wz > Scalar(0)) == (b > Scalar(0)));
+  return in_front ? Side::kInFront : Side::kBehind;
+}
 
 /// The side of a homogeneous point X_C = [w; b] expressed in camera coordinates (w the
 /// vector part, b the weight; for a feature quaternion, transform(f, R, p).coeffs()). The
@@ -31,10 +44,7 @@ template <typename Derived>
 Side sideOf(const Eigen::MatrixBase<Derived>& X_C, int viewing_sign = 1) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 4);
   using Scalar = typename Derived::Scalar;
-  const Scalar wz = X_C(2) * Scalar(viewing_sign);
-  if (wz == Scalar(0)) return Side::kOnPrincipalPlane;
-  const Scalar s = X_C(3) == Scalar(0) ? wz : wz * X_C(3);
-  return s > Scalar(0) ? Side::kInFront : Side::kBehind;
+  return sideOfDepth(Scalar(X_C(2) * Scalar(viewing_sign)), Scalar(X_C(3)));
 }
 
 /// The representative of a homogeneous point [v; b] on the closed hemisphere b >= 0: X, or

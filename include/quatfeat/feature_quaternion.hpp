@@ -7,7 +7,9 @@
 
 #include <Eigen/Core>
 
+#include "quatfeat/internal/numeric.hpp"
 #include "quatfeat/jpl.hpp"
+#include "quatfeat/so3.hpp"
 
 namespace quatfeat {
 

@@ -16,8 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "quatfeat/constants.hpp"
-// skew(), internal::seriesThreshold() and so3Exp() (which used to live here) are in so3.hpp.
-#include "quatfeat/so3.hpp"
+#include "quatfeat/internal/numeric.hpp"
 
 namespace quatfeat {
 
@@ -50,50 +49,6 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> quaternionInverse(
   r << -q(0), -q(1), -q(2), q(3);
   return r;
 }
-
-namespace internal {
-/// T itself, in a context where template arguments are not deduced (std::type_identity
-/// of C++20). Poses, optional Jacobian outputs and tolerances use it, so that Eigen
-/// expressions, nullptr and double literals can be passed for any Scalar: transform-like
-/// calls deduce Scalar from the feature only.
-template <typename T>
-struct NonDeduced {
-  using type = T;
-};
-template <typename T>
-using NonDeducedT = typename NonDeduced<T>::type;
-
-/// max_i |x_i| (0 for an empty or zero x); with comparisons only, so Jets pass through.
-template <typename Derived>
-typename Derived::Scalar maxAbsCoeff(const Eigen::MatrixBase<Derived>& x) {
-  using Scalar = typename Derived::Scalar;
-  using std::abs;
-  Scalar m(0);
-  for (Eigen::Index i = 0; i < x.size(); ++i) {
-    if (abs(x(i)) > m) m = abs(x(i));
-  }
-  return m;
-}
-
-/// |x| computed as m |x / m| with m = max |x_i|, so that it neither overflows nor
-/// underflows for finite x (Eigen's norm() squares first). Returns 0 for x = 0.
-template <typename Derived>
-typename Derived::Scalar scaledNorm(const Eigen::MatrixBase<Derived>& x) {
-  using Scalar = typename Derived::Scalar;
-  const Scalar m = maxAbsCoeff(x);
-  if (!(m > Scalar(0))) return Scalar(0);
-  return m * (x / m).norm();
-}
-
-/// x / |x| with the scaling of scaledNorm(). Domain: x finite and non-zero.
-template <typename Derived>
-Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> scaledNormalize(
-    const Eigen::MatrixBase<Derived>& x) {
-  const Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> y =
-      x / maxAbsCoeff(x);
-  return y / y.norm();
-}
-}  // namespace internal
 
 /// Exponential chart (docs/math.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
 /// Defined for every finite d; |d| is the half-angle of the equivalent rotation.

@@ -2,7 +2,7 @@
 //
 // Every parameterization P (FeatureQuaternion, CartesianPoint, InverseDepthPoint) offers:
 //
-//   using Scalar, Vector3, Vector4;           kTangentSize == 3
+//   using Scalar, Vector3, Vector4;           kAmbientSize (stored), kTangentSize == 3
 //   static const char* name();               "quaternion", "cartesian", "inverse_depth"
 //   P boxplus(const Vector3& delta) const;    the update with the native error state
 //   Vector3 boxminus(const P& x) const;       y.boxminus(x): x.boxplus(d) == y
@@ -14,11 +14,14 @@
 // and the free function nativeError(truth, estimate), the error state an estimator's
 // covariance describes. All coordinates are in the parameterization's own (anchor) frame;
 // move the homogeneous point with transformHomogeneous() or transform().
-// Generic code (triangulation, EKF, bundle adjustment) is written once against this.
+// Generic code (triangulation, EKF, bundle adjustment) is written once against this, and
+// checks it with static_assert(isPointParameterization<P>).
 #pragma once
 
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -35,6 +38,7 @@ class CartesianPoint {
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
   using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
   using Matrix43 = Eigen::Matrix<Scalar, 4, 3>;
+  static constexpr int kAmbientSize = 3;
   static constexpr int kTangentSize = 3;
 
   CartesianPoint() : p_(Vector3::Zero()) {}
@@ -82,6 +86,7 @@ class InverseDepthPoint {
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
   using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
   using Matrix43 = Eigen::Matrix<Scalar, 4, 3>;
+  static constexpr int kAmbientSize = 3;
   static constexpr int kTangentSize = 3;
 
   InverseDepthPoint() : x_(Scalar(0), Scalar(0), Scalar(1)) {}
@@ -149,10 +154,58 @@ class InverseDepthPoint {
   Vector3 x_;
 };
 
+namespace internal {
+/// The contract of the file comment, member by member (detection idiom): false when a
+/// member is missing, true only when every member exists with the stated type.
+template <typename P, typename = void>
+struct PointParameterizationCheck : std::false_type {};
+
+template <typename P>
+struct PointParameterizationCheck<
+    P, std::void_t<typename P::Scalar, decltype(P::kAmbientSize), decltype(P::kTangentSize),
+                   decltype(P::name()),
+                   decltype(std::declval<const P&>().boxplus(
+                       std::declval<const Eigen::Matrix<typename P::Scalar, 3, 1>&>())),
+                   decltype(std::declval<const P&>().boxminus(std::declval<const P&>())),
+                   decltype(std::declval<const P&>().homogeneous()),
+                   decltype(std::declval<const P&>().homogeneousJacobian()),
+                   decltype(std::declval<const P&>().point()),
+                   decltype(std::declval<const P&>().pointJacobian())>> {
+  using S = typename P::Scalar;
+  using V3 = Eigen::Matrix<S, 3, 1>;
+  static constexpr bool value =
+      P::kTangentSize == 3 && (P::kAmbientSize == 3 || P::kAmbientSize == 4) &&
+      std::is_convertible_v<decltype(P::name()), const char*> &&
+      std::is_same_v<std::decay_t<decltype(std::declval<const P&>().boxplus(
+                         std::declval<const V3&>()))>,
+                     P> &&
+      std::is_convertible_v<decltype(std::declval<const P&>().boxminus(std::declval<const P&>())),
+                            V3> &&
+      std::is_convertible_v<decltype(std::declval<const P&>().homogeneous()),
+                            Eigen::Matrix<S, 4, 1>> &&
+      std::is_convertible_v<decltype(std::declval<const P&>().homogeneousJacobian()),
+                            Eigen::Matrix<S, 4, 3>> &&
+      std::is_convertible_v<decltype(std::declval<const P&>().point()), V3> &&
+      std::is_convertible_v<decltype(std::declval<const P&>().pointJacobian()),
+                            Eigen::Matrix<S, 3, 3>>;
+};
+}  // namespace internal
+
+/// True when P meets the point-parameterization contract of this file's comment. Generic
+/// code states it with static_assert, so that a type that does not meet it is named in
+/// one clear error instead of deep inside a template.
+template <typename P>
+inline constexpr bool isPointParameterization = internal::PointParameterizationCheck<P>::value;
+
+static_assert(isPointParameterization<FeatureQuaternion<double>>);
+static_assert(isPointParameterization<CartesianPoint<double>>);
+static_assert(isPointParameterization<InverseDepthPoint<double>>);
+
 /// The native error of an estimate against the truth, the quantity whose covariance an
 /// estimator reports: truth.boxminus(estimate) for the additive parameterizations...
 template <typename P>
 Eigen::Matrix<typename P::Scalar, 3, 1> nativeError(const P& truth, const P& estimate) {
+  static_assert(isPointParameterization<P>, "nativeError: P is not a point parameterization");
   return truth.boxminus(estimate);
 }
 

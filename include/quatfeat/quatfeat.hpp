@@ -2,12 +2,14 @@
 #pragma once
 
 #include "quatfeat/camera.hpp"
+#include "quatfeat/cheirality.hpp"
 #include "quatfeat/constants.hpp"
 #include "quatfeat/feature_quaternion.hpp"
 #include "quatfeat/initialization.hpp"
 #include "quatfeat/jpl.hpp"
 #include "quatfeat/measurement.hpp"
 #include "quatfeat/parameterizations.hpp"
+#include "quatfeat/projection.hpp"
 #include "quatfeat/so3.hpp"
 #include "quatfeat/transform.hpp"
 #include "quatfeat/version.hpp"

@@ -4,7 +4,9 @@
 #include <Eigen/Core>
 
 #include "quatfeat/feature_quaternion.hpp"
+#include "quatfeat/internal/numeric.hpp"
 #include "quatfeat/jpl.hpp"
+#include "quatfeat/so3.hpp"
 
 namespace quatfeat {
 

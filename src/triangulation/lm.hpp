@@ -12,7 +12,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "quatfeat/camera.hpp"
+#include "quatfeat/parameterizations.hpp"
+#include "quatfeat/projection.hpp"
 
 namespace quatfeat::triangulation {
 
@@ -33,7 +34,7 @@ struct NormalEquations {
 };
 
 /// The stacked residuals r = y - y^(x) (2N) and their Jacobian J = d y^ / d delta (2N x 3)
-/// at x: per view, y^ and J_y_X from projectHomogeneous (camera.hpp), chained with
+/// at x: per view, y^ and J_y_X from projectHomogeneous (projection.hpp), chained with
 /// J_X_delta = x.homogeneousJacobian(), so J is the derivative with respect to the
 /// parameterization's native error state (boxplus). A point behind a camera still has a
 /// well defined projection and residual; only a point on a camera's principal plane (no
@@ -42,6 +43,7 @@ template <typename P, std::size_t N>
 bool stackedResiduals(const P& x, const std::array<View, N>& views,
                       Eigen::Matrix<double, 2 * static_cast<int>(N), 1>* r,
                       Eigen::Matrix<double, 2 * static_cast<int>(N), 3>* J) {
+  static_assert(isPointParameterization<P>, "stackedResiduals: P is not a point parameterization");
   const Eigen::Vector4d X = x.homogeneous().template cast<double>();
   const Eigen::Matrix<double, 4, 3> J_X_d = x.homogeneousJacobian().template cast<double>();
   for (std::size_t i = 0; i < N; ++i) {

@@ -17,6 +17,8 @@
 #include <Eigen/Core>
 #include <ceres/sphere_manifold.h>
 
+#include "quatfeat/parameterizations.hpp"
+
 namespace quatfeat::triangulation {
 
 class SpherePoint {
@@ -26,6 +28,7 @@ class SpherePoint {
   using Vector4 = Eigen::Vector4d;
   using Matrix3 = Eigen::Matrix3d;
   using Matrix43 = Eigen::Matrix<double, 4, 3>;
+  static constexpr int kAmbientSize = 4;
   static constexpr int kTangentSize = 3;
 
   SpherePoint() : x_(0.0, 0.0, 0.0, 1.0) {}
@@ -68,6 +71,13 @@ class SpherePoint {
   }
   /// h / w. Domain: w != 0.
   Vector3 point() const { return x_.head<3>() / x_(3); }
+  /// d point() / d delta = [I / w, -h / w^2] homogeneousJacobian(). Domain: w != 0.
+  Matrix3 pointJacobian() const {
+    Eigen::Matrix<double, 3, 4> D;
+    D.leftCols<3>() = Matrix3::Identity() / x_(3);
+    D.col(3) = -x_.head<3>() / (x_(3) * x_(3));
+    return D * homogeneousJacobian();
+  }
 
  private:
   explicit SpherePoint(const Vector4& unit) : x_(unit) {}
@@ -87,6 +97,8 @@ inline Eigen::Vector3d nativeError(const SpherePoint& truth, const SpherePoint& 
                             : truth;
   return t.boxminus(estimate);
 }
+
+static_assert(isPointParameterization<SpherePoint>);
 
 }  // namespace quatfeat::triangulation
 

@@ -27,7 +27,7 @@
 
 #include <Eigen/Core>
 
-#include "quatfeat/camera.hpp"
+#include "quatfeat/projection.hpp"
 #include "vio/ekf_models.hpp"
 #include "vio/imu_state.hpp"
 #include "vio/sim_types.hpp"
@@ -193,7 +193,7 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   const Eigen::Vector4d h = f.homogeneous();
   Eigen::Matrix<double, 2, 4> J_y_X;
   if (!Model::kGlobalAxes) {
-    const Projection<double> pr = projectHomogeneous(h, Eigen::Matrix3d::Identity().eval(),
+    const Projection<double> pr = projectHomogeneous(h, Eigen::Matrix3d::Identity(),
                                                      Eigen::Vector3d::Zero().eval(), &J_y_X);
     if (pr.status == ProjectionStatus::kOnPrincipalPlane) return false;
     *y = pr.y;
@@ -202,7 +202,7 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
     return true;
   }
   const Eigen::Matrix3d R_CG = R_CB * x.R_BG;
-  const Projection<double> pr = projectHomogeneous(h, R_CG, Eigen::Vector3d::Zero().eval(), &J_y_X);
+  const Projection<double> pr = projectHomogeneous(h, R_CG, Eigen::Vector3d::Zero(), &J_y_X);
   if (pr.status == ProjectionStatus::kOnPrincipalPlane) return false;
   *y = pr.y;
   *H_f = J_y_X * f.homogeneousJacobian();

@@ -17,7 +17,8 @@
 
 #include "quatfeat/feature_quaternion.hpp"
 #include "quatfeat/initialization.hpp"
-#include "quatfeat/measurement.hpp"
+#include "quatfeat/projection.hpp"
+#include "quatfeat/so3.hpp"
 #include "quatfeat/parameterizations.hpp"
 #include "quatfeat/transform.hpp"
 

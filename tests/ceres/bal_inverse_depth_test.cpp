@@ -16,39 +16,34 @@
 
 #include "cost_function_checks.hpp"
 #include "quatfeat/ceres.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
 
-using quatfeat::testing::evaluate;
-using quatfeat::testing::Evaluation;
-using quatfeat::testing::expectSameEvaluation;
-using quatfeat::testing::expectTangentJacobiansMatchCentralDifferences;
+using quatfeat::test::evaluate;
+using quatfeat::test::Evaluation;
+using quatfeat::test::expectSameEvaluation;
+using quatfeat::test::expectTangentJacobiansMatchCentralDifferences;
 using Camera = std::array<double, kBalCameraSize>;
-
-Eigen::Vector3d randomDirection(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector3d v(n(rng), n(rng), n(rng));
-  return v / v.norm();
-}
 
 Eigen::Vector3d omegaOf(const Camera& c) { return Eigen::Vector3d(c[0], c[1], c[2]); }
 Eigen::Vector3d translationOf(const Camera& c) { return Eigen::Vector3d(c[3], c[4], c[5]); }
 
 // A BAL camera with rotation R = Exp(omega) and centre c (t = -R c), random intrinsics.
-Camera makeCamera(std::mt19937& rng, const Eigen::Vector3d& omega, const Eigen::Vector3d& c) {
+Camera makeCamera(test::Random& rng, const Eigen::Vector3d& omega, const Eigen::Vector3d& c) {
   std::normal_distribution<double> n(0.0, 1.0);
   const Eigen::Vector3d t = -so3Exp(omega) * c;
   Camera camera{{omega(0), omega(1), omega(2), t(0), t(1), t(2), 0.0, 0.0, 0.0}};
-  camera[6] = 500.0 + 50.0 * n(rng);
-  camera[7] = 0.05 * n(rng);
-  camera[8] = 0.01 * n(rng);
+  camera[6] = 500.0 + 50.0 * n(rng.engine());
+  camera[7] = 0.05 * n(rng.engine());
+  camera[8] = 0.01 * n(rng.engine());
   return camera;
 }
 
-Camera makeAnchor(std::mt19937& rng, double angle) {
+Camera makeAnchor(test::Random& rng, double angle) {
   std::normal_distribution<double> n(0.0, 1.0);
-  return makeCamera(rng, angle * randomDirection(rng), Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  return makeCamera(rng, angle * rng.unitVector(), Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine())));
 }
 
 // P = R x + t w of the homogeneous point X in camera c.
@@ -59,7 +54,7 @@ Eigen::Vector3d cameraPoint(const Camera& c, const Eigen::Vector4d& X) {
 // A camera near the anchor: rotation Exp(delta) R_a (|delta| <= 0.3, or R_a itself with
 // same_rotation), centre within about 0.5 of the anchor's, chosen so that X is well off
 // its camera plane (|P_z| >= 0.2 |P|; in front or behind).
-bool makeObservingCamera(std::mt19937& rng, const Camera& anchor, const Eigen::Vector4d& X,
+bool makeObservingCamera(test::Random& rng, const Camera& anchor, const Eigen::Vector4d& X,
                          bool same_rotation, Camera* camera) {
   std::normal_distribution<double> n(0.0, 1.0);
   std::uniform_real_distribution<double> angle(0.0, 0.3);
@@ -68,10 +63,10 @@ bool makeObservingCamera(std::mt19937& rng, const Camera& anchor, const Eigen::V
   for (int attempt = 0; attempt < 1000; ++attempt) {
     Eigen::Vector3d omega = omegaOf(anchor);
     if (!same_rotation) {
-      const Eigen::Matrix3d R = so3Exp(angle(rng) * randomDirection(rng)) * R_a;
+      const Eigen::Matrix3d R = so3Exp(angle(rng.engine()) * rng.unitVector()) * R_a;
       ceres::RotationMatrixToAngleAxis(R.data(), omega.data());  // column-major, as Eigen
     }
-    *camera = makeCamera(rng, omega, c_a + 0.5 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    *camera = makeCamera(rng, omega, c_a + 0.5 * Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine())));
     const Eigen::Vector3d P = cameraPoint(*camera, X);
     if (std::abs(P(2)) >= 0.2 * P.norm()) return true;
   }
@@ -85,12 +80,12 @@ struct InverseDepthCase {
   Eigen::Vector2d observed;
 };
 
-bool makeCase(std::mt19937& rng, double anchor_angle, double rho, bool same_rotation,
+bool makeCase(test::Random& rng, double anchor_angle, double rho, bool same_rotation,
               InverseDepthCase* c) {
   std::normal_distribution<double> n(0.0, 1.0);
   c->anchor = makeAnchor(rng, anchor_angle);
-  c->q << 0.3 * n(rng), 0.3 * n(rng), rho;
-  c->observed << 10.0 * n(rng), 10.0 * n(rng);
+  c->q << 0.3 * n(rng.engine()), 0.3 * n(rng.engine()), rho;
+  c->observed << 10.0 * n(rng.engine()), 10.0 * n(rng.engine());
   const Eigen::Vector4d X = homogeneousFromInverseDepth(c->anchor.data(), c->q);
   return makeObservingCamera(rng, c->anchor, X, same_rotation, &c->camera);
 }
@@ -164,7 +159,7 @@ void checkCameraIsAnchor(InverseDepthCase c) {
 // infinity from the anchor, with the expected [alpha, beta, rho]; and the inverse-depth
 // residuals equal the homogeneous BAL cost's at the same point.
 TEST(CeresBalInverseDepth, RoundTripAndResidualMatchHomogeneousCost) {
-  std::mt19937 rng(301);
+  test::Random rng(301);
   std::normal_distribution<double> n(0.0, 1.0);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   std::uniform_real_distribution<double> log_depth(-1.0, 3.0);
@@ -175,13 +170,13 @@ TEST(CeresBalInverseDepth, RoundTripAndResidualMatchHomogeneousCost) {
       BalInverseDepthReprojection::Create(0.0, 0.0));
   for (int trial = 0; trial < 300; ++trial) {
     SCOPED_TRACE(trial);
-    Camera anchor = makeAnchor(rng, angle(rng));
+    Camera anchor = makeAnchor(rng, angle(rng.engine()));
     const Eigen::Matrix3d R_a = so3Exp(omegaOf(anchor));
     const Eigen::Vector3d t_a = translationOf(anchor);
-    const Eigen::Vector3d m(0.3 * n(rng), 0.3 * n(rng), -1.0);  // anchor frame, m_z = -1
+    const Eigen::Vector3d m(0.3 * n(rng.engine()), 0.3 * n(rng.engine()), -1.0);  // anchor frame, m_z = -1
     // Every third point at infinity, every third behind the anchor.
     const int kind = trial % 3;
-    const double depth = std::pow(10.0, log_depth(rng)) * (kind == 2 ? -1.0 : 1.0);
+    const double depth = std::pow(10.0, log_depth(rng.engine())) * (kind == 2 ? -1.0 : 1.0);
     Eigen::Vector4d X;
     if (kind == 1) {
       X << R_a.transpose() * m, 0.0;
@@ -257,22 +252,22 @@ TEST(CeresBalInverseDepth, RoundTripAndResidualMatchHomogeneousCost) {
 // ------------------------------------------------------------ Jacobians -------------
 
 TEST(CeresBalInverseDepth, AnalyticMatchesAutodiffAtRandomInputs) {
-  std::mt19937 rng(302);
+  test::Random rng(302);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   std::uniform_real_distribution<double> log_rho(-4.0, 1.0);
   std::uniform_int_distribution<int> kind(0, 19);
   for (int trial = 0; trial < 200; ++trial) {
     SCOPED_TRACE(trial);
-    const int k = kind(rng);  // 1 in 20 at infinity, 2 in 20 behind the anchor
-    const double rho = k == 0 ? 0.0 : std::pow(10.0, log_rho(rng)) * (k <= 2 ? -1.0 : 1.0);
+    const int k = kind(rng.engine());  // 1 in 20 at infinity, 2 in 20 behind the anchor
+    const double rho = k == 0 ? 0.0 : std::pow(10.0, log_rho(rng.engine())) * (k <= 2 ? -1.0 : 1.0);
     InverseDepthCase c;
-    ASSERT_TRUE(makeCase(rng, angle(rng), rho, false, &c));
+    ASSERT_TRUE(makeCase(rng, angle(rng.engine()), rho, false, &c));
     checkCase(c, false);
   }
 }
 
 TEST(CeresBalInverseDepth, AnalyticMatchesAutodiffAtExtremeInputs) {
-  std::mt19937 rng(303);
+  test::Random rng(303);
   const double angles[] = {0.0, 1e-10, 1e-4, M_PI - 1e-6};
   const double rhos[] = {0.0, -1e-3, -0.5, 1e-9, 1e-6, 1e-3, 1.0, 1e3};
   for (const double a : angles) {
@@ -290,13 +285,13 @@ TEST(CeresBalInverseDepth, AnalyticMatchesAutodiffAtExtremeInputs) {
 }
 
 TEST(CeresBalInverseDepth, AnalyticMatchesCentralDifferences) {
-  std::mt19937 rng(304);
+  test::Random rng(304);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   const double rhos[] = {0.0, -0.2, 1e-3, 0.1, 0.5, 2.0};
   for (const double rho : rhos) {
     SCOPED_TRACE(::testing::Message() << "rho " << rho);
     InverseDepthCase c;
-    ASSERT_TRUE(makeCase(rng, angle(rng), rho, false, &c));
+    ASSERT_TRUE(makeCase(rng, angle(rng.engine()), rho, false, &c));
     checkCase(c, true);
   }
 }
@@ -371,7 +366,7 @@ TEST(CeresBalInverseDepth, InverseDepthFromHomogeneousRejectsInvalidInput) {
 
 // Three fixed cameras; camera 0 is the anchor.
 std::vector<Camera> tinyProblemCameras() {
-  std::mt19937 rng(305);
+  test::Random rng(305);
   const Eigen::Vector3d omegas[] = {{0.1, -0.2, 0.05}, {0.15, -0.1, 0.0}, {0.05, -0.25, 0.1}};
   const Eigen::Vector3d centres[] = {{0.3, -0.1, 0.2}, {1.3, 0.0, 0.1}, {0.0, 0.9, -0.2}};
   std::vector<Camera> cameras;
@@ -416,7 +411,7 @@ TEST(CeresBalInverseDepth, TinyProblemWithFinitePointSolves) {
     Eigen::Vector3d q(0.12 + 0.03, -0.08 - 0.02, 1.0 / 50.0);
     ceres::Problem problem;
     addTinyProblem(&cameras, X_true, analytic, q.data(), &problem);
-    const ceres::Solver::Summary summary = testing::solveToConvergence(&problem);
+    const ceres::Solver::Summary summary = test::solveToConvergence(&problem);
     EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
     EXPECT_LE((q - q_true).norm(), 1e-9) << q.transpose();
     const Eigen::Vector4d X = homogeneousFromInverseDepth(cameras[0].data(), q);
@@ -436,7 +431,7 @@ TEST(CeresBalInverseDepth, TinyProblemWithPointAtInfinitySolves) {
     Eigen::Vector3d q(-0.1 - 0.02, 0.05 + 0.03, 0.2);
     ceres::Problem problem;
     addTinyProblem(&cameras, X_true, analytic, q.data(), &problem);
-    const ceres::Solver::Summary summary = testing::solveToConvergence(&problem);
+    const ceres::Solver::Summary summary = test::solveToConvergence(&problem);
     EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
     EXPECT_GE(q(2), 0.0);
     EXPECT_LT(q(2), 1e-6);

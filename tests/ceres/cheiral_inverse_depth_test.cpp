@@ -16,6 +16,7 @@
 #include "quatfeat/ceres.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
 #include "cheiral_test_problem.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
@@ -34,15 +35,10 @@ using Tracking = CheiralInverseDepthManifold::TrackBoundary;
 using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
 // [alpha, beta, rho] with alpha, beta ~ N(0, 0.5) and side * rho uniform in [lo, hi].
-Eigen::Vector3d randomPoint(std::mt19937& rng, double side, double lo, double hi) {
+Eigen::Vector3d randomPoint(test::Random& rng, double side, double lo, double hi) {
   std::normal_distribution<double> n(0.0, 0.5);
   std::uniform_real_distribution<double> u(lo, hi);
-  return Eigen::Vector3d(n(rng), n(rng), side * u(rng));
-}
-
-Eigen::Vector3d randomVector(std::mt19937& rng, double scale) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  return scale * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  return Eigen::Vector3d(n(rng.engine()), n(rng.engine()), side * u(rng.engine()));
 }
 
 Eigen::Vector3d plus(const ceres::Manifold& manifold, const Eigen::Vector3d& x,
@@ -59,7 +55,7 @@ RowMajor3 plusJacobian(const ceres::Manifold& manifold, const Eigen::Vector3d& x
 }
 
 TEST(CeresCheiralInverseDepthManifold, InvariantsHoldInsideTheDomain) {
-  std::mt19937 rng(5);
+  test::Random rng(5);
   for (const double side : {1.0, -1.0}) {
     const CheiralInverseDepthManifold manifold(side);
     EXPECT_EQ(manifold.AmbientSize(), 3);
@@ -70,7 +66,7 @@ TEST(CeresCheiralInverseDepthManifold, InvariantsHoldInsideTheDomain) {
     while (checked < 300) {
       const Eigen::Vector3d x = randomPoint(rng, side, 0.1, 2.0);
       const Eigen::Vector3d y = randomPoint(rng, side, 0.0, 2.0);
-      const Eigen::Vector3d delta = randomVector(rng, 0.3);
+      const Eigen::Vector3d delta = 0.3 * rng.gaussian3();
       // Ceres' matchers also take Plus(x, delta) and numeric derivatives near x: stay clear
       // of the boundary so that no step there is clamped.
       if (side * (x(2) + delta(2)) < 0.05 || side * (x(2) - delta(2)) < 0.05) continue;
@@ -119,7 +115,7 @@ TEST(CeresCheiralInverseDepthManifold, PlusIsEuclideanUnlessRhoWouldCross) {
 }
 
 TEST(CeresCheiralInverseDepthManifold, NeverLeavesTheDomain) {
-  std::mt19937 rng(17);
+  test::Random rng(17);
   std::uniform_int_distribution<int> exponent(-3, 12);
   std::bernoulli_distribution on_boundary(0.2);
   for (const double side : {1.0, -1.0}) {
@@ -128,8 +124,8 @@ TEST(CeresCheiralInverseDepthManifold, NeverLeavesTheDomain) {
     int clamped = 0;
     for (int i = 0; i < 5000; ++i) {
       Eigen::Vector3d x = randomPoint(rng, side, 0.0, 3.0);
-      if (on_boundary(rng)) x(2) = 0.0;
-      const Eigen::Vector3d d = randomVector(rng, std::pow(10.0, exponent(rng)));
+      if (on_boundary(rng.engine())) x(2) = 0.0;
+      const Eigen::Vector3d d = Eigen::Vector3d(std::pow(10.0, exponent(rng.engine())) * rng.gaussian3());
       for (const CheiralInverseDepthManifold* m : {&manifold, &tracking}) {
         const Eigen::Vector3d r = plus(*m, x, d);
         ASSERT_TRUE(r.allFinite()) << x.transpose() << " + " << d.transpose();
@@ -211,7 +207,7 @@ struct TinyProblem {
   std::vector<Eigen::Vector2d> observations;
 
   TinyProblem(const Eigen::Vector4d& truth, const Eigen::Vector3d& start) : q(start) {
-    cameras = testing::cheiralTestCameras();
+    cameras = test::cheiralTestCameras();
     for (auto& c : cameras) {
       double u[2] = {0.0, 0.0};
       EXPECT_TRUE(balProjectHomogeneous(c.data(), truth.data(), truth(3), u));
@@ -247,12 +243,12 @@ struct TinyProblem {
       active_set->watch(&problem);
       active_set->add(q.data(), manifold);
     }
-    return testing::solveTinyProblem(&problem);
+    return test::solveTinyProblem(&problem);
   }
 };
 
-using testing::kBehind;
-using testing::kFarInFront;
+using test::kBehind;
+using test::kFarInFront;
 
 TEST(CeresCheiralInverseDepthManifold, EuclideanBlockCrossesInfinityButCheiralDoesNot) {
   TinyProblem plain_problem(kBehind, Eigen::Vector3d::Zero());

@@ -15,6 +15,7 @@
 #include "quatfeat/ceres.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
 #include "cheiral_test_problem.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
@@ -31,25 +32,20 @@ using ceres::XPlusZeroIsXAt;
 
 using Tracking = CheiralFeatureQuaternionManifold::TrackBoundary;
 
-Eigen::Vector4d randomHemisphere(std::mt19937& rng) {
+Eigen::Vector4d randomHemisphere(test::Random& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector4d v(n(rng), n(rng), n(rng), n(rng));
+  Eigen::Vector4d v(n(rng.engine()), n(rng.engine()), n(rng.engine()), n(rng.engine()));
   return cheiralRepresentative(Eigen::Vector4d(v / v.norm()));
-}
-
-Eigen::Vector3d randomVector(std::mt19937& rng, double scale) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  return scale * Eigen::Vector3d(n(rng), n(rng), n(rng));
 }
 
 TEST(CeresCheiralManifold, InvariantsHoldInsideTheHemisphere) {
   const CheiralFeatureQuaternionManifold manifold;
-  std::mt19937 rng(5);
+  test::Random rng(5);
   int checked = 0;
   while (checked < 300) {
     const Eigen::Vector4d x = randomHemisphere(rng);
     const Eigen::Vector4d y = randomHemisphere(rng);
-    const Eigen::Vector3d delta = randomVector(rng, 0.3);
+    const Eigen::Vector3d delta = 0.3 * rng.gaussian3();
     // Ceres' matchers also take Plus(x, +-delta) and numeric derivatives near x: stay
     // clear of the boundary so that no step there is stopped.
     if (x(3) < 0.5 || boxplusCoeffs(x, delta)(3) < 0.1 || boxplusCoeffs(x, -delta)(3) < 0.1) {
@@ -63,11 +59,11 @@ TEST(CeresCheiralManifold, InvariantsHoldInsideTheHemisphere) {
 TEST(CeresCheiralManifold, PlusIsFeatureQuaternionPlusUnlessTheStepCrossesInfinity) {
   const CheiralFeatureQuaternionManifold cheiral;
   const FeatureQuaternionManifold plain;
-  std::mt19937 rng(9);
+  test::Random rng(9);
   int same = 0, stopped = 0;
   for (int i = 0; i < 5000; ++i) {
     const Eigen::Vector4d x = randomHemisphere(rng);
-    const Eigen::Vector3d d = randomVector(rng, 0.8);
+    const Eigen::Vector3d d = 0.8 * rng.gaussian3();
     Eigen::Vector4d a, b;
     ASSERT_TRUE(cheiral.Plus(x.data(), d.data(), a.data()));
     ASSERT_TRUE(plain.Plus(x.data(), d.data(), b.data()));
@@ -147,7 +143,7 @@ struct TinyProblem {
   std::vector<Eigen::Vector2d> observations;
 
   TinyProblem(const Eigen::Vector4d& truth, const Eigen::Vector4d& start) : point(start) {
-    cameras = testing::cheiralTestCameras();
+    cameras = test::cheiralTestCameras();
     for (auto& c : cameras) {
       double u[2] = {0.0, 0.0};
       EXPECT_TRUE(balProjectHomogeneous(c.data(), truth.data(), truth(3), u));
@@ -172,12 +168,12 @@ struct TinyProblem {
       active_set->watch(&problem);
       active_set->add(point.data(), static_cast<CheiralFeatureQuaternionManifold*>(manifold));
     }
-    return testing::solveTinyProblem(&problem);
+    return test::solveTinyProblem(&problem);
   }
 };
 
-using testing::kBehind;
-using testing::kFarInFront;
+using test::kBehind;
+using test::kFarInFront;
 
 TEST(CeresCheiralManifold, UnconstrainedManifoldCrossesInfinityButCheiralDoesNot) {
   TinyProblem plain_problem(kBehind, kFarInFront);

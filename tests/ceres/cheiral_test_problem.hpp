@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-namespace quatfeat::testing {
+namespace quatfeat::test {
 
 /// A BAL camera looking down -z from `centre`, no rotation, f = 500, no distortion.
 inline std::vector<double> cheiralTestCamera(const Eigen::Vector3d& centre) {
@@ -43,4 +43,4 @@ inline ceres::Solver::Summary solveTinyProblem(ceres::Problem* problem) {
   return summary;
 }
 
-}  // namespace quatfeat::testing
+}  // namespace quatfeat::test

@@ -15,7 +15,9 @@
 
 #include <Eigen/Core>
 
-namespace quatfeat::testing {
+#include "support/numeric_jacobian.hpp"
+
+namespace quatfeat::test {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -79,26 +81,23 @@ inline void expectTangentJacobiansMatchCentralDifferences(
     const RowMatrix analytic = e.jacobians[k] * plus_jacobian;
 
     const Eigen::VectorXd x0 = Eigen::Map<const Eigen::VectorXd>(blocks[k], ambient);
-    RowMatrix numeric(cost.num_residuals(), tangent);
-    for (int j = 0; j < tangent; ++j) {
-      Eigen::VectorXd residual[2];
-      for (int side = 0; side < 2; ++side) {
-        Eigen::VectorXd delta = Eigen::VectorXd::Zero(tangent);
-        delta(j) = side == 0 ? step : -step;
-        Eigen::VectorXd moved(ambient);
-        if (manifold != nullptr) {
-          manifold->Plus(x0.data(), delta.data(), moved.data());
-        } else {
-          moved = x0 + delta;
-        }
-        Eigen::Map<Eigen::VectorXd>(blocks[k], ambient) = moved;
-        const Evaluation ej = evaluate(cost, blocks, false);
-        ASSERT_TRUE(ej.ok);
-        residual[side] = ej.residual;
-      }
-      Eigen::Map<Eigen::VectorXd>(blocks[k], ambient) = x0;
-      numeric.col(j) = (residual[0] - residual[1]) / (2.0 * step);
-    }
+    bool all_evaluated = true;
+    const RowMatrix numeric = test::centralDifferences<double, Eigen::Dynamic, Eigen::Dynamic>(
+        [&](const Eigen::VectorXd& delta) -> Eigen::VectorXd {
+          Eigen::VectorXd moved(ambient);
+          if (manifold != nullptr) {
+            manifold->Plus(x0.data(), delta.data(), moved.data());
+          } else {
+            moved = x0 + delta;
+          }
+          Eigen::Map<Eigen::VectorXd>(blocks[k], ambient) = moved;
+          const Evaluation ej = evaluate(cost, blocks, false);
+          Eigen::Map<Eigen::VectorXd>(blocks[k], ambient) = x0;
+          all_evaluated = all_evaluated && ej.ok;
+          return ej.ok ? ej.residual : Eigen::VectorXd::Zero(cost.num_residuals());
+        },
+        tangent, step);
+    ASSERT_TRUE(all_evaluated) << "block " << k << ": a stepped evaluation failed";
     EXPECT_LE((analytic - numeric).norm(), tolerance * std::max(1.0, numeric.norm()))
         << "block " << k << "\nanalytic:\n"
         << analytic << "\nnumeric:\n"
@@ -119,4 +118,4 @@ inline ceres::Solver::Summary solveToConvergence(ceres::Problem* problem) {
   return summary;
 }
 
-}  // namespace quatfeat::testing
+}  // namespace quatfeat::test

@@ -14,6 +14,7 @@
 #include <ceres/manifold_test_utils.h>
 
 #include "quatfeat/ceres.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
@@ -34,22 +35,10 @@ constexpr double kTolerance = 1e-9;
 Vector toVector(const Eigen::Vector4d& v) { return Vector(v); }
 Vector toVector(const Eigen::Vector3d& v) { return Vector(v); }
 
-Eigen::Vector4d randomUnit4(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector4d v(n(rng), n(rng), n(rng), n(rng));
-  return v / v.norm();
-}
-
-Eigen::Vector3d randomDirection(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector3d v(n(rng), n(rng), n(rng));
-  return v / v.norm();
-}
-
 // A point at infinity: b = 0 exactly.
-Eigen::Vector4d randomAtInfinity(std::mt19937& rng) {
+Eigen::Vector4d randomAtInfinity(test::Random& rng) {
   Eigen::Vector4d v;
-  v << randomDirection(rng), 0.0;
+  v << rng.unitVector(), 0.0;
   return v;
 }
 
@@ -69,27 +58,27 @@ TEST(CeresFeatureQuaternionManifold, Sizes) {
 }
 
 TEST(CeresFeatureQuaternionManifold, InvariantsHoldAtRandomPoints) {
-  std::mt19937 rng(20261212);
+  test::Random rng(20261212);
   std::uniform_real_distribution<double> angle(0.0, 3.0);  // |delta| < pi
   for (int trial = 0; trial < 1000; ++trial) {
-    const Eigen::Vector4d x = randomUnit4(rng);
-    const Eigen::Vector3d delta = angle(rng) * randomDirection(rng);
-    const Eigen::Vector4d y = randomUnit4(rng);
+    const Eigen::Vector4d x = rng.unitQuaternion();
+    const Eigen::Vector3d delta = angle(rng.engine()) * rng.unitVector();
+    const Eigen::Vector4d y = rng.unitQuaternion();
     SCOPED_TRACE(trial);
     expectInvariants(x, delta, y);
   }
 }
 
 TEST(CeresFeatureQuaternionManifold, InvariantsHoldForZeroAndNearLimitDeltas) {
-  std::mt19937 rng(7);
+  test::Random rng(7);
   // |delta| = pi is where Log wraps; pi - 1e-5 still returns delta to 1e-9.
   const double magnitudes[] = {0.0, 1e-4, 0.1, M_PI / 2.0, M_PI - 1e-3, M_PI - 1e-5};
   for (const double m : magnitudes) {
     for (int trial = 0; trial < 50; ++trial) {
-      const Eigen::Vector4d x = randomUnit4(rng);
-      const Eigen::Vector4d y = randomUnit4(rng);
+      const Eigen::Vector4d x = rng.unitQuaternion();
+      const Eigen::Vector4d y = rng.unitQuaternion();
       SCOPED_TRACE(m);
-      expectInvariants(x, m * randomDirection(rng), y);
+      expectInvariants(x, m * rng.unitVector(), y);
     }
   }
 }
@@ -101,14 +90,14 @@ TEST(CeresFeatureQuaternionManifold, InvariantsHoldForZeroAndNearLimitDeltas) {
 // are therefore held to an absolute 8 ulps, and every delta-independent invariant
 // (Jacobians, Plus(x, 0), Minus(x, x)) to 1e-9 as everywhere else.
 TEST(CeresFeatureQuaternionManifold, InvariantsHoldForTinyDeltasToRounding) {
-  std::mt19937 rng(8);
+  test::Random rng(8);
   for (const double m : {1e-8, 1e-12}) {
     const double tolerance = 8.0 * std::numeric_limits<double>::epsilon() / m;
     for (int trial = 0; trial < 50; ++trial) {
       const FeatureQuaternionManifold manifold;
-      const Vector x = toVector(randomUnit4(rng));
-      const Vector delta = toVector(Eigen::Vector3d(m * randomDirection(rng)));
-      const Vector y = toVector(randomUnit4(rng));
+      const Vector x = toVector(rng.unitQuaternion());
+      const Vector delta = toVector(Eigen::Vector3d(m * rng.unitVector()));
+      const Vector y = toVector(rng.unitQuaternion());
       SCOPED_TRACE(m);
       { EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, tolerance); }
       { EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, Vector(Vector::Zero(3)), y, kTolerance); }
@@ -118,14 +107,14 @@ TEST(CeresFeatureQuaternionManifold, InvariantsHoldForTinyDeltasToRounding) {
 
 // The round trip at |delta| = 1e-8 is as accurate as Ceres' own quaternion manifold's.
 TEST(CeresFeatureQuaternionManifold, TinyDeltaRoundTripAsAccurateAsCeresQuaternion) {
-  std::mt19937 rng(10);
+  test::Random rng(10);
   const FeatureQuaternionManifold ours;
   const ceres::EigenQuaternionManifold theirs;
   double worst_ours = 0.0;
   double worst_theirs = 0.0;
   for (int trial = 0; trial < 200; ++trial) {
-    const Eigen::Vector4d x = randomUnit4(rng);
-    const Eigen::Vector3d delta = 1e-8 * randomDirection(rng);
+    const Eigen::Vector4d x = rng.unitQuaternion();
+    const Eigen::Vector3d delta = 1e-8 * rng.unitVector();
     Eigen::Vector4d y;
     Eigen::Vector3d back;
     ours.Plus(x.data(), delta.data(), y.data());
@@ -140,24 +129,24 @@ TEST(CeresFeatureQuaternionManifold, TinyDeltaRoundTripAsAccurateAsCeresQuaterni
 }
 
 TEST(CeresFeatureQuaternionManifold, InvariantsHoldAtInfinity) {
-  std::mt19937 rng(11);
+  test::Random rng(11);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   for (int trial = 0; trial < 200; ++trial) {
     const Eigen::Vector4d x = randomAtInfinity(rng);
-    const Eigen::Vector4d y = (trial % 2 == 0) ? randomAtInfinity(rng) : randomUnit4(rng);
+    const Eigen::Vector4d y = (trial % 2 == 0) ? randomAtInfinity(rng) : rng.unitQuaternion();
     SCOPED_TRACE(trial);
-    expectInvariants(x, angle(rng) * randomDirection(rng), y);
+    expectInvariants(x, angle(rng.engine()) * rng.unitVector(), y);
     // The reverse: a finite x, y at infinity.
-    expectInvariants(randomUnit4(rng), angle(rng) * randomDirection(rng), x);
+    expectInvariants(rng.unitQuaternion(), angle(rng.engine()) * rng.unitVector(), x);
   }
 }
 
 TEST(CeresFeatureQuaternionManifold, InvariantsHoldAtSpecialPoints) {
   // The frame origin [0 0 0 1], its antipode, y = -x (the same point, Log angle pi) and
   // y = x.
-  std::mt19937 rng(3);
+  test::Random rng(3);
   const Eigen::Vector4d origin(0.0, 0.0, 0.0, 1.0);
-  const Eigen::Vector4d x = randomUnit4(rng);
+  const Eigen::Vector4d x = rng.unitQuaternion();
   expectInvariants(origin, Eigen::Vector3d(0.3, -0.2, 0.1), -origin);
   expectInvariants(-origin, Eigen::Vector3d(1e-8, 0.0, 0.0), origin);
   expectInvariants(x, Eigen::Vector3d::Zero(), -x);
@@ -167,13 +156,13 @@ TEST(CeresFeatureQuaternionManifold, InvariantsHoldAtSpecialPoints) {
 // Plus is the library's boxplus and Minus its boxminus, bit for bit; the Jacobians are F
 // and F^T.
 TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
-  std::mt19937 rng(5);
+  test::Random rng(5);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   const FeatureQuaternionManifold manifold;
   for (int trial = 0; trial < 500; ++trial) {
-    const Eigen::Vector4d x = (trial % 5 == 0) ? randomAtInfinity(rng) : randomUnit4(rng);
-    const Eigen::Vector4d y = randomUnit4(rng);
-    const Eigen::Vector3d delta = angle(rng) * randomDirection(rng);
+    const Eigen::Vector4d x = (trial % 5 == 0) ? randomAtInfinity(rng) : rng.unitQuaternion();
+    const Eigen::Vector4d y = rng.unitQuaternion();
+    const Eigen::Vector3d delta = angle(rng.engine()) * rng.unitVector();
     const FeatureQuaterniond fx = FeatureQuaterniond::FromUnitCoeffsUnchecked(x);
     const FeatureQuaterniond fy = FeatureQuaterniond::FromUnitCoeffsUnchecked(y);
 
@@ -203,13 +192,13 @@ TEST(CeresFeatureQuaternionManifold, MatchesLibraryExactly) {
 
 // boxplus' Newton-step renormalization keeps the norm at 1 to rounding over many steps.
 TEST(CeresFeatureQuaternionManifold, RepeatedPlusStaysUnit) {
-  std::mt19937 rng(12);
+  test::Random rng(12);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   const FeatureQuaternionManifold manifold;
-  Eigen::Vector4d x = randomUnit4(rng);
+  Eigen::Vector4d x = rng.unitQuaternion();
   double worst = 0.0;
   for (int step = 0; step < 100000; ++step) {
-    const Eigen::Vector3d delta = angle(rng) * randomDirection(rng);
+    const Eigen::Vector3d delta = angle(rng.engine()) * rng.unitVector();
     Eigen::Vector4d next;
     ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), next.data()));
     x = next;
@@ -219,9 +208,9 @@ TEST(CeresFeatureQuaternionManifold, RepeatedPlusStaysUnit) {
 }
 
 TEST(CeresFeatureQuaternionManifold, RightMultiplyByPlusJacobianHandlesAnyRowCount) {
-  std::mt19937 rng(9);
+  test::Random rng(9);
   const FeatureQuaternionManifold manifold;
-  const Eigen::Vector4d x = randomUnit4(rng);
+  const Eigen::Vector4d x = rng.unitQuaternion();
   // Zero rows: nothing is read or written.
   double untouched = 42.0;
   EXPECT_TRUE(manifold.RightMultiplyByPlusJacobian(x.data(), 0, nullptr, &untouched));

@@ -13,18 +13,13 @@
 
 #include "cost_function_checks.hpp"
 #include "quatfeat/ceres.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
 
-using quatfeat::testing::expectSameEvaluation;
-using quatfeat::testing::expectTangentJacobiansMatchCentralDifferences;
-
-Eigen::Vector3d randomDirection(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector3d v(n(rng), n(rng), n(rng));
-  return v / v.norm();
-}
+using quatfeat::test::expectSameEvaluation;
+using quatfeat::test::expectTangentJacobiansMatchCentralDifferences;
 
 // ---------------------------------------------------------------- BAL model ---------
 
@@ -38,16 +33,16 @@ struct BalCase {
   Eigen::Vector2d observed;
 };
 
-BalCase makeBalCase(std::mt19937& rng, double angle, double depth) {
+BalCase makeBalCase(test::Random& rng, double angle, double depth) {
   std::normal_distribution<double> n(0.0, 1.0);
   BalCase c;
-  const Eigen::Vector3d omega = angle * randomDirection(rng);
+  const Eigen::Vector3d omega = angle * rng.unitVector();
   for (int i = 0; i < 3; ++i) c.camera[i] = omega(i);
-  for (int i = 3; i < 6; ++i) c.camera[i] = n(rng);
-  c.camera[6] = 500.0 + 50.0 * n(rng);
-  c.camera[7] = 0.05 * n(rng);
-  c.camera[8] = 0.01 * n(rng);
-  const Eigen::Vector3d P(0.3 * n(rng), 0.3 * n(rng), -1.0);  // in the camera frame
+  for (int i = 3; i < 6; ++i) c.camera[i] = n(rng.engine());
+  c.camera[6] = 500.0 + 50.0 * n(rng.engine());
+  c.camera[7] = 0.05 * n(rng.engine());
+  c.camera[8] = 0.01 * n(rng.engine());
+  const Eigen::Vector3d P(0.3 * n(rng.engine()), 0.3 * n(rng.engine()), -1.0);  // in the camera frame
   const Eigen::Matrix3d R = so3Exp(omega);
   const Eigen::Vector3d t(c.camera[3], c.camera[4], c.camera[5]);
   if (std::isinf(depth)) {
@@ -58,7 +53,7 @@ BalCase makeBalCase(std::mt19937& rng, double angle, double depth) {
     c.X << c.cartesian, 1.0;
     c.X.normalize();
   }
-  c.observed << 10.0 * n(rng), 10.0 * n(rng);
+  c.observed << 10.0 * n(rng.engine()), 10.0 * n(rng.engine());
   return c;
 }
 
@@ -92,17 +87,17 @@ void checkBalCase(BalCase c, bool central_differences) {
 }
 
 TEST(CeresBalReprojection, AnalyticMatchesAutodiffAtRandomInputs) {
-  std::mt19937 rng(101);
+  test::Random rng(101);
   std::uniform_real_distribution<double> angle(0.0, 3.0);
   std::uniform_real_distribution<double> log_depth(0.0, 3.0);
   for (int trial = 0; trial < 200; ++trial) {
     SCOPED_TRACE(trial);
-    checkBalCase(makeBalCase(rng, angle(rng), std::pow(10.0, log_depth(rng))), true);
+    checkBalCase(makeBalCase(rng, angle(rng.engine()), std::pow(10.0, log_depth(rng.engine()))), true);
   }
 }
 
 TEST(CeresBalReprojection, AnalyticMatchesAutodiffAtExtremeInputs) {
-  std::mt19937 rng(102);
+  test::Random rng(102);
   const double angles[] = {0.0, 1e-10, 1e-7, 1e-4, M_PI - 1e-6, M_PI};
   const double depths[] = {1e-3, 1.0, 1e4, 1e9, INFINITY};
   for (const double a : angles) {
@@ -118,7 +113,7 @@ TEST(CeresBalReprojection, AnalyticMatchesAutodiffAtExtremeInputs) {
 }
 
 TEST(CeresBalReprojection, HomogeneousAndCartesianAgreeAndScaleCancels) {
-  std::mt19937 rng(103);
+  test::Random rng(103);
   const BalCase c = makeBalCase(rng, 0.7, 20.0);
   double r_cartesian[2], r_homogeneous[2], r_negated[2];
   const BalCartesianAnalyticCost cartesian(c.observed(0), c.observed(1));
@@ -170,7 +165,7 @@ TEST(CeresBalReprojection, TinyProblemWithPointAtInfinitySolves) {
     problem.SetParameterBlockConstant(camera.data());
   }
   problem.SetManifold(X.data(), new FeatureQuaternionManifold);
-  const ceres::Solver::Summary summary = testing::solveToConvergence(&problem);
+  const ceres::Solver::Summary summary = test::solveToConvergence(&problem);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
   EXPECT_NEAR(X.norm(), 1.0, 1e-12);
   EXPECT_LT(std::abs(X(3)), 1e-8);  // at infinity
@@ -186,21 +181,21 @@ struct PosedCase {
   Eigen::Vector2d observed;
 };
 
-PosedCase makePosedCase(std::mt19937& rng, double angle, double depth) {
+PosedCase makePosedCase(test::Random& rng, double angle, double depth) {
   std::normal_distribution<double> n(0.0, 1.0);
   PosedCase c;
-  const Eigen::Vector3d axis = randomDirection(rng);
+  const Eigen::Vector3d axis = rng.unitVector();
   const Eigen::Quaterniond q(Eigen::AngleAxisd(angle, axis));
   c.q_CW = q.coeffs();
-  c.p_W_C = Eigen::Vector3d(n(rng), n(rng), n(rng));
-  const Eigen::Vector3d P_C(0.3 * n(rng), 0.3 * n(rng), 1.0);  // in front: +z
+  c.p_W_C = Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine()));
+  const Eigen::Vector3d P_C(0.3 * n(rng.engine()), 0.3 * n(rng.engine()), 1.0);  // in front: +z
   const Eigen::Vector3d dir_W = q.toRotationMatrix().transpose() * P_C;
   if (std::isinf(depth)) {
     c.f = FeatureQuaterniond::FromBearing(dir_W).coeffs();
   } else {
     c.f = FeatureQuaterniond::FromPoint(c.p_W_C + depth * dir_W).coeffs();
   }
-  c.observed << 0.1 * n(rng), 0.1 * n(rng);
+  c.observed << 0.1 * n(rng.engine()), 0.1 * n(rng.engine());
   return c;
 }
 
@@ -218,17 +213,17 @@ void checkPosedCase(PosedCase c, bool central_differences) {
 }
 
 TEST(CeresFeatureReprojection, AnalyticMatchesAutodiffAtRandomInputs) {
-  std::mt19937 rng(201);
+  test::Random rng(201);
   std::uniform_real_distribution<double> angle(0.0, 6.0);
   std::uniform_real_distribution<double> log_depth(0.0, 3.0);
   for (int trial = 0; trial < 200; ++trial) {
     SCOPED_TRACE(trial);
-    checkPosedCase(makePosedCase(rng, angle(rng), std::pow(10.0, log_depth(rng))), true);
+    checkPosedCase(makePosedCase(rng, angle(rng.engine()), std::pow(10.0, log_depth(rng.engine()))), true);
   }
 }
 
 TEST(CeresFeatureReprojection, AnalyticMatchesAutodiffAtExtremeInputs) {
-  std::mt19937 rng(202);
+  test::Random rng(202);
   const double angles[] = {0.0, 1e-9, M_PI - 1e-6, M_PI};
   const double depths[] = {1e-3, 1.0, 1e6, 1e9, INFINITY};
   for (const double a : angles) {
@@ -269,7 +264,7 @@ TEST(CeresFeatureReprojection, TinyProblemWithPointAtInfinitySolves) {
     problem.SetParameterBlockConstant(cam.p.data());
   }
   problem.SetManifold(f.data(), new FeatureQuaternionManifold);
-  const ceres::Solver::Summary summary = testing::solveToConvergence(&problem);
+  const ceres::Solver::Summary summary = test::solveToConvergence(&problem);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.BriefReport();
   EXPECT_LT(std::abs(f(3)), 1e-8);
   EXPECT_GT(std::abs(f.head<3>().normalized().dot(direction)), 1.0 - 1e-12);

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/test_utils.hpp"
+#include "support/test_utils.hpp"
 #include "quatfeat/cheirality.hpp"
 
 namespace quatfeat {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/test_utils.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {

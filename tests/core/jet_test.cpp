@@ -9,7 +9,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "core/test_utils.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {

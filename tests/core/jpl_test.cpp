@@ -5,8 +5,8 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
-#include "core/test_utils.hpp"
+#include "support/numeric_jacobian.hpp"
+#include "support/test_utils.hpp"
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat {

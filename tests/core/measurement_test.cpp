@@ -8,8 +8,8 @@
 #include <Eigen/SVD>
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
-#include "core/test_utils.hpp"
+#include "support/numeric_jacobian.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {

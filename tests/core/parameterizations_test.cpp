@@ -1,5 +1,5 @@
 // The point parameterizations behind one interface (parameterizations.hpp) and the posed
-// pinhole projection of a homogeneous point (camera.hpp, eq. 4-5): updates, points,
+// pinhole projection of a homogeneous point (projection.hpp, eq. 4-5): updates, points,
 // homogeneous points and their Jacobians against central differences; nativeError.
 #include <cmath>
 #include <limits>
@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
-#include "core/test_utils.hpp"
+#include "support/numeric_jacobian.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
@@ -161,32 +161,32 @@ TYPED_TEST(CoreProjectHomogeneousTest, ValuesFlagsAndJacobian) {
     const V4 X = V4(Scalar(p(0)), Scalar(p(1)), Scalar(p(2)), Scalar(1));
     Eigen::Matrix<Scalar, 2, 4> J;
     const Projection<Scalar> y =
-        projectHomogeneous(X, R.cast<Scalar>().eval(), V3(c.cast<Scalar>()), &J);
+        projectHomogeneous(X, R.cast<Scalar>(), V3(c.cast<Scalar>()), &J);
     ASSERT_TRUE(y.valid());
     const Eigen::Vector3d P = R * (p - c);
     EXPECT_LT((y.y.template cast<double>() - Eigen::Vector2d(P(0) / P(2), P(1) / P(2))).norm(),
               64 * TestFixture::tol() * (1 + p.norm() + c.norm()));
     // X and -3 X are the same point: same projection, same status.
     const Projection<Scalar> y_neg =
-        projectHomogeneous(V4(Scalar(-3) * X), R.cast<Scalar>().eval(), V3(c.cast<Scalar>()));
+        projectHomogeneous(V4(Scalar(-3) * X), R.cast<Scalar>(), V3(c.cast<Scalar>()));
     EXPECT_TRUE(y_neg.valid());
     EXPECT_LT((y_neg.y - y.y).norm(), 64 * TestFixture::tol() * (1 + y.y.norm()));
     const auto fn = [&](const V4& a) -> V2 {
-      return projectHomogeneous(a, R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).y;
+      return projectHomogeneous(a, R.cast<Scalar>(), V3(c.cast<Scalar>())).y;
     };
     EXPECT_TRUE(test::jacobianNear(J, test::numericJacobian(fn, X), TestFixture::jtol()));
     // The mirrored point is behind; at infinity the direction decides.
     const Eigen::Vector3d p_behind = c - R.transpose() * (2.0 * u);
     EXPECT_EQ(projectHomogeneous(
                   V4(Scalar(p_behind(0)), Scalar(p_behind(1)), Scalar(p_behind(2)), Scalar(1)),
-                  R.cast<Scalar>().eval(), V3(c.cast<Scalar>()))
+                  R.cast<Scalar>(), V3(c.cast<Scalar>()))
                   .status,
               ProjectionStatus::kBehindCamera);
     const Eigen::Vector3d dir = R.transpose() * u;
     const V4 X_inf(Scalar(dir(0)), Scalar(dir(1)), Scalar(dir(2)), Scalar(0));
-    EXPECT_EQ(projectHomogeneous(X_inf, R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).status,
+    EXPECT_EQ(projectHomogeneous(X_inf, R.cast<Scalar>(), V3(c.cast<Scalar>())).status,
               ProjectionStatus::kValid);
-    EXPECT_EQ(projectHomogeneous(V4(-X_inf), R.cast<Scalar>().eval(), V3(c.cast<Scalar>())).status,
+    EXPECT_EQ(projectHomogeneous(V4(-X_inf), R.cast<Scalar>(), V3(c.cast<Scalar>())).status,
               ProjectionStatus::kBehindCamera);
   }
   // On the principal plane of the camera: flagged, y = 0, Jacobian untouched; a double
@@ -267,3 +267,37 @@ TYPED_TEST(CoreInverseDepthTest, QuaternionNativeErrorIsSignFree) {
 
 }  // namespace
 }  // namespace quatfeat
+
+// The contract check of parameterizations.hpp accepts the three parameterizations in both
+// scalars and rejects types that miss a member or give it the wrong type.
+namespace contract_check {
+struct MissingPointJacobian {
+  using Scalar = double;
+  static constexpr int kAmbientSize = 3;
+  static constexpr int kTangentSize = 3;
+  static const char* name() { return "incomplete"; }
+  MissingPointJacobian boxplus(const Eigen::Vector3d&) const { return *this; }
+  Eigen::Vector3d boxminus(const MissingPointJacobian&) const { return {}; }
+  Eigen::Vector4d homogeneous() const { return {}; }
+  Eigen::Matrix<double, 4, 3> homogeneousJacobian() const { return {}; }
+  Eigen::Vector3d point() const { return {}; }
+};
+struct WrongTangentSize : MissingPointJacobian {
+  static constexpr int kTangentSize = 2;
+  WrongTangentSize boxplus(const Eigen::Vector3d&) const { return *this; }
+  Eigen::Matrix3d pointJacobian() const { return {}; }
+};
+}  // namespace contract_check
+
+TEST(CoreParameterizationContract, HoldsForEveryParameterizationAndRejectsOthers) {
+  EXPECT_TRUE(quatfeat::isPointParameterization<quatfeat::FeatureQuaternion<float>>);
+  EXPECT_TRUE(quatfeat::isPointParameterization<quatfeat::CartesianPoint<float>>);
+  EXPECT_TRUE(quatfeat::isPointParameterization<quatfeat::InverseDepthPoint<float>>);
+  EXPECT_TRUE(quatfeat::isPointParameterization<quatfeat::FeatureQuaternion<double>>);
+  EXPECT_FALSE(quatfeat::isPointParameterization<contract_check::MissingPointJacobian>);
+  EXPECT_FALSE(quatfeat::isPointParameterization<contract_check::WrongTangentSize>);
+  EXPECT_FALSE(quatfeat::isPointParameterization<Eigen::Vector3d>);
+  EXPECT_EQ(quatfeat::FeatureQuaternion<double>::kAmbientSize, 4);
+  EXPECT_EQ(quatfeat::CartesianPoint<double>::kAmbientSize, 3);
+  EXPECT_EQ(quatfeat::InverseDepthPoint<double>::kAmbientSize, 3);
+}

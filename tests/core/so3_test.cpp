@@ -10,8 +10,8 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
-#include "core/test_utils.hpp"
+#include "support/numeric_jacobian.hpp"
+#include "support/test_utils.hpp"
 #include "quatfeat/so3.hpp"
 
 namespace quatfeat {

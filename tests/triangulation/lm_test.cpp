@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
+#include "support/numeric_jacobian.hpp"
 #include "quatfeat/feature_quaternion.hpp"
 #include "quatfeat/parameterizations.hpp"
 #include "triangulation/sphere_point.hpp"

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
+#include "support/numeric_jacobian.hpp"
 #include "vio/ekf.hpp"
 #include "vio/ekf_test_support.hpp"
 

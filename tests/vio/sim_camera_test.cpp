@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "quatfeat/camera.hpp"
+#include "quatfeat/projection.hpp"
 #include "vio/simulator.hpp"
 
 namespace quatfeat::vio {
@@ -84,7 +84,7 @@ TEST(VioSimCamera, NoiseFreeObservationsProjectFromTruth) {
       const Eigen::Vector3d p_f = world.position(o.id);
       EXPECT_EQ(p_f.z(), 0.0);
       const Eigen::Vector4d X(p_f.x(), p_f.y(), p_f.z(), 1.0);
-      const Projection<double> y = projectHomogeneous<double>(X, R_CG, t.p_G_B);
+      const Projection<double> y = projectHomogeneous(X, R_CG, t.p_G_B);
       ASSERT_TRUE(y.valid());
       EXPECT_LT((y.y - o.normalized).norm(), 1e-12);
       EXPECT_LT((o.bearing - (R_CG * (p_f - t.p_G_B)).normalized()).norm(), 1e-12);

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "quatfeat/ceres/bal_reprojection.hpp"
+#include "quatfeat/ceres/internal/bal_evaluate.hpp"
 #include "quatfeat/so3.hpp"
 
 namespace quatfeat {
@@ -60,21 +61,6 @@ void balInverseDepthWorldPoint(const T* anchor_camera, const T* q, T* x) {
                   T(-1) - q[2] * anchor_camera[5]};
   ceres::AngleAxisRotatePoint(minus_omega, z, x);
 }
-
-namespace internal {
-
-/// z = m - rho t_a and x = R_a^T z = R(-omega_a) z, in double, with the anchor's
-/// SO(3) coefficients (which depend on |omega_a| only, so they serve R_a and R_a^T).
-inline Eigen::Vector3d balInverseDepthWorldPoint(const double* anchor_camera, const double* q,
-                                                 const BalRotation& rotation_a,
-                                                 Eigen::Vector3d* z) {
-  const Eigen::Map<const Eigen::Vector3d> omega_a(anchor_camera);
-  const Eigen::Map<const Eigen::Vector3d> t_a(anchor_camera + 3);
-  *z = Eigen::Vector3d(q[0], q[1], -1.0) - q[2] * t_a;
-  return rotation_a.rotate(-omega_a, *z);
-}
-
-}  // namespace internal
 
 /// The inverse-depth point of the homogeneous world point X = [x; w] anchored at
 /// anchor_camera: with P = R_a x + t_a w (X in the anchor's frame),

@@ -9,6 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include <ceres/cost_function.h>
 #include <ceres/evaluation_callback.h>
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
@@ -18,6 +19,7 @@
 
 #include "quatfeat/ceres/feature_quaternion_manifold.hpp"
 #include "quatfeat/cheirality.hpp"
+#include "quatfeat/jpl.hpp"
 
 namespace quatfeat {
 

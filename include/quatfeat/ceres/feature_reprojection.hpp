@@ -11,7 +11,8 @@
 
 #include "quatfeat/camera.hpp"
 #include "quatfeat/feature_quaternion.hpp"
-#include "quatfeat/measurement.hpp"
+#include "quatfeat/projection.hpp"
+#include "quatfeat/so3.hpp"
 #include "quatfeat/transform.hpp"
 
 namespace quatfeat {

@@ -1,5 +1,5 @@
 // Central-difference Jacobians of maps between manifolds, and an honest comparison with an
-// analytic Jacobian. Shared by every test of quatfeat: include "core/numeric_jacobian.hpp".
+// analytic Jacobian. Shared by every test of quatfeat: include "support/numeric_jacobian.hpp".
 //
 // The numeric Jacobian of y = fn(x) at x is, column by column,
 //   J(:, k) = (minus(fn(plus(x, +h e_k)), y0) - minus(fn(plus(x, -h e_k)), y0)) / (2 h),
@@ -52,6 +52,24 @@ struct Manifold<Eigen::Matrix<S, N, 1>> {
   static Tangent minus(const Tangent& y, const Tangent& x) { return y - x; }
 };
 
+/// The one central-difference kernel: column k is (g(h e_k) - g(-h e_k)) / (2 h) for g
+/// taking a tangent step (an InDim vector) to an OutDim vector. Sizes may be dynamic
+/// (Eigen::Dynamic), then in_dim gives the step's size and g's result sets the rows.
+template <typename Scalar, int OutDim, int InDim, typename G>
+Eigen::Matrix<Scalar, OutDim, InDim> centralDifferences(const G& g, int in_dim, Scalar h) {
+  using Step = Eigen::Matrix<Scalar, InDim, 1>;
+  Eigen::Matrix<Scalar, OutDim, InDim> J;
+  for (int k = 0; k < in_dim; ++k) {
+    Step d = Step::Zero(in_dim);
+    d(k) = h;
+    const Eigen::Matrix<Scalar, OutDim, 1> yp = g(d);
+    const Eigen::Matrix<Scalar, OutDim, 1> ym = g(Step(-d));
+    if (k == 0) J.resize(yp.size(), in_dim);
+    J.col(k) = (yp - ym) / (Scalar(2) * h);
+  }
+  return J;
+}
+
 /// Central-difference Jacobian (OutDim x InDim) of fn at x with explicit steps:
 /// plus(x, d) with d an InDim vector, minus(y, y0) returning an OutDim vector.
 template <int OutDim, int InDim, typename Scalar, typename In, typename Fn, typename Plus,
@@ -60,16 +78,11 @@ Eigen::Matrix<Scalar, OutDim, InDim> numericJacobianWith(
     const Fn& fn, const In& x, const Plus& plus, const Minus& minus,
     Scalar h = centralDifferenceStep<Scalar>()) {
   const auto y0 = fn(x);
-  Eigen::Matrix<Scalar, OutDim, InDim> J;
-  for (int k = 0; k < InDim; ++k) {
-    Eigen::Matrix<Scalar, InDim, 1> d = Eigen::Matrix<Scalar, InDim, 1>::Zero();
-    d(k) = h;
-    const Eigen::Matrix<Scalar, OutDim, 1> yp = minus(fn(plus(x, d)), y0);
-    const Eigen::Matrix<Scalar, OutDim, 1> ym =
-        minus(fn(plus(x, Eigen::Matrix<Scalar, InDim, 1>(-d))), y0);
-    J.col(k) = (yp - ym) / (Scalar(2) * h);
-  }
-  return J;
+  return centralDifferences<Scalar, OutDim, InDim>(
+      [&](const Eigen::Matrix<Scalar, InDim, 1>& d) -> Eigen::Matrix<Scalar, OutDim, 1> {
+        return minus(fn(plus(x, d)), y0);
+      },
+      InDim, h);
 }
 
 /// Central-difference Jacobian of fn: In -> Out through Manifold<In> and Manifold<Out>.

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
-#include "core/numeric_jacobian.hpp"
+#include "support/numeric_jacobian.hpp"
 #include "quatfeat/quatfeat.hpp"
 
 namespace quatfeat {
