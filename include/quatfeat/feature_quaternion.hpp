@@ -114,33 +114,40 @@ class FeatureQuaternion {
   /// The scalar part b (the homogeneous weight).
   const Scalar& w() const { return coeffs_(3); }
 
-  /// The Cartesian point v / b (eq. 2). Domain: b != 0; at b = 0 the components are
-  /// +-inf (or NaN where v is 0 too): test isAtInfinity() first, or use point(Vector3*).
+  /// The Cartesian point v / b (eq. 2). Domain: b != 0 and v / b representable; at b = 0
+  /// the components are +-inf (or NaN where v is 0 too), and a subnormal b (a depth beyond
+  /// the largest Scalar) overflows to +-inf: use point(Vector3*), which flags both.
+  /// Accuracy: a few ulps at every representable depth (docs/numeric_edges.md).
   Vector3 point() const { return vec() / w(); }
 
   /// The Cartesian point, with a validity flag instead of infinities: returns false and
-  /// leaves *p untouched when |b| <= tolerance.
+  /// leaves *p untouched when |b| <= tolerance, or when v / b is not representable in
+  /// Scalar (a subnormal b, i.e. a depth beyond the largest Scalar, overflows).
   bool point(Vector3* p, const Scalar& tolerance = Scalar(0)) const {
     using std::abs;
+    using std::isfinite;
     if (!(abs(w()) > tolerance)) return false;
-    *p = point();
+    const Vector3 q = point();
+    if (!(isfinite(q(0)) && isfinite(q(1)) && isfinite(q(2)))) return false;
+    *p = q;
     return true;
   }
 
   /// The unit direction from the frame origin to the point, sign(b) v / |v|, so that for a
   /// finite point it is p/|p|. At infinity (b = 0) it is v/|v|. At the origin (v = 0)
   /// there is no direction: returns [0 0 0].
+  /// |v| is taken with scaling (internal::scaledNorm), so the bearing is unit for every
+  /// v != 0, however close to the origin (|v| down to the smallest subnormal).
   Vector3 bearing() const {
-    const Scalar n = vec().norm();
-    if (!(n > Scalar(0))) return Vector3::Zero();
-    return (w() < Scalar(0) ? Scalar(-1) : Scalar(1)) * vec() / n;
+    if (!(internal::maxAbsCoeff(vec()) > Scalar(0))) return Vector3::Zero();
+    return (w() < Scalar(0) ? Scalar(-1) : Scalar(1)) * internal::scaledNormalize(vec());
   }
 
   /// Inverse distance 1/|p| = |b| / |v| from the frame origin: 0 at infinity; +inf at
   /// the origin.
   Scalar inverseDepth() const {
     using std::abs;
-    return abs(w()) / vec().norm();
+    return abs(w()) / internal::scaledNorm(vec());
   }
 
   /// True when |b| <= tolerance (by default exactly 0): the point is at infinity.
@@ -167,13 +174,18 @@ class FeatureQuaternion {
   Vector4 inverseCoeffs() const { return quaternionInverse(coeffs_); }
 
   /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, docs/math.md section 2). Defined for every finite d
-  /// (a non-finite d gives non-finite coefficients: estimators must not pass one).
+  /// (a non-finite d gives non-finite coefficients: estimators must not pass one). The
+  /// result is unit to an ulp at every depth and at infinity; being stored to absolute
+  /// precision eps, a step d is resolved to about eps / |d| relative: in float a step
+  /// below about 1e-4 loses 1e-3 of itself (docs/numeric_edges.md).
   FeatureQuaternion boxplus(const Vector3& delta) const {
     return FeatureQuaternion(boxplusCoeffs(coeffs_, delta));
   }
 
   /// y.boxminus(x) = Log(y (x)JPL x^-1) (docs/math.md section 2): the d with
   /// x.boxplus(d) == y. |d| <= pi; it does not identify y with -y (see shortestBoxminus).
+  /// Near |d| = pi the chart folds and the direction of d is recovered to about
+  /// eps / (pi - |d|) only (float: 1e-3 at pi - 1e-4; docs/numeric_edges.md).
   Vector3 boxminus(const FeatureQuaternion& x) const {
     return logMap(jplProduct(coeffs_, x.inverseCoeffs()));
   }

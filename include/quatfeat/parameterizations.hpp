@@ -176,9 +176,8 @@ struct PointParameterizationCheck<
   static constexpr bool value =
       P::kTangentSize == 3 && (P::kAmbientSize == 3 || P::kAmbientSize == 4) &&
       std::is_convertible_v<decltype(P::name()), const char*> &&
-      std::is_same_v<std::decay_t<decltype(std::declval<const P&>().boxplus(
-                         std::declval<const V3&>()))>,
-                     P> &&
+      std::is_same_v<
+          std::decay_t<decltype(std::declval<const P&>().boxplus(std::declval<const V3&>()))>, P> &&
       std::is_convertible_v<decltype(std::declval<const P&>().boxminus(std::declval<const P&>())),
                             V3> &&
       std::is_convertible_v<decltype(std::declval<const P&>().homogeneous()),

@@ -73,6 +73,10 @@ ProjectionStatus projectionStatus(const Scalar& wz, const Scalar& c, const Scala
 /// Domain: |w_z| > tolerance; otherwise status kOnPrincipalPlane, y = 0 and no Jacobian.
 /// J_y_g (2x3, optional) = dproj(w) (c I + [w x]), the derivative with respect to the
 /// boxplus error of g (eq. 24 without the focal length).
+/// Near the principal plane: when g comes through a rotation, w_z carries an absolute error
+/// of about eps, so y's relative error is about eps / a at an angle a from the image plane
+/// (float: 1e-3 at a = 1e-4 rad, and near 1e-7 rad the sign of w_z is noise). The default
+/// tolerance 1e-12 is for double; in float pass about 1e-3 (docs/numeric_edges.md).
 template <typename Scalar>
 Projection<Scalar> projectNormalized(
     const FeatureQuaternion<Scalar>& g,

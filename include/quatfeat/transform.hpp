@@ -30,7 +30,10 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> transformHomogeneous(
 /// The feature f, given in frame J, expressed in frame K: g = T f / |T f| (eq. 15) with
 /// T = [R_KJ, -R_KJ p_J_K; 0, 1]. R_KJ maps J-coordinates to K-coordinates and p_J_K is
 /// K's origin in J-coordinates. Defined for every unit f and rotation R_KJ (T is
-/// invertible, so |T f| > 0).
+/// invertible, so |T f| > 0), b = 0 and subnormal b included; |p_J_K| must stay well below
+/// sqrt(max Scalar), since |T f| is an unscaled norm. The Jacobians match central
+/// differences through boxplus/boxminus at depths 1e-30 to 1e39 and at infinity
+/// (docs/numeric_edges.md).
 ///
 /// Jacobians (optional, computed only when asked for; docs/math.md section 3):
 /// - J_g_f (3x3): d g~ / d f~ = (1/s) G^T T F, s = |T f| (eq. 22 with c/b written 1/s,

@@ -193,8 +193,8 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   const Eigen::Vector4d h = f.homogeneous();
   Eigen::Matrix<double, 2, 4> J_y_X;
   if (!Model::kGlobalAxes) {
-    const Projection<double> pr = projectHomogeneous(h, Eigen::Matrix3d::Identity(),
-                                                     Eigen::Vector3d::Zero().eval(), &J_y_X);
+    const Projection<double> pr =
+        projectHomogeneous(h, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero().eval(), &J_y_X);
     if (pr.status == ProjectionStatus::kOnPrincipalPlane) return false;
     *y = pr.y;
     *H_f = J_y_X * f.homogeneousJacobian();

@@ -43,7 +43,8 @@ Camera makeCamera(test::Random& rng, const Eigen::Vector3d& omega, const Eigen::
 
 Camera makeAnchor(test::Random& rng, double angle) {
   std::normal_distribution<double> n(0.0, 1.0);
-  return makeCamera(rng, angle * rng.unitVector(), Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine())));
+  return makeCamera(rng, angle * rng.unitVector(),
+                    Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine())));
 }
 
 // P = R x + t w of the homogeneous point X in camera c.
@@ -66,7 +67,8 @@ bool makeObservingCamera(test::Random& rng, const Camera& anchor, const Eigen::V
       const Eigen::Matrix3d R = so3Exp(angle(rng.engine()) * rng.unitVector()) * R_a;
       ceres::RotationMatrixToAngleAxis(R.data(), omega.data());  // column-major, as Eigen
     }
-    *camera = makeCamera(rng, omega, c_a + 0.5 * Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine())));
+    *camera = makeCamera(
+        rng, omega, c_a + 0.5 * Eigen::Vector3d(n(rng.engine()), n(rng.engine()), n(rng.engine())));
     const Eigen::Vector3d P = cameraPoint(*camera, X);
     if (std::abs(P(2)) >= 0.2 * P.norm()) return true;
   }
@@ -173,7 +175,8 @@ TEST(CeresBalInverseDepth, RoundTripAndResidualMatchHomogeneousCost) {
     Camera anchor = makeAnchor(rng, angle(rng.engine()));
     const Eigen::Matrix3d R_a = so3Exp(omegaOf(anchor));
     const Eigen::Vector3d t_a = translationOf(anchor);
-    const Eigen::Vector3d m(0.3 * n(rng.engine()), 0.3 * n(rng.engine()), -1.0);  // anchor frame, m_z = -1
+    const Eigen::Vector3d m(0.3 * n(rng.engine()), 0.3 * n(rng.engine()),
+                            -1.0);  // anchor frame, m_z = -1
     // Every third point at infinity, every third behind the anchor.
     const int kind = trial % 3;
     const double depth = std::pow(10.0, log_depth(rng.engine())) * (kind == 2 ? -1.0 : 1.0);

@@ -125,7 +125,8 @@ TEST(CeresCheiralInverseDepthManifold, NeverLeavesTheDomain) {
     for (int i = 0; i < 5000; ++i) {
       Eigen::Vector3d x = randomPoint(rng, side, 0.0, 3.0);
       if (on_boundary(rng.engine())) x(2) = 0.0;
-      const Eigen::Vector3d d = Eigen::Vector3d(std::pow(10.0, exponent(rng.engine())) * rng.gaussian3());
+      const Eigen::Vector3d d =
+          Eigen::Vector3d(std::pow(10.0, exponent(rng.engine())) * rng.gaussian3());
       for (const CheiralInverseDepthManifold* m : {&manifold, &tracking}) {
         const Eigen::Vector3d r = plus(*m, x, d);
         ASSERT_TRUE(r.allFinite()) << x.transpose() << " + " << d.transpose();

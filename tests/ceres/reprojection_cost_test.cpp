@@ -42,7 +42,8 @@ BalCase makeBalCase(test::Random& rng, double angle, double depth) {
   c.camera[6] = 500.0 + 50.0 * n(rng.engine());
   c.camera[7] = 0.05 * n(rng.engine());
   c.camera[8] = 0.01 * n(rng.engine());
-  const Eigen::Vector3d P(0.3 * n(rng.engine()), 0.3 * n(rng.engine()), -1.0);  // in the camera frame
+  const Eigen::Vector3d P(0.3 * n(rng.engine()), 0.3 * n(rng.engine()),
+                          -1.0);  // in the camera frame
   const Eigen::Matrix3d R = so3Exp(omega);
   const Eigen::Vector3d t(c.camera[3], c.camera[4], c.camera[5]);
   if (std::isinf(depth)) {
@@ -92,7 +93,8 @@ TEST(CeresBalReprojection, AnalyticMatchesAutodiffAtRandomInputs) {
   std::uniform_real_distribution<double> log_depth(0.0, 3.0);
   for (int trial = 0; trial < 200; ++trial) {
     SCOPED_TRACE(trial);
-    checkBalCase(makeBalCase(rng, angle(rng.engine()), std::pow(10.0, log_depth(rng.engine()))), true);
+    checkBalCase(makeBalCase(rng, angle(rng.engine()), std::pow(10.0, log_depth(rng.engine()))),
+                 true);
   }
 }
 
@@ -218,7 +220,8 @@ TEST(CeresFeatureReprojection, AnalyticMatchesAutodiffAtRandomInputs) {
   std::uniform_real_distribution<double> log_depth(0.0, 3.0);
   for (int trial = 0; trial < 200; ++trial) {
     SCOPED_TRACE(trial);
-    checkPosedCase(makePosedCase(rng, angle(rng.engine()), std::pow(10.0, log_depth(rng.engine()))), true);
+    checkPosedCase(makePosedCase(rng, angle(rng.engine()), std::pow(10.0, log_depth(rng.engine()))),
+                   true);
   }
 }
 

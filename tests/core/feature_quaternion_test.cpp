@@ -435,5 +435,50 @@ TYPED_TEST(CoreFeatureQuaternionTest, NormalizeIsANoOpOnUnitQuaternions) {
   EXPECT_EQ(f.inverseCoeffs(), typename TestFixture::V4(-c(0), -c(1), -c(2), c(3)));
 }
 
+// Points far closer to the origin than |v|^2 can represent: bearing() and inverseDepth()
+// scale before they take |v| (in float, |v| = 1e-22 used to give a bearing of length 1.0097,
+// and 1e-25 a bearing of 0 and an infinite inverse depth; in double the same from 1e-160).
+TYPED_TEST(CoreFeatureQuaternionTest, BearingAndInverseDepthOfTinyPoints) {
+  using Scalar = typename TestFixture::Scalar;
+  using FQ = typename TestFixture::FQ;
+  using V3 = typename TestFixture::V3;
+  const Scalar tiny_values[] = {Scalar(1e-22), Scalar(1e-25), std::numeric_limits<Scalar>::min(),
+                                Scalar(8) * std::numeric_limits<Scalar>::denorm_min()};
+  for (const Scalar tiny : tiny_values) {
+    const V3 p(tiny, Scalar(0.5) * tiny, Scalar(-2) * tiny);
+    const FQ f = FQ::FromPoint(p);
+    const V3 u = f.bearing();
+    EXPECT_NEAR(static_cast<double>(u.norm()), 1.0, 4 * this->tol()) << "|p| ~ " << tiny;
+    const V3 expected = V3(Scalar(1), Scalar(0.5), Scalar(-2)).normalized();
+    EXPECT_GT(static_cast<double>(u.dot(expected)), 0.999) << "|p| ~ " << tiny;
+    // 1/|p| is representable down to |p| = min() (not for the subnormal, where it overflows).
+    if (tiny >= std::numeric_limits<Scalar>::min()) {
+      const long double expected_rho =
+          1.0L / (2.2912878474779199L * static_cast<long double>(tiny));
+      const long double rho = static_cast<long double>(f.inverseDepth());
+      EXPECT_NEAR(static_cast<double>(rho / expected_rho), 1.0, 1e-5) << "|p| ~ " << tiny;
+    }
+  }
+}
+
+// A subnormal b (a depth beyond the largest Scalar) makes v / b overflow: point(&p) says so
+// instead of returning true with an infinite p.
+TYPED_TEST(CoreFeatureQuaternionTest, PointFlagsOverflowOfSubnormalWeight) {
+  using Scalar = typename TestFixture::Scalar;
+  using FQ = typename TestFixture::FQ;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  const Scalar b = std::numeric_limits<Scalar>::denorm_min() * Scalar(16);
+  const FQ f = FQ::FromCoeffs(V4(Scalar(1), Scalar(0), Scalar(0), b));
+  V3 p(Scalar(7), Scalar(7), Scalar(7));
+  EXPECT_FALSE(f.isAtInfinity());
+  EXPECT_FALSE(f.point(&p));
+  EXPECT_EQ(p, V3(Scalar(7), Scalar(7), Scalar(7)));  // untouched
+  // A representable depth still gives the point.
+  const FQ g = FQ::FromPoint(V3(Scalar(3), Scalar(-1), Scalar(2)));
+  ASSERT_TRUE(g.point(&p));
+  EXPECT_NEAR(static_cast<double>(p(0)), 3.0, 1e-5);
+}
+
 }  // namespace
 }  // namespace quatfeat

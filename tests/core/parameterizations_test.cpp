@@ -160,8 +160,7 @@ TYPED_TEST(CoreProjectHomogeneousTest, ValuesFlagsAndJacobian) {
     const Eigen::Vector3d p = c + R.transpose() * (rng.uniform(0.5, 100) * u);
     const V4 X = V4(Scalar(p(0)), Scalar(p(1)), Scalar(p(2)), Scalar(1));
     Eigen::Matrix<Scalar, 2, 4> J;
-    const Projection<Scalar> y =
-        projectHomogeneous(X, R.cast<Scalar>(), V3(c.cast<Scalar>()), &J);
+    const Projection<Scalar> y = projectHomogeneous(X, R.cast<Scalar>(), V3(c.cast<Scalar>()), &J);
     ASSERT_TRUE(y.valid());
     const Eigen::Vector3d P = R * (p - c);
     EXPECT_LT((y.y.template cast<double>() - Eigen::Vector2d(P(0) / P(2), P(1) / P(2))).norm(),

@@ -87,7 +87,6 @@ inline bool balEvaluate(const double* camera, const double* x, double w, const d
   return true;
 }
 
-
 /// z = m - rho t_a and x = R_a^T z = R(-omega_a) z, in double, with the anchor's
 /// SO(3) coefficients (which depend on |omega_a| only, so they serve R_a and R_a^T).
 inline Eigen::Vector3d balInverseDepthWorldPoint(const double* anchor_camera, const double* q,
