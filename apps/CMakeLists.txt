@@ -5,6 +5,7 @@ if(QUATFEAT_BUILD_APPS)
   add_subdirectory(bundle_adjust)  # needs Ceres
   add_subdirectory(ba_benchmark)   # needs Ceres
   add_subdirectory(vio)
+  add_subdirectory(numeric_edges)
   if(QUATFEAT_INSTALL)
     install(DIRECTORY plots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quatfeat/plots
             FILES_MATCHING PATTERN "*.py")

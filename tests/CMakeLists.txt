@@ -6,7 +6,8 @@ include(GoogleTest)
 function(quatfeat_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # src/ for the header-only helpers the tests share with the apps (common/numeric_jacobian.hpp).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE quatfeat::quatfeat GTest::gtest GTest::gtest_main ${ARG_LIBS})
   quatfeat_add_dev_target(${name})
   target_compile_definitions(${name} PRIVATE QUATFEAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -19,4 +20,5 @@ add_subdirectory(ceres)              # quatfeat::ceres only
 add_subdirectory(triangulation)
 add_subdirectory(bundle_adjustment)  # quatfeat_bundle_adjustment (Ceres) only
 add_subdirectory(vio)
+add_subdirectory(numeric_edges)
 add_subdirectory(consumer)           # QUATFEAT_INSTALL only

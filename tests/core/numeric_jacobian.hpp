@@ -1,112 +1,29 @@
 // Central-difference Jacobians of maps between manifolds, and an honest comparison with an
 // analytic Jacobian. Shared by every test of quatfeat: include "core/numeric_jacobian.hpp".
 //
-// The numeric Jacobian of y = fn(x) at x is, column by column,
-//   J(:, k) = (minus(fn(plus(x, +h e_k)), y0) - minus(fn(plus(x, -h e_k)), y0)) / (2 h),
-// with plus the input's boxplus and minus the output's boxminus (docs/math.md section 2), so it
-// is the derivative the library's Jacobians claim to be: d y~ / d x~ of the error states.
-// Manifold<T> says how to take those steps for Eigen vectors (additive) and for every type
-// with boxplus()/boxminus()/kTangentSize (FeatureQuaternion, CartesianPoint,
-// InverseDepthPoint); other pairs of callables can be passed to numericJacobianWith().
+// The differences themselves (centralDifferenceStep, Manifold, numericJacobian[With],
+// jacobianError) live in src/common/numeric_jacobian.hpp, free of gtest, so that the apps
+// that measure Jacobians use the same code; this header brings them into quatfeat::test
+// and adds the gtest predicate jacobianNear() and its default tolerance.
 #pragma once
 
-#include <algorithm>
-#include <cmath>
-#include <limits>
 #include <sstream>
 #include <type_traits>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
+#include "common/numeric_jacobian.hpp"
+
 namespace quatfeat {
 namespace test {
 
-/// The step that balances truncation (h^2) and rounding (eps / h) error of a central
-/// difference: cbrt(eps), about 6e-6 for double and 5e-3 for float.
-template <typename Scalar>
-Scalar centralDifferenceStep() {
-  return static_cast<Scalar>(
-      std::cbrt(static_cast<double>(std::numeric_limits<Scalar>::epsilon())));
-}
-
-/// How to step on a manifold T: kDim, Scalar, Tangent, plus(x, d) and minus(y, x).
-/// The primary template covers every type with boxplus(), boxminus() and kTangentSize.
-template <typename T, typename Enable = void>
-struct Manifold {
-  static constexpr int kDim = T::kTangentSize;
-  using Scalar = typename T::Scalar;
-  using Tangent = Eigen::Matrix<Scalar, kDim, 1>;
-  static T plus(const T& x, const Tangent& d) { return x.boxplus(d); }
-  static Tangent minus(const T& y, const T& x) { return y.boxminus(x); }
-};
-
-/// Eigen column vectors of fixed size: additive.
-template <typename S, int N>
-struct Manifold<Eigen::Matrix<S, N, 1>> {
-  static_assert(N > 0, "numeric Jacobians need fixed-size vectors");
-  static constexpr int kDim = N;
-  using Scalar = S;
-  using Tangent = Eigen::Matrix<S, N, 1>;
-  static Tangent plus(const Tangent& x, const Tangent& d) { return x + d; }
-  static Tangent minus(const Tangent& y, const Tangent& x) { return y - x; }
-};
-
-/// Central-difference Jacobian (OutDim x InDim) of fn at x with explicit steps:
-/// plus(x, d) with d an InDim vector, minus(y, y0) returning an OutDim vector.
-template <int OutDim, int InDim, typename Scalar, typename In, typename Fn, typename Plus,
-          typename Minus>
-Eigen::Matrix<Scalar, OutDim, InDim> numericJacobianWith(
-    const Fn& fn, const In& x, const Plus& plus, const Minus& minus,
-    Scalar h = centralDifferenceStep<Scalar>()) {
-  const auto y0 = fn(x);
-  Eigen::Matrix<Scalar, OutDim, InDim> J;
-  for (int k = 0; k < InDim; ++k) {
-    Eigen::Matrix<Scalar, InDim, 1> d = Eigen::Matrix<Scalar, InDim, 1>::Zero();
-    d(k) = h;
-    const Eigen::Matrix<Scalar, OutDim, 1> yp = minus(fn(plus(x, d)), y0);
-    const Eigen::Matrix<Scalar, OutDim, 1> ym =
-        minus(fn(plus(x, Eigen::Matrix<Scalar, InDim, 1>(-d))), y0);
-    J.col(k) = (yp - ym) / (Scalar(2) * h);
-  }
-  return J;
-}
-
-/// Central-difference Jacobian of fn: In -> Out through Manifold<In> and Manifold<Out>.
-template <typename In, typename Fn>
-auto numericJacobian(
-    const Fn& fn, const In& x,
-    typename Manifold<In>::Scalar h = centralDifferenceStep<typename Manifold<In>::Scalar>()) {
-  using Out = std::decay_t<decltype(fn(x))>;
-  using MIn = Manifold<In>;
-  using MOut = Manifold<Out>;
-  using Scalar = typename MIn::Scalar;
-  return numericJacobianWith<MOut::kDim, MIn::kDim, Scalar>(
-      fn, x, [](const In& a, const typename MIn::Tangent& d) { return MIn::plus(a, d); },
-      [](const Out& y, const Out& y0) { return MOut::minus(y, y0); }, h);
-}
-
-/// Max absolute and relative entry error of an analytic Jacobian against a numeric one.
-struct JacobianError {
-  double max_abs = 0;  ///< max_ij |A - N|
-  double scale = 0;    ///< max_ij |N|
-  double max_rel = 0;  ///< max_abs / max(scale, 1)
-};
-
-template <typename DA, typename DN>
-JacobianError jacobianError(const Eigen::MatrixBase<DA>& analytic,
-                            const Eigen::MatrixBase<DN>& numeric) {
-  JacobianError e;
-  const auto a = analytic.template cast<double>().eval();
-  const auto n = numeric.template cast<double>().eval();
-  e.max_abs = (a - n).cwiseAbs().maxCoeff();
-  e.scale = n.cwiseAbs().maxCoeff();
-  e.max_rel = e.max_abs / std::max(e.scale, 1.0);
-  if (!(a.allFinite() && n.allFinite())) {
-    e.max_abs = e.max_rel = std::numeric_limits<double>::infinity();
-  }
-  return e;
-}
+using numeric::centralDifferenceStep;
+using numeric::JacobianError;
+using numeric::jacobianError;
+using numeric::Manifold;
+using numeric::numericJacobian;
+using numeric::numericJacobianWith;
 
 /// gtest predicate: passes when max|A - N| <= tol * max(1, max|N|). Prints both matrices
 /// and the errors otherwise. Use as EXPECT_TRUE(jacobianNear(A, N, tol)).

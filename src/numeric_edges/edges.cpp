@@ -1,0 +1,646 @@
+#include "numeric_edges/edges.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "common/numeric_jacobian.hpp"
+#include "common/progress.hpp"
+#include "quatfeat/quatfeat.hpp"
+#include "triangulation/output_util.hpp"
+#include "triangulation/rng.hpp"
+#if QUATFEAT_NUMERIC_EDGES_HAVE_CERES
+#include "quatfeat/ceres.hpp"
+#endif
+
+namespace quatfeat::numeric_edges {
+
+namespace {
+
+using triangulation::RandomStream;
+using triangulation::output::format;
+using LongDouble = long double;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// One row per operation, in table order: the one place that names them.
+struct OperationInfo {
+  Operation op;
+  const char* key;         ///< JSON key
+  const char* short_name;  ///< table row
+  const char* measure;     ///< what the number is
+  bool double_only;        ///< the Ceres manifold has no float version
+};
+
+const OperationInfo kOperations[] = {
+    {Operation::kRoundTrip, "round_trip", "round trip",
+     "boxplus/boxminus round trip |boxminus(boxplus(x, d), x) - d| / |d|", false},
+    {Operation::kUnitNorm, "unit_norm", "unit norm",
+     "unit norm after boxplus, | |boxplus(x, d)| - 1 |", false},
+    {Operation::kPoint, "point", "point()",
+     "point() of FromPoint(p), |point() - p| / |p| (at infinity: the point(&p) flag)", false},
+    {Operation::kTransformJgf, "transform_J_g_f", "transform J_g_f",
+     "transform() J_g_f vs central differences, |A - N|_F / |N|_F", false},
+    {Operation::kTransformJgPose, "transform_J_g_pose", "transform J_g_pose",
+     "transform() J_g_pose vs central differences, |A - N|_F / |N|_F", false},
+    {Operation::kProjection, "projection", "projection",
+     "projectNormalized(transform(f)) vs long double, |y - y_true| / |y_true|", false},
+    {Operation::kManifoldPlusZero, "manifold_plus_zero", "Plus(x,0)=x",
+     "FeatureQuaternionManifold, max |Plus(x, 0) - x|", true},
+    {Operation::kManifoldMinusPlus, "manifold_minus_plus", "Minus(Plus(x,d),x)=d",
+     "FeatureQuaternionManifold, |Minus(Plus(x, d), x) - d| / |d|", true},
+    {Operation::kManifoldMinusSelf, "manifold_minus_self", "Minus(x,x)=0",
+     "FeatureQuaternionManifold, |Minus(x, x)|", true},
+    {Operation::kManifoldPlusJacobian, "manifold_plus_jacobian", "PlusJacobian",
+     "FeatureQuaternionManifold, PlusJacobian vs central differences, |A - N|_F / |N|_F", true},
+    {Operation::kManifoldMinusPlusJacobian, "manifold_minus_jacobian_times_plus_jacobian",
+     "MinusJ*PlusJ=I", "FeatureQuaternionManifold, |MinusJacobian PlusJacobian - I|_F", true},
+};
+
+const OperationInfo& info(Operation op) {
+  for (const OperationInfo& i : kOperations) {
+    if (i.op == op) return i;
+  }
+  throw std::logic_error("quatfeat::numeric_edges: unknown operation");
+}
+
+const char* shortName(Operation op) { return info(op).short_name; }
+
+// ---- One random draw, shared by the float and the double evaluation of a sample ----
+
+/// Everything a sample needs, drawn in double so that float and double see one geometry.
+struct Draw {
+  Eigen::Vector3d point;    ///< the feature's Cartesian point (depth cells), or its bearing
+  Eigen::Vector4d coeffs;   ///< a random unit quaternion (step cells)
+  Eigen::Vector3d step;     ///< d
+  Eigen::Matrix3d R_KJ;     ///< a random rotation
+  Eigen::Vector3d p_J_K;    ///< a unit translation
+  Eigen::Vector3d x_plane;  ///< principal-plane cells: the point in J that K sees at the angle
+};
+
+Eigen::Vector4d unitQuaternion(RandomStream& rng) {
+  for (;;) {
+    const Eigen::Vector4d g(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+    if (g.norm() > 1e-6) return g.normalized();
+  }
+}
+
+Draw draw(const Edge& edge, RandomStream& rng) {
+  Draw s;
+  const Eigen::Vector3d u = rng.unitVector();
+  s.coeffs = unitQuaternion(rng);
+  s.R_KJ = Eigen::Quaterniond(unitQuaternion(rng)).toRotationMatrix();
+  s.p_J_K = rng.unitVector();
+  const Eigen::Vector3d e = rng.unitVector();
+  // Steps of a typical estimator: |d| log-uniform in [1e-3, 1].
+  double length = std::exp(rng.uniform(std::log(1e-3), 0.0));
+  s.point = u;
+  switch (edge.family) {
+    case EdgeFamily::kDepth:
+      s.point = edge.value * u;
+      break;
+    case EdgeFamily::kInfinity:
+      break;
+    case EdgeFamily::kPrincipalPlane: {
+      // The camera-frame point at depth 1, edge.value rad from K's image plane (z = 0),
+      // in front (z > 0), and the point of J that K sees there: R^T P_K + p_J_K.
+      const double beta = rng.uniform(0.0, 2.0 * triangulation::kPi);
+      const double a = edge.value;
+      const Eigen::Vector3d P_K(std::cos(a) * std::cos(beta), std::cos(a) * std::sin(beta),
+                                std::sin(a));
+      s.x_plane = s.R_KJ.transpose() * P_K + s.p_J_K;
+      break;
+    }
+    case EdgeFamily::kNearPi:
+      length = triangulation::kPi - edge.value;
+      break;
+    case EdgeFamily::kSmallStep:
+      length = edge.value;
+      break;
+  }
+  s.step = length * e;
+  return s;
+}
+
+/// One sample's outcome: an error, or the library's flag instead of an answer.
+struct Outcome {
+  double error = kNaN;
+  bool flagged = false;
+};
+
+template <typename Scalar>
+using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+
+/// The feature of the sample in Scalar, built the way a user builds one.
+template <typename Scalar>
+FeatureQuaternion<Scalar> featureOf(const Edge& edge, const Draw& s) {
+  using FQ = FeatureQuaternion<Scalar>;
+  switch (edge.family) {
+    case EdgeFamily::kDepth:
+      return FQ::FromPoint(s.point.cast<Scalar>());
+    case EdgeFamily::kInfinity:
+      return FQ::FromBearing(s.point.cast<Scalar>());
+    case EdgeFamily::kPrincipalPlane:
+      return FQ::FromPoint(s.x_plane.cast<Scalar>());
+    case EdgeFamily::kNearPi:
+    case EdgeFamily::kSmallStep:
+      break;
+  }
+  return FQ::FromCoeffs(s.coeffs.cast<Scalar>());
+}
+
+template <typename Derived>
+double norm(const Eigen::MatrixBase<Derived>& x) {
+  return static_cast<double>(x.template cast<LongDouble>().norm());
+}
+
+template <typename Scalar>
+Outcome measureScalar(Operation op, const Edge& edge, const Draw& s) {
+  using FQ = FeatureQuaternion<Scalar>;
+  using V3 = Vec3<Scalar>;
+  using V6 = Eigen::Matrix<Scalar, 6, 1>;
+  using M3 = Eigen::Matrix<Scalar, 3, 3>;
+  const FQ x = featureOf<Scalar>(edge, s);
+  const V3 d = s.step.cast<Scalar>();
+  const M3 R = s.R_KJ.cast<Scalar>();
+  const V3 t = s.p_J_K.cast<Scalar>();
+  Outcome o;
+  switch (op) {
+    case Operation::kRoundTrip: {
+      const V3 back = x.boxplus(d).boxminus(x);
+      o.error = norm(back.template cast<LongDouble>() - d.template cast<LongDouble>()) / norm(d);
+      break;
+    }
+    case Operation::kUnitNorm:
+      o.error = std::abs(norm(x.boxplus(d).coeffs()) - 1.0);
+      break;
+    case Operation::kPoint: {
+      V3 p;
+      if (!x.point(&p)) {
+        o.flagged = true;
+        break;
+      }
+      if (edge.family == EdgeFamily::kInfinity) {
+        o.error = kInf;  // a point at infinity must never be given a Cartesian point
+        break;
+      }
+      const V3 truth = s.point.cast<Scalar>();  // the input, exactly
+      o.error =
+          norm(p.template cast<LongDouble>() - truth.template cast<LongDouble>()) / norm(truth);
+      break;
+    }
+    case Operation::kTransformJgf: {
+      M3 J;
+      transform(x, R, t, &J);
+      const auto by_f = [&](const FQ& f) { return transform(f, R, t); };
+      o.error = numeric::relativeFrobeniusError(J, numeric::numericJacobian(by_f, x));
+      break;
+    }
+    case Operation::kTransformJgPose: {
+      Eigen::Matrix<Scalar, 3, 6> J;
+      transform(x, R, t, nullptr, &J);
+      // The pose error of transform(): R = so3Exp(-theta~) R^, p = p^ + p~.
+      const auto by_pose = [&](const V6& e) {
+        const M3 Re = so3Exp(V3(-e.template head<3>())) * R;
+        return transform(x, Re, V3(t + e.template tail<3>()));
+      };
+      const auto num = numeric::numericJacobianWith<3, 6, Scalar>(
+          by_pose, V6(V6::Zero()), [](const V6& a, const V6& e) { return V6(a + e); },
+          [](const FQ& y, const FQ& y0) { return y.boxminus(y0); });
+      o.error = numeric::relativeFrobeniusError(J, num);
+      break;
+    }
+    case Operation::kProjection: {
+      const Projection<Scalar> proj = projectNormalized(transform(x, R, t));
+      o.flagged = !proj.valid();
+      if (proj.status == ProjectionStatus::kOnPrincipalPlane) break;
+      // The truth: the same Scalar inputs, P = R (x - p) in long double.
+      using V3L = Eigen::Matrix<LongDouble, 3, 1>;
+      const V3L P =
+          R.template cast<LongDouble>() *
+          (s.x_plane.cast<Scalar>().template cast<LongDouble>() - t.template cast<LongDouble>());
+      const Eigen::Matrix<LongDouble, 2, 1> y_true(P(0) / P(2), P(1) / P(2));
+      o.error =
+          static_cast<double>((proj.y.template cast<LongDouble>() - y_true).norm() / y_true.norm());
+      break;
+    }
+    default:
+      break;  // the manifold: measureManifold()
+  }
+  return o;
+}
+
+#if QUATFEAT_NUMERIC_EDGES_HAVE_CERES
+Outcome measureManifold(Operation op, const Edge& edge, const Draw& s) {
+  const FeatureQuaternionManifold m;
+  const Eigen::Vector4d x = featureOf<double>(edge, s).coeffs();
+  const Eigen::Vector3d d = s.step;
+  Outcome o;
+  switch (op) {
+    case Operation::kManifoldPlusZero: {
+      const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+      Eigen::Vector4d y;
+      m.Plus(x.data(), zero.data(), y.data());
+      o.error = (y - x).cwiseAbs().maxCoeff();
+      break;
+    }
+    case Operation::kManifoldMinusPlus: {
+      Eigen::Vector4d y;
+      Eigen::Vector3d back;
+      m.Plus(x.data(), d.data(), y.data());
+      m.Minus(y.data(), x.data(), back.data());
+      o.error = (back - d).norm() / d.norm();
+      break;
+    }
+    case Operation::kManifoldMinusSelf: {
+      Eigen::Vector3d r;
+      m.Minus(x.data(), x.data(), r.data());
+      o.error = r.norm();
+      break;
+    }
+    case Operation::kManifoldPlusJacobian: {
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> J;
+      m.PlusJacobian(x.data(), J.data());
+      const auto plus = [&](const Eigen::Vector3d& e) {
+        Eigen::Vector4d y;
+        m.Plus(x.data(), e.data(), y.data());
+        return y;
+      };
+      const auto num = numeric::numericJacobianWith<4, 3, double>(
+          plus, Eigen::Vector3d(Eigen::Vector3d::Zero()),
+          [](const Eigen::Vector3d& a, const Eigen::Vector3d& e) { return Eigen::Vector3d(a + e); },
+          [](const Eigen::Vector4d& y, const Eigen::Vector4d& y0) {
+            return Eigen::Vector4d(y - y0);
+          });
+      o.error = numeric::relativeFrobeniusError(J, num);
+      break;
+    }
+    case Operation::kManifoldMinusPlusJacobian: {
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> P;
+      Eigen::Matrix<double, 3, 4, Eigen::RowMajor> M;
+      m.PlusJacobian(x.data(), P.data());
+      m.MinusJacobian(x.data(), M.data());
+      o.error = (M * P - Eigen::Matrix3d::Identity()).norm();
+      break;
+    }
+    default:
+      break;
+  }
+  return o;
+}
+#endif
+
+void accumulate(ScalarResult* r, const Outcome& o) {
+  r->measured = true;
+  ++r->samples;
+  if (o.flagged) ++r->flagged;
+  if (std::isnan(o.error)) return;  // flagged: no answer to compare
+  if (!(o.error <= r->worst)) r->worst = o.error;
+}
+
+std::string familyName(EdgeFamily f) {
+  switch (f) {
+    case EdgeFamily::kDepth:
+      return "depth";
+    case EdgeFamily::kInfinity:
+      return "infinity";
+    case EdgeFamily::kPrincipalPlane:
+      return "principal_plane";
+    case EdgeFamily::kNearPi:
+      return "near_pi";
+    case EdgeFamily::kSmallStep:
+      return "small_step";
+  }
+  return "?";
+}
+
+/// The short column header of an edge.
+std::string shortLabel(const Edge& e) {
+  switch (e.family) {
+    case EdgeFamily::kInfinity:
+      return "inf";
+    case EdgeFamily::kNearPi:
+      return format("pi-%.0e", e.value);
+    default:
+      return e.value == 1.0 ? std::string("1") : format("%.0e", e.value);
+  }
+}
+
+/// The tables group the edges: depths with infinity, then one table per other family.
+struct Group {
+  const char* title;
+  std::vector<EdgeFamily> families;
+};
+std::vector<Group> groups() {
+  return {{"Depth (the feature at depth D along a random direction; inf: b = 0)",
+           {EdgeFamily::kDepth, EdgeFamily::kInfinity}},
+          {"Principal plane (a point at depth 1, angle a rad from the camera's image plane, "
+           "moved into the camera by transform())",
+           {EdgeFamily::kPrincipalPlane}},
+          {"Steps near pi (|d| = pi - e, random feature)", {EdgeFamily::kNearPi}},
+          {"Small steps (|d| = s, random feature)", {EdgeFamily::kSmallStep}}};
+}
+
+bool inGroup(const Group& g, EdgeFamily f) {
+  return std::find(g.families.begin(), g.families.end(), f) != g.families.end();
+}
+
+std::string errorText(const ScalarResult& r) {
+  if (!r.measured) return "n/a";
+  if (r.flagged == r.samples) return "flag";
+  return format("%.1e", r.worst);
+}
+
+const CellResult* findCell(const EdgesReport& r, Operation op, const Edge& e) {
+  for (const CellResult& c : r.cells) {
+    if (c.op == op && c.edge.label == e.label) return &c;
+  }
+  return nullptr;
+}
+
+double worstDouble(const EdgesReport& r, Operation op) {
+  double worst = 0;
+  for (const CellResult& c : r.cells) {
+    if (c.op != op || !c.double_result.measured || c.double_result.flagged > 0) continue;
+    if (!(c.double_result.worst <= worst)) worst = c.double_result.worst;
+  }
+  return worst;
+}
+
+/// One group as a grid: rows are (operation, scalar), columns the group's edges.
+/// markdown: pipes and a header rule; else fixed-width columns.
+std::string grid(const EdgesReport& r, const Group& g, bool markdown) {
+  std::vector<Edge> edges;
+  for (const Edge& e : defaultEdges()) {
+    if (inGroup(g, e.family)) edges.push_back(e);
+  }
+  std::ostringstream os;
+  const double thr = r.config.threshold;
+  if (markdown) {
+    os << "**" << g.title << "**\n\n| operation | type |";
+    for (const Edge& e : edges) os << " " << shortLabel(e) << " |";
+    os << "\n|---|---|";
+    for (std::size_t i = 0; i < edges.size(); ++i) os << "---:|";
+    os << "\n";
+  } else {
+    os << g.title << "\n" << format("  %-22s %-6s", "operation", "type");
+    for (const Edge& e : edges) os << format(" %9s", shortLabel(e).c_str());
+    os << "\n";
+  }
+  for (Operation op : allOperations()) {
+    bool any = false;
+    for (const Edge& e : edges) any = any || appliesTo(op, e.family);
+    if (!any) continue;
+    for (int type = 0; type < 2; ++type) {
+      const bool is_float = type == 0;
+      if (is_float && isDoubleOnly(op)) continue;
+      if (markdown) {
+        os << "| " << shortName(op) << " | " << (is_float ? "float" : "double") << " |";
+      } else {
+        os << format("  %-22s %-6s", shortName(op), is_float ? "float" : "double");
+      }
+      for (const Edge& e : edges) {
+        const CellResult* c = findCell(r, op, e);
+        std::string text = "-";
+        if (c != nullptr) {
+          const ScalarResult& s = is_float ? c->float_result : c->double_result;
+          text = errorText(s);
+          if (verdict(s, thr) == "not usable") text += markdown ? " ✗" : "!";
+        }
+        if (markdown) {
+          os << " " << text << " |";
+        } else {
+          os << format(" %9s", text.c_str());
+        }
+      }
+      os << "\n";
+    }
+  }
+  return os.str();
+}
+
+}  // namespace
+
+std::vector<Operation> allOperations() {
+  std::vector<Operation> ops;
+  for (const OperationInfo& i : kOperations) ops.push_back(i.op);
+  return ops;
+}
+
+const char* operationKey(Operation op) { return info(op).key; }
+const char* operationName(Operation op) { return info(op).measure; }
+bool isDoubleOnly(Operation op) { return info(op).double_only; }
+
+std::vector<Edge> defaultEdges() {
+  std::vector<Edge> edges;
+  for (double depth : {1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12}) {
+    edges.push_back({EdgeFamily::kDepth, depth, format("depth %.0e", depth)});
+  }
+  edges.push_back({EdgeFamily::kInfinity, kInf, "infinity (b = 0)"});
+  for (double a : {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}) {
+    edges.push_back({EdgeFamily::kPrincipalPlane, a, format("principal plane %.0e rad", a)});
+  }
+  for (double e : {1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6}) {
+    edges.push_back({EdgeFamily::kNearPi, e, format("|d| = pi - %.0e", e)});
+  }
+  for (double s : {1e-2, 1e-4, 1e-6, 1e-8}) {
+    edges.push_back({EdgeFamily::kSmallStep, s, format("|d| = %.0e", s)});
+  }
+  return edges;
+}
+
+bool appliesTo(Operation op, EdgeFamily family) {
+  const bool depth = family == EdgeFamily::kDepth || family == EdgeFamily::kInfinity;
+  const bool step = family == EdgeFamily::kNearPi || family == EdgeFamily::kSmallStep;
+  switch (op) {
+    case Operation::kPoint:
+    case Operation::kTransformJgf:
+    case Operation::kTransformJgPose:
+      return depth;
+    case Operation::kProjection:
+      return family == EdgeFamily::kPrincipalPlane;
+    default:
+      return depth || step;  // boxplus, boxminus and the manifold
+  }
+}
+
+std::string verdict(const ScalarResult& r, double threshold) {
+  if (!r.measured || r.samples == 0) return "n/a";
+  if (r.flagged == r.samples) return "flagged";
+  if (r.flagged > 0 || !(r.worst < threshold)) return "not usable";
+  return "usable";
+}
+
+CellResult measureCell(Operation op, const Edge& edge, long samples, std::uint64_t seed,
+                       std::uint64_t cell_index) {
+  if (samples < 1) throw std::invalid_argument("quatfeat::numeric_edges: samples must be >= 1");
+  CellResult c;
+  c.op = op;
+  c.edge = edge;
+#if !QUATFEAT_NUMERIC_EDGES_HAVE_CERES
+  if (isDoubleOnly(op)) return c;  // built without Ceres: not measured
+#endif
+  for (long i = 0; i < samples; ++i) {
+    RandomStream rng(seed, cell_index, static_cast<std::uint64_t>(i));
+    const Draw s = draw(edge, rng);
+    if (isDoubleOnly(op)) {
+#if QUATFEAT_NUMERIC_EDGES_HAVE_CERES
+      accumulate(&c.double_result, measureManifold(op, edge, s));
+#endif
+      continue;
+    }
+    accumulate(&c.float_result, measureScalar<float>(op, edge, s));
+    accumulate(&c.double_result, measureScalar<double>(op, edge, s));
+  }
+  return c;
+}
+
+EdgesReport runEdges(const EdgesConfig& config) {
+  if (config.samples < 1) {
+    throw std::invalid_argument("quatfeat::numeric_edges::runEdges: samples must be >= 1");
+  }
+  if (!(config.threshold > 0 && std::isfinite(config.threshold))) {
+    throw std::invalid_argument("quatfeat::numeric_edges::runEdges: threshold must be > 0");
+  }
+  EdgesReport report;
+  report.config = config;
+  const std::vector<Edge> edges = defaultEdges();
+  std::vector<std::pair<Operation, std::size_t>> todo;
+  for (Operation op : allOperations()) {
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+      if (appliesTo(op, edges[e].family)) todo.emplace_back(op, e);
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  apps::Progress progress("numeric edges", todo.size(), config.progress);
+  for (const auto& [op, e] : todo) {
+    // The stream of a cell depends on its edge only, so every operation sees the same draws.
+    report.cells.push_back(measureCell(op, edges[e], config.samples, config.seed, e));
+    progress.advance();
+  }
+  progress.finish();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+std::string floatSummary(const EdgesReport& report, Operation op) {
+  if (isDoubleOnly(op)) return "n/a (the Ceres manifold is double only)";
+  std::vector<std::string> failures;
+  std::vector<std::string> flags;
+  const double thr = report.config.threshold;
+  std::vector<EdgeFamily> done;
+  for (const Edge& e : defaultEdges()) {
+    const CellResult* c = findCell(report, op, e);
+    if (c == nullptr) continue;
+    const std::string v = verdict(c->float_result, thr);
+    if (v == "flagged") flags.push_back(e.label);
+    if (v != "not usable") continue;
+    if (std::find(done.begin(), done.end(), e.family) != done.end()) continue;
+    done.push_back(e.family);
+    failures.push_back(e.label);
+  }
+  std::string out;
+  if (failures.empty()) {
+    out = "usable on every edge measured";
+  } else {
+    out = "not usable from ";
+    for (std::size_t i = 0; i < failures.size(); ++i) out += (i ? "; from " : "") + failures[i];
+  }
+  for (const std::string& f : flags) out += " (" + f + ": flagged invalid)";
+  return out;
+}
+
+void printTable(std::ostream& os, const EdgesReport& r) {
+  os << format(
+      "quatfeat numeric edges: worst error over %ld samples per cell, seed %llu; float is "
+      "usable where the worst error < %.0e\n('!' float not usable, 'flag' the library refuses "
+      "by a validity flag, 'n/a' not measured, '-' not applicable)\n\n",
+      r.config.samples, static_cast<unsigned long long>(r.config.seed), r.config.threshold);
+  for (const Group& g : groups()) os << grid(r, g, false) << "\n";
+  os << "Float verdict per operation (double: worst over all edges)\n";
+  for (Operation op : allOperations()) {
+    os << format("  %-22s double %.1e; float %s\n", shortName(op), worstDouble(r, op),
+                 floatSummary(r, op).c_str());
+  }
+  os << format("\n%zu cells in %.1f s\n", r.cells.size(), r.seconds);
+}
+
+std::string markdownBody(const EdgesReport& r) {
+  std::ostringstream os;
+  os << format(
+      "Generated by `quatfeat-numeric-edges --samples %ld --seed %llu` (worst error over %ld "
+      "random samples per cell; float is *usable* where the worst error is below %.0e; ✗ "
+      "float not usable, *flag* the library refuses by a validity flag, n/a not measured, - not "
+      "applicable).\n\n",
+      r.config.samples, static_cast<unsigned long long>(r.config.seed), r.config.samples,
+      r.config.threshold);
+  os << "| operation | measure | double, worst | float verdict |\n|---|---|---:|---|\n";
+  for (Operation op : allOperations()) {
+    os << "| " << shortName(op) << " | " << operationName(op) << " | "
+       << format("%.1e", worstDouble(r, op)) << " | " << floatSummary(r, op) << " |\n";
+  }
+  for (const Group& g : groups()) os << "\n" << grid(r, g, true);
+  return os.str();
+}
+
+nlohmann::json toJson(const EdgesReport& r) {
+  using triangulation::output::number;
+  nlohmann::json cells = nlohmann::json::array();
+  const auto scalar = [&](const ScalarResult& s) -> nlohmann::json {
+    if (!s.measured) return nullptr;
+    return {{"worst", number(s.worst)},
+            {"samples", s.samples},
+            {"flagged", s.flagged},
+            {"verdict", verdict(s, r.config.threshold)}};
+  };
+  for (const CellResult& c : r.cells) {
+    cells.push_back({{"operation", operationKey(c.op)},
+                     {"edge", c.edge.label},
+                     {"family", familyName(c.edge.family)},
+                     {"value", number(c.edge.value)},
+                     {"float", scalar(c.float_result)},
+                     {"double", scalar(c.double_result)}});
+  }
+  nlohmann::json summary = nlohmann::json::array();
+  for (Operation op : allOperations()) {
+    summary.push_back({{"operation", operationKey(op)},
+                       {"measure", operationName(op)},
+                       {"double_worst", number(worstDouble(r, op))},
+                       {"float", floatSummary(r, op)}});
+  }
+  return {{"samples", r.config.samples}, {"seed", r.config.seed}, {"threshold", r.config.threshold},
+          {"seconds", r.seconds},        {"summary", summary},    {"cells", cells}};
+}
+
+void writeMarkdown(const EdgesReport& report, const std::string& path) {
+  std::string before;
+  std::string after;
+  {
+    std::ifstream in(path);
+    if (in) {
+      std::ostringstream ss;
+      ss << in.rdbuf();
+      const std::string text = ss.str();
+      const std::size_t b = text.find(kMarkdownBegin);
+      const std::size_t e = text.find(kMarkdownEnd);
+      if (b != std::string::npos && e != std::string::npos && b < e) {
+        before = text.substr(0, b);
+        after = text.substr(e + std::string(kMarkdownEnd).size());
+      }
+    }
+  }
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << before << kMarkdownBegin << "\n" << markdownBody(report) << kMarkdownEnd;
+  out << (after.empty() ? std::string("\n") : after);
+  if (!out) throw std::runtime_error("error while writing " + path);
+}
+
+}  // namespace quatfeat::numeric_edges
