@@ -46,6 +46,10 @@ const OperationInfo kOperations[] = {
      "unit norm after boxplus, | |boxplus(x, d)| - 1 |", false},
     {Operation::kPoint, "point", "point()",
      "point() of FromPoint(p), |point() - p| / |p| (at infinity: the point(&p) flag)", false},
+    {Operation::kBearing, "bearing", "bearing/inverseDepth",
+     "bearing() and inverseDepth() of FromPoint(p), max(|bearing - p/|p||, |inverseDepth |p| - "
+     "1|) (at infinity: max(|bearing - u|, inverseDepth))",
+     false},
     {Operation::kTransformJgf, "transform_J_g_f", "transform J_g_f",
      "transform() J_g_f vs central differences, |A - N|_F / |N|_F", false},
     {Operation::kTransformJgPose, "transform_J_g_pose", "transform J_g_pose",
@@ -194,6 +198,19 @@ Outcome measureScalar(Operation op, const Edge& edge, const Draw& s) {
       const V3 truth = s.point.cast<Scalar>();  // the input, exactly
       o.error =
           norm(p.template cast<LongDouble>() - truth.template cast<LongDouble>()) / norm(truth);
+      break;
+    }
+    case Operation::kBearing: {
+      // The truth in long double from the Scalar input: its direction and inverse distance.
+      const auto input = s.point.cast<Scalar>().template cast<LongDouble>().eval();
+      const LongDouble n = input.norm();
+      const bool inf = edge.family == EdgeFamily::kInfinity;
+      const double bearing_error = norm(x.bearing().template cast<LongDouble>() - input / n);
+      const double inverse_depth_error =
+          inf ? std::abs(static_cast<double>(x.inverseDepth()))
+              : static_cast<double>(std::abs(static_cast<LongDouble>(x.inverseDepth()) * n - 1));
+      o.error = std::max(bearing_error, inverse_depth_error);
+      if (std::isnan(bearing_error) || std::isnan(inverse_depth_error)) o.error = kInf;
       break;
     }
     case Operation::kTransformJgf: {
@@ -358,6 +375,16 @@ std::string errorText(const ScalarResult& r) {
   return format("%.1e", r.worst);
 }
 
+/// Text for a Markdown table cell: '|' escaped.
+std::string markdownCell(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    if (ch == '|') out += '\\';
+    out += ch;
+  }
+  return out;
+}
+
 const CellResult* findCell(const EdgesReport& r, Operation op, const Edge& e) {
   for (const CellResult& c : r.cells) {
     if (c.op == op && c.edge.label == e.label) return &c;
@@ -413,6 +440,9 @@ std::string grid(const EdgesReport& r, const Group& g, bool markdown) {
           const ScalarResult& s = is_float ? c->float_result : c->double_result;
           text = errorText(s);
           if (verdict(s, thr) == "not usable") text += markdown ? " ✗" : "!";
+          if (markdown && s.flagged > 0 && s.flagged < s.samples) {
+            text += format(" (%ld flagged)", s.flagged);
+          }
         }
         if (markdown) {
           os << " " << text << " |";
@@ -440,7 +470,7 @@ bool isDoubleOnly(Operation op) { return info(op).double_only; }
 
 std::vector<Edge> defaultEdges() {
   std::vector<Edge> edges;
-  for (double depth : {1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12}) {
+  for (double depth : {1e-30, 1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12}) {
     edges.push_back({EdgeFamily::kDepth, depth, format("depth %.0e", depth)});
   }
   edges.push_back({EdgeFamily::kInfinity, kInf, "infinity (b = 0)"});
@@ -461,6 +491,7 @@ bool appliesTo(Operation op, EdgeFamily family) {
   const bool step = family == EdgeFamily::kNearPi || family == EdgeFamily::kSmallStep;
   switch (op) {
     case Operation::kPoint:
+    case Operation::kBearing:
     case Operation::kTransformJgf:
     case Operation::kTransformJgPose:
       return depth;
@@ -583,8 +614,9 @@ std::string markdownBody(const EdgesReport& r) {
       r.config.threshold);
   os << "| operation | measure | double, worst | float verdict |\n|---|---|---:|---|\n";
   for (Operation op : allOperations()) {
-    os << "| " << shortName(op) << " | " << operationName(op) << " | "
-       << format("%.1e", worstDouble(r, op)) << " | " << floatSummary(r, op) << " |\n";
+    os << "| " << shortName(op) << " | " << markdownCell(operationName(op)) << " | "
+       << format("%.1e", worstDouble(r, op)) << " | " << markdownCell(floatSummary(r, op))
+       << " |\n";
   }
   for (const Group& g : groups()) os << "\n" << grid(r, g, true);
   return os.str();

@@ -15,7 +15,7 @@ namespace quatfeat::numeric_edges {
 
 /// The kinds of edge a cell sits on; each family is ordered from mild to extreme.
 enum class EdgeFamily {
-  kDepth,           ///< a finite point at depth `value` (1e-6 ... 1e12)
+  kDepth,           ///< a finite point at depth `value` (1e-30, 1e-6 ... 1e12)
   kInfinity,        ///< a point at infinity, b = 0
   kPrincipalPlane,  ///< a point at angle `value` (rad) from the camera's image plane
   kNearPi,          ///< a step of length pi - `value`
@@ -28,8 +28,9 @@ struct Edge {
   std::string label;  ///< e.g. "depth 1e+03", "plane 1e-04 rad", "|d| = pi - 1e-06"
 };
 
-/// The cells of the default run: depths 1e-6, 1e-3, 1, 1e3, 1e6, 1e9, 1e12, infinity, the
-/// principal plane at 1e-2 ... 1e-8 rad, steps pi - 1e-1 ... pi - 1e-6 and 1e-2 ... 1e-8.
+/// The cells of the default run: depths 1e-30 (where float's |v|^2 underflows), 1e-6, 1e-3,
+/// 1, 1e3, 1e6, 1e9, 1e12, infinity, the principal plane at 1e-2 ... 1e-8 rad, steps
+/// pi - 1e-1 ... pi - 1e-6 and 1e-2 ... 1e-8.
 std::vector<Edge> defaultEdges();
 
 /// What is measured (docs/numeric_edges.md states each measure).
@@ -37,6 +38,7 @@ enum class Operation {
   kRoundTrip,             ///< |boxminus(boxplus(x, d), x) - d| / |d|
   kUnitNorm,              ///< | |boxplus(x, d)| - 1 |
   kPoint,                 ///< |FromPoint(p).point() - p| / |p|; at infinity the flag
+  kBearing,               ///< bearing() and inverseDepth() of FromPoint(p) vs p/|p| and 1/|p|
   kTransformJgf,          ///< J_g_f of transform() vs central differences, relative Frobenius
   kTransformJgPose,       ///< J_g_pose of transform() vs central differences, relative Frobenius
   kProjection,            ///< projectNormalized(transform(f)) vs long double, relative
@@ -81,7 +83,7 @@ struct CellResult {
 };
 
 struct EdgesConfig {
-  long samples = 2000;  ///< random samples per cell
+  long samples = 20000;  ///< random samples per cell
   std::uint64_t seed = 1;
   double threshold = 1e-3;  ///< "usable" below this worst error
   bool progress = true;
