@@ -81,12 +81,12 @@ const char* shortName(Operation op) { return info(op).short_name; }
 
 /// Everything a sample needs, drawn in double so that float and double see one geometry.
 struct Draw {
-  Eigen::Vector3d point;    ///< the feature's Cartesian point (depth cells), or its bearing
-  Eigen::Vector4d coeffs;   ///< a random unit quaternion (step cells)
-  Eigen::Vector3d step;     ///< d
-  Eigen::Matrix3d R_KJ;     ///< a random rotation
-  Eigen::Vector3d p_J_K;    ///< a unit translation
-  Eigen::Vector3d x_plane;  ///< principal-plane cells: the point in J that K sees at the angle
+  Eigen::Vector3d point;   ///< the feature's Cartesian point (depth cells), or its bearing
+  Eigen::Vector4d coeffs;  ///< a random unit quaternion (step cells)
+  Eigen::Vector3d step;    ///< d
+  Eigen::Matrix3d R_KJ;    ///< a random rotation
+  Eigen::Vector3d p_J_K;   ///< a unit translation
+  Eigen::Vector3d x_plane = Eigen::Vector3d::Zero();  ///< principal plane: the point of J
 };
 
 Eigen::Vector4d unitQuaternion(RandomStream& rng) {
