@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   namespace edges = quatfeat::numeric_edges;
   CLI::App app{
       "Measures boxplus/boxminus, point(), bearing()/inverseDepth(), the transform Jacobians, the "
-      "projection and the Ceres manifold in float and double at depths 1e-30, 1e-6 ... 1e12, at "
+      "projection and the Ceres manifold in float and double at depths 1e-30, 1e-6 ... 1e12, 1e39, "
+      "at "
       "infinity, near the principal plane, for steps near pi and for tiny steps; prints the "
       "worst error per cell and whether float is usable (docs/numeric_edges.md).",
       "quatfeat-numeric-edges"};

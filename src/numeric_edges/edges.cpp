@@ -81,11 +81,12 @@ const char* shortName(Operation op) { return info(op).short_name; }
 
 /// Everything a sample needs, drawn in double so that float and double see one geometry.
 struct Draw {
-  Eigen::Vector3d point;   ///< the feature's Cartesian point (depth cells), or its bearing
-  Eigen::Vector4d coeffs;  ///< a random unit quaternion (step cells)
-  Eigen::Vector3d step;    ///< d
-  Eigen::Matrix3d R_KJ;    ///< a random rotation
-  Eigen::Vector3d p_J_K;   ///< a unit translation
+  Eigen::Vector3d point;      ///< the feature's Cartesian point (depth cells), or its bearing
+  Eigen::Vector3d direction;  ///< the unit direction of `point`
+  Eigen::Vector4d coeffs;     ///< a random unit quaternion (step cells)
+  Eigen::Vector3d step;       ///< d
+  Eigen::Matrix3d R_KJ;       ///< a random rotation
+  Eigen::Vector3d p_J_K;      ///< a unit translation
   Eigen::Vector3d x_plane = Eigen::Vector3d::Zero();  ///< principal plane: the point of J
 };
 
@@ -106,6 +107,7 @@ Draw draw(const Edge& edge, RandomStream& rng) {
   // Steps of a typical estimator: |d| log-uniform in [1e-3, 1].
   double length = std::exp(rng.uniform(std::log(1e-3), 0.0));
   s.point = u;
+  s.direction = u;
   switch (edge.family) {
     case EdgeFamily::kDepth:
       s.point = edge.value * u;
@@ -142,12 +144,21 @@ struct Outcome {
 template <typename Scalar>
 using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
 
+/// Depths beyond float's range (1e39) are built from the inverse depth: FromPoint() would
+/// need a point that float cannot hold.
+bool viaInverseDepth(const Edge& edge) {
+  return edge.family == EdgeFamily::kDepth && edge.value > 1e30;
+}
+
 /// The feature of the sample in Scalar, built the way a user builds one.
 template <typename Scalar>
 FeatureQuaternion<Scalar> featureOf(const Edge& edge, const Draw& s) {
   using FQ = FeatureQuaternion<Scalar>;
   switch (edge.family) {
     case EdgeFamily::kDepth:
+      if (viaInverseDepth(edge)) {
+        return FQ::FromInverseDepth(s.direction.cast<Scalar>(), Scalar(1.0 / edge.value));
+      }
       return FQ::FromPoint(s.point.cast<Scalar>());
     case EdgeFamily::kInfinity:
       return FQ::FromBearing(s.point.cast<Scalar>());
@@ -163,6 +174,14 @@ FeatureQuaternion<Scalar> featureOf(const Edge& edge, const Draw& s) {
 template <typename Derived>
 double norm(const Eigen::MatrixBase<Derived>& x) {
   return static_cast<double>(x.template cast<LongDouble>().norm());
+}
+
+/// The Cartesian point that the Scalar inputs of a depth cell describe, in long double.
+template <typename Scalar>
+Eigen::Matrix<LongDouble, 3, 1> truthPoint(const Edge& edge, const Draw& s) {
+  if (!viaInverseDepth(edge)) return s.point.cast<Scalar>().template cast<LongDouble>();
+  const Eigen::Matrix<LongDouble, 3, 1> u = s.direction.cast<Scalar>().template cast<LongDouble>();
+  return u / (u.norm() * static_cast<LongDouble>(Scalar(1.0 / edge.value)));
 }
 
 template <typename Scalar>
@@ -195,16 +214,17 @@ Outcome measureScalar(Operation op, const Edge& edge, const Draw& s) {
         o.error = kInf;  // a point at infinity must never be given a Cartesian point
         break;
       }
-      const V3 truth = s.point.cast<Scalar>();  // the input, exactly
-      o.error =
-          norm(p.template cast<LongDouble>() - truth.template cast<LongDouble>()) / norm(truth);
+      const auto truth = truthPoint<Scalar>(edge, s);
+      o.error = norm(p.template cast<LongDouble>() - truth) / norm(truth);
+      if (std::isnan(o.error)) o.error = kInf;
       break;
     }
     case Operation::kBearing: {
       // The truth in long double from the Scalar input: its direction and inverse distance.
-      const auto input = s.point.cast<Scalar>().template cast<LongDouble>().eval();
-      const LongDouble n = input.norm();
       const bool inf = edge.family == EdgeFamily::kInfinity;
+      const auto input = inf ? s.point.cast<Scalar>().template cast<LongDouble>().eval()
+                             : truthPoint<Scalar>(edge, s);
+      const LongDouble n = input.norm();
       const double bearing_error = norm(x.bearing().template cast<LongDouble>() - input / n);
       const double inverse_depth_error =
           inf ? std::abs(static_cast<double>(x.inverseDepth()))
@@ -470,7 +490,7 @@ bool isDoubleOnly(Operation op) { return info(op).double_only; }
 
 std::vector<Edge> defaultEdges() {
   std::vector<Edge> edges;
-  for (double depth : {1e-30, 1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12}) {
+  for (double depth : {1e-30, 1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12, 1e39}) {
     edges.push_back({EdgeFamily::kDepth, depth, format("depth %.0e", depth)});
   }
   edges.push_back({EdgeFamily::kInfinity, kInf, "infinity (b = 0)"});

@@ -15,7 +15,7 @@ namespace quatfeat::numeric_edges {
 
 /// The kinds of edge a cell sits on; each family is ordered from mild to extreme.
 enum class EdgeFamily {
-  kDepth,           ///< a finite point at depth `value` (1e-30, 1e-6 ... 1e12)
+  kDepth,           ///< a finite point at depth `value` (1e-30, 1e-6 ... 1e12, 1e39)
   kInfinity,        ///< a point at infinity, b = 0
   kPrincipalPlane,  ///< a point at angle `value` (rad) from the camera's image plane
   kNearPi,          ///< a step of length pi - `value`
@@ -29,7 +29,8 @@ struct Edge {
 };
 
 /// The cells of the default run: depths 1e-30 (where float's |v|^2 underflows), 1e-6, 1e-3,
-/// 1, 1e3, 1e6, 1e9, 1e12, infinity, the principal plane at 1e-2 ... 1e-8 rad, steps
+/// 1, 1e3, 1e6, 1e9, 1e12, 1e39 (beyond float's range: built by FromInverseDepth, b
+/// subnormal in float), infinity, the principal plane at 1e-2 ... 1e-8 rad, steps
 /// pi - 1e-1 ... pi - 1e-6 and 1e-2 ... 1e-8.
 std::vector<Edge> defaultEdges();
 

@@ -73,6 +73,11 @@ TEST(NumericEdges, PointAtInfinityIsFlaggedAndFinitePointsExact) {
     EXPECT_LT(c.float_result.worst, 1e-6) << depth;
     EXPECT_LT(c.double_result.worst, 1e-15) << depth;
   }
+  // Depth 1e39 does not fit in a float: whether point() answers inf or refuses, it is not
+  // usable there; double holds it to rounding.
+  const CellResult beyond = cell(Operation::kPoint, EdgeFamily::kDepth, 1e39);
+  EXPECT_NE(verdict(beyond.float_result, 1e-3), "usable");
+  EXPECT_LT(beyond.double_result.worst, 1e-15);
 }
 
 TEST(NumericEdges, TransformJacobiansMatchCentralDifferences) {
