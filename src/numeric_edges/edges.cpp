@@ -45,7 +45,9 @@ const OperationInfo kOperations[] = {
     {Operation::kUnitNorm, "unit_norm", "unit norm",
      "unit norm after boxplus, | |boxplus(x, d)| - 1 |", false},
     {Operation::kPoint, "point", "point()",
-     "point() of FromPoint(p), |point() - p| / |p| (at infinity: the point(&p) flag)", false},
+     "point() of FromPoint(p) (depth 1e39: FromInverseDepth), |point() - p| / |p| (at infinity: "
+     "the point(&p) flag)",
+     false},
     {Operation::kBearing, "bearing", "bearing/inverseDepth",
      "bearing() and inverseDepth() of FromPoint(p), max(|bearing - p/|p||, |inverseDepth |p| - "
      "1|) (at infinity: max(|bearing - u|, inverseDepth))",
@@ -412,13 +414,20 @@ const CellResult* findCell(const EdgesReport& r, Operation op, const Edge& e) {
   return nullptr;
 }
 
+/// The worst double error of op over the edges where it answered; NaN where it was never
+/// measured (the manifold without Ceres).
 double worstDouble(const EdgesReport& r, Operation op) {
-  double worst = 0;
+  double worst = kNaN;
   for (const CellResult& c : r.cells) {
     if (c.op != op || !c.double_result.measured || c.double_result.flagged > 0) continue;
-    if (!(c.double_result.worst <= worst)) worst = c.double_result.worst;
+    if (std::isnan(worst) || !(c.double_result.worst <= worst)) worst = c.double_result.worst;
   }
   return worst;
+}
+
+std::string worstDoubleText(const EdgesReport& r, Operation op) {
+  const double w = worstDouble(r, op);
+  return std::isnan(w) ? std::string("n/a") : format("%.1e", w);
 }
 
 /// One group as a grid: rows are (operation, scalar), columns the group's edges.
@@ -617,7 +626,7 @@ void printTable(std::ostream& os, const EdgesReport& r) {
   for (const Group& g : groups()) os << grid(r, g, false) << "\n";
   os << "Float verdict per operation (double: worst over all edges)\n";
   for (Operation op : allOperations()) {
-    os << format("  %-22s double %.1e; float %s\n", shortName(op), worstDouble(r, op),
+    os << format("  %-22s double %s; float %s\n", shortName(op), worstDoubleText(r, op).c_str(),
                  floatSummary(r, op).c_str());
   }
   os << format("\n%zu cells in %.1f s\n", r.cells.size(), r.seconds);
@@ -635,8 +644,7 @@ std::string markdownBody(const EdgesReport& r) {
   os << "| operation | measure | double, worst | float verdict |\n|---|---|---:|---|\n";
   for (Operation op : allOperations()) {
     os << "| " << shortName(op) << " | " << markdownCell(operationName(op)) << " | "
-       << format("%.1e", worstDouble(r, op)) << " | " << markdownCell(floatSummary(r, op))
-       << " |\n";
+       << worstDoubleText(r, op) << " | " << markdownCell(floatSummary(r, op)) << " |\n";
   }
   for (const Group& g : groups()) os << "\n" << grid(r, g, true);
   return os.str();
