@@ -2,13 +2,14 @@
 
 #include <bzlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <new>
 #include <random>
 #include <sstream>
 
@@ -31,30 +32,6 @@ std::string readPlain(const std::string& path) {
   ss << in.rdbuf();
   if (in.bad()) throw BalParseError(path + ": read error");
   return ss.str();
-}
-
-std::string readBzip2(const std::string& path) {
-  std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!file) throw BalParseError(path + ": cannot open the file");
-  int error = BZ_OK;
-  BZFILE* bz = BZ2_bzReadOpen(&error, file.get(), 0, 0, nullptr, 0);
-  if (error != BZ_OK) {
-    BZ2_bzReadClose(&error, bz);
-    throw BalParseError(path + ": not a bzip2 file");
-  }
-  std::string text;
-  char buffer[1 << 16];
-  while (error == BZ_OK) {
-    const int n = BZ2_bzRead(&error, bz, buffer, sizeof(buffer));
-    if (error == BZ_OK || error == BZ_STREAM_END) text.append(buffer, static_cast<std::size_t>(n));
-  }
-  const int read_error = error;
-  BZ2_bzReadClose(&error, bz);
-  if (read_error != BZ_STREAM_END) {
-    throw BalParseError(path + ": corrupt or truncated bzip2 data (libbz2 error " +
-                        std::to_string(read_error) + ")");
-  }
-  return text;
 }
 
 // Whitespace-separated tokens with the line each starts on.
@@ -110,6 +87,9 @@ class Tokenizer {
     return pos_ >= text_.size();
   }
 
+  // The bytes not read yet.
+  std::size_t remaining() const { return text_.size() - pos_; }
+
  private:
   static bool isSpace(char c) {
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
@@ -135,27 +115,42 @@ Eigen::Matrix3d rotationOf(const double* camera) {
 
 }  // namespace
 
-BalProblem parseBal(const std::string& text, const std::string& name) {
+namespace {
+
+BalProblem parseBalText(const std::string& text, const std::string& name) {
   Tokenizer tok(text, name);
   constexpr long kMaxCount = std::numeric_limits<int>::max() / 16;
   const long num_cameras = tok.integer("the number of cameras", 1, kMaxCount);
   const long num_points = tok.integer("the number of points", 1, kMaxCount);
   const long num_observations = tok.integer("the number of observations", 1, kMaxCount);
+  // Storage grows as the body is read: what is reserved up front is capped by what the
+  // rest of the text can hold (every number takes at least one character and a
+  // separator), so a header announcing more than the file holds costs no memory.
+  const auto fitting = [&tok](long count, long numbers_each) {
+    const std::size_t most = tok.remaining() / static_cast<std::size_t>(2 * numbers_each) + 1;
+    return std::min(static_cast<std::size_t>(count), most);
+  };
 
   BalProblem problem;
-  problem.observations.resize(static_cast<std::size_t>(num_observations));
-  for (auto& o : problem.observations) {
+  problem.observations.reserve(fitting(num_observations, 4));
+  for (long k = 0; k < num_observations; ++k) {
+    BalObservation o;
     o.camera = static_cast<int>(tok.integer("a camera index", 0, num_cameras - 1));
     o.point = static_cast<int>(tok.integer("a point index", 0, num_points - 1));
     o.x = tok.real("an observation x");
     o.y = tok.real("an observation y");
+    problem.observations.push_back(o);
   }
-  problem.cameras.resize(static_cast<std::size_t>(num_cameras * kBalCameraSize));
-  for (double& c : problem.cameras) c = tok.real("a camera parameter");
-  problem.points.resize(static_cast<std::size_t>(num_points));
-  for (auto& p : problem.points) {
+  problem.cameras.reserve(fitting(num_cameras, kBalCameraSize) * kBalCameraSize);
+  for (long k = 0; k < num_cameras * kBalCameraSize; ++k) {
+    problem.cameras.push_back(tok.real("a camera parameter"));
+  }
+  problem.points.reserve(fitting(num_points, 3));
+  for (long k = 0; k < num_points; ++k) {
+    Eigen::Vector4d p;
     for (int i = 0; i < 3; ++i) p(i) = tok.real("a point coordinate");
     p(3) = 1.0;
+    problem.points.push_back(p);
   }
   if (!tok.atEnd()) {
     tok.next("");
@@ -164,9 +159,86 @@ BalProblem parseBal(const std::string& text, const std::string& name) {
   return problem;
 }
 
+[[noreturn]] void failOutOfMemory(const std::string& name, std::size_t bytes) {
+  throw BalParseError(name + ": not enough memory to read the problem (" + std::to_string(bytes) +
+                      " bytes of input)");
+}
+
+// Ends a bz_stream whatever happens.
+struct Bzip2Stream {
+  bz_stream s{};
+  bool open = false;
+  ~Bzip2Stream() {
+    if (open) BZ2_bzDecompressEnd(&s);
+  }
+};
+
+}  // namespace
+
+BalProblem parseBal(const std::string& text, const std::string& name) {
+  try {
+    return parseBalText(text, name);
+  } catch (const std::bad_alloc&) {
+    failOutOfMemory(name, text.size());
+  }
+}
+
+std::string decompressBzip2(const std::string& compressed, const std::string& name,
+                            std::size_t max_text_bytes) {
+  Bzip2Stream z;
+  if (BZ2_bzDecompressInit(&z.s, 0, 0) != BZ_OK) {
+    throw BalParseError(name + ": cannot start the bzip2 decompression");
+  }
+  z.open = true;
+  // bz_stream counts in unsigned int: the input is fed in chunks.
+  constexpr std::size_t kChunk = 1u << 30;
+  std::size_t fed = 0;
+  std::string text;
+  char buffer[1 << 16];
+  for (;;) {
+    if (z.s.avail_in == 0 && fed < compressed.size()) {
+      const std::size_t n = std::min(kChunk, compressed.size() - fed);
+      z.s.next_in = const_cast<char*>(compressed.data() + fed);  // libbz2 does not write it
+      z.s.avail_in = static_cast<unsigned int>(n);
+      fed += n;
+    }
+    z.s.next_out = buffer;
+    z.s.avail_out = sizeof(buffer);
+    const int rc = BZ2_bzDecompress(&z.s);
+    const std::size_t produced = sizeof(buffer) - z.s.avail_out;
+    if (rc != BZ_OK && rc != BZ_STREAM_END) {
+      throw BalParseError(name + ": corrupt or truncated bzip2 data (libbz2 error " +
+                          std::to_string(rc) + ")");
+    }
+    if (produced > max_text_bytes - text.size()) {
+      throw BalParseError(name + ": the bzip2 data decompresses to more than " +
+                          std::to_string(max_text_bytes) + " bytes");
+    }
+    try {
+      text.append(buffer, produced);
+    } catch (const std::bad_alloc&) {
+      failOutOfMemory(name, text.size());
+    }
+    if (rc == BZ_STREAM_END) return text;
+    if (produced == 0 && z.s.avail_in == 0 && fed == compressed.size()) {
+      throw BalParseError(name + ": corrupt or truncated bzip2 data (the data ends early)");
+    }
+  }
+}
+
+BalProblem parseBalBz2(const std::string& compressed, const std::string& name,
+                       std::size_t max_text_bytes) {
+  return parseBal(decompressBzip2(compressed, name, max_text_bytes), name);
+}
+
 BalProblem readBalFile(const std::string& path) {
-  const std::string text = endsWith(path, ".bz2") ? readBzip2(path) : readPlain(path);
-  return parseBal(text, path);
+  std::string bytes;
+  try {
+    bytes = readPlain(path);
+  } catch (const std::bad_alloc&) {
+    throw BalParseError(path + ": not enough memory to read the file");
+  }
+  return endsWith(path, ".bz2") ? parseBalBz2(bytes, path) : parseBal(bytes, path);
 }
 
 Eigen::Vector3d cameraCentre(const double* camera) {

@@ -3,6 +3,7 @@
 // convergence experiments (docs/math.md section 9).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,9 @@ struct BalProblem {
   const double* camera(int i) const { return cameras.data() + kBalCameraSize * i; }
 };
 
+/// No limit on the size of decompressed text beyond the memory available.
+inline constexpr std::size_t kNoTextLimit = static_cast<std::size_t>(-1);
+
 /// A malformed, truncated or unreadable BAL file. what() is "<file>:<line>: <problem>"
 /// (or "<file>: <problem>" when no line applies).
 class BalParseError : public std::runtime_error {
@@ -44,13 +48,27 @@ class BalParseError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Reads a BAL file; names ending in .bz2 are decompressed with libbz2. Checks the
-/// counts, that every number is finite, that every index is in range and that nothing
-/// follows the last point. Throws BalParseError naming the file and line.
+/// Reads a BAL file; names ending in .bz2 are decompressed with libbz2 (parseBalBz2).
+/// Checks the counts, that every number is finite, that every index is in range and that
+/// nothing follows the last point. Throws BalParseError naming the file and line, also
+/// when memory runs out.
 BalProblem readBalFile(const std::string& path);
 
-/// Parses BAL text already in memory; `name` is used in error messages.
+/// Parses BAL text already in memory; `name` is used in error messages. Memory stays
+/// proportional to the text, whatever its header announces: storage grows as the body
+/// is read, so counts larger than the text holds end in the truncation's BalParseError
+/// without allocating for them.
 BalProblem parseBal(const std::string& text, const std::string& name);
+
+/// Decompresses bzip2 data held in memory. Throws BalParseError "<name>: ..." for data
+/// that is not bzip2, is corrupt or truncated, or decompresses to more than
+/// max_text_bytes.
+std::string decompressBzip2(const std::string& compressed, const std::string& name,
+                            std::size_t max_text_bytes = kNoTextLimit);
+
+/// parseBal of the decompressed bzip2 data `compressed` (the bytes of a .bz2 file).
+BalProblem parseBalBz2(const std::string& compressed, const std::string& name,
+                       std::size_t max_text_bytes = kNoTextLimit);
 
 /// The camera centre -R^T t in world coordinates.
 Eigen::Vector3d cameraCentre(const double* camera);

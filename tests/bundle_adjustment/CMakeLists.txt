@@ -18,6 +18,15 @@ if(TARGET quatfeat-bundle-adjust)
     add_test(NAME BundleAdjustmentApp.MalformedFile_${case}
              COMMAND ${expect} 2 "${case}.txt:[0-9]+: " ${app} --quiet --bal ${data}/${case}.txt)
   endforeach()
+  # A header announcing 97,776,461 cameras in an 89-byte file: a clear error naming the
+  # file under a 4 GB address-space limit (it once aborted on std::bad_alloc). ulimit -v
+  # and the sanitizers' shadow memory do not mix: not registered in sanitizer builds.
+  if(NOT QUATFEAT_SANITIZE)
+    add_test(NAME BundleAdjustmentApp.HugeCountsUnderMemoryLimit
+             COMMAND ${expect} 2 "huge_counts.txt:[0-9]+: "
+                     sh ${CMAKE_CURRENT_SOURCE_DIR}/memory_limit.sh 4000000
+                     ${app} --quiet --bal ${data}/huge_counts.txt)
+  endif()
   add_test(NAME BundleAdjustmentApp.MissingFile
            COMMAND ${expect} 2 "/nonexistent/x.txt: cannot open" ${app} --quiet --bal /nonexistent/x.txt)
   add_test(NAME BundleAdjustmentApp.OutOfRangeFlag

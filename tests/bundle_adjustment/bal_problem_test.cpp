@@ -2,10 +2,12 @@
 #include "bundle_adjustment/bal_problem.hpp"
 
 #include <bzlib.h>
+#include <sys/resource.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -119,6 +121,79 @@ TEST(BundleAdjustmentBalReader, MalformedInputNamesFileAndLine) {
   EXPECT_NE(parseError("").find("in.txt:1: unexpected end of file"), std::string::npos);
   // A well-formed file parses.
   EXPECT_EQ(parseError("1 1 1\n0 0 1 2\n" + cameras + "1 2 3\n"), "");
+}
+
+// text compressed with libbz2.
+std::string compressBzip2(const std::string& text) {
+  std::vector<char> out(text.size() + text.size() / 100 + 600);
+  unsigned int size = static_cast<unsigned int>(out.size());
+  const int rc = BZ2_bzBuffToBuffCompress(out.data(), &size, const_cast<char*>(text.data()),
+                                          static_cast<unsigned int>(text.size()), 9, 0, 0);
+  EXPECT_EQ(rc, BZ_OK);
+  return std::string(out.data(), rc == BZ_OK ? size : 0);
+}
+
+// The bzip2 error message for `bytes`, or "" when they decompress and parse.
+std::string bz2Error(const std::string& bytes, std::size_t max_text_bytes = kNoTextLimit) {
+  try {
+    parseBalBz2(bytes, "in.txt.bz2", max_text_bytes);
+  } catch (const BalParseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The process's peak resident set in bytes (Linux reports kilobytes).
+long peakResidentBytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss * 1024L;
+}
+
+TEST(BundleAdjustmentBalReader, Bzip2InMemory) {
+  const std::string text = "1 1 1\n0 0 1 2\n0 0 0 0 0 0 500 0 0\n1 2 3\n";
+  const std::string bz2 = compressBzip2(text);
+  ASSERT_FALSE(bz2.empty());
+  const BalProblem a = parseBal(text, "in.txt");
+  const BalProblem b = parseBalBz2(bz2, "in.txt.bz2");
+  EXPECT_EQ(a.cameras, b.cameras);
+  ASSERT_EQ(b.numPoints(), 1);
+  EXPECT_EQ(a.points[0], b.points[0]);
+  EXPECT_EQ(decompressBzip2(bz2, "x"), text);
+  // Truncated, empty, not bzip2 at all, and larger than the limit: each names the data.
+  EXPECT_NE(bz2Error(bz2.substr(0, bz2.size() / 2)).find("in.txt.bz2: corrupt or truncated"),
+            std::string::npos);
+  EXPECT_NE(bz2Error("").find("in.txt.bz2: corrupt or truncated"), std::string::npos);
+  EXPECT_NE(bz2Error(text).find("in.txt.bz2: corrupt or truncated"), std::string::npos);
+  EXPECT_NE(bz2Error(bz2, text.size() - 1).find("in.txt.bz2: the bzip2 data decompresses to more"),
+            std::string::npos);
+  EXPECT_EQ(bz2Error(bz2, text.size()), "");
+}
+
+// An 89-byte file whose header announces 97,776,461 cameras (two observations, then
+// garbage) once took 6.9 GB before its truncation was reported: storage now grows with
+// what is read, so the error comes at once and the peak memory stays small.
+TEST(BundleAdjustmentBalReader, HugeHeaderCountsCostNoMemory) {
+  const std::string path =
+      std::string(QUATFEAT_SOURCE_DIR) + "/tests/bundle_adjustment/data/huge_counts.txt";
+  ASSERT_EQ(readText(path).size(), 89u);
+  const long before = peakResidentBytes();
+  try {
+    readBalFile(path);
+    FAIL() << "a file announcing 97776461 cameras was accepted";
+  } catch (const BalParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("huge_counts.txt:4: expected a camera parameter"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_LT(peakResidentBytes() - before, 64L << 20);
+  // The largest counts the header may announce, with nothing behind them.
+  const long max_count = std::numeric_limits<int>::max() / 16;
+  const std::string most = std::to_string(max_count);
+  EXPECT_NE(parseError(most + " " + most + " " + most + "\n0 0 1 2\n")
+                .find("in.txt:2: unexpected end of file"),
+            std::string::npos);
+  EXPECT_LT(peakResidentBytes() - before, 64L << 20);
 }
 
 TEST(BundleAdjustmentBalReader, MissingFileIsNamed) {
