@@ -19,6 +19,7 @@
 #include "quatfeat/constants.hpp"
 #include "common/plot.hpp"
 #include "common/progress.hpp"
+#include "vio/config_file.hpp"
 #include "vio/ekf.hpp"
 #include "vio/evaluation.hpp"
 #include "vio/simulator.hpp"
@@ -28,61 +29,6 @@ namespace {
 using namespace quatfeat;
 using namespace quatfeat::vio;
 constexpr double kDeg = quatfeat::kPi<double> / 180.0;
-
-/// --config FILE: a JSON object whose keys are flag names (without "--"). Its entries become
-/// flags placed before the command line's, so the command line wins (options take the last
-/// value). Returns false (message printed) for an unreadable or malformed file.
-bool expandConfigFile(int argc, char** argv, std::vector<std::string>* args) {
-  args->assign(argv, argv + argc);
-  std::string path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--config" && i + 1 < argc) path = argv[i + 1];
-    if (a.rfind("--config=", 0) == 0) path = a.substr(9);
-  }
-  if (path.empty()) return true;
-  std::ifstream in(path);
-  if (!in) {
-    std::cerr << "quatfeat-vio: cannot read config file " << path << "\n";
-    return false;
-  }
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    std::cerr << "quatfeat-vio: " << path << ": malformed JSON: " << e.what() << "\n";
-    return false;
-  }
-  if (!j.is_object()) {
-    std::cerr << "quatfeat-vio: " << path << ": the config must be a JSON object of flag: value\n";
-    return false;
-  }
-  std::vector<std::string> extra;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string flag = "--" + it.key();
-    if (it.key() == "config") {
-      std::cerr << "quatfeat-vio: " << path << ": a config file cannot name another config\n";
-      return false;
-    }
-    const nlohmann::json& v = it.value();
-    if (v.is_boolean()) {
-      if (v.get<bool>()) extra.push_back(flag);
-    } else if (v.is_array()) {
-      extra.push_back(flag);
-      for (const auto& e : v) extra.push_back(e.is_string() ? e.get<std::string>() : e.dump());
-    } else if (v.is_string()) {
-      extra.push_back(flag + "=" + v.get<std::string>());
-    } else if (v.is_number()) {
-      extra.push_back(flag + "=" + v.dump());
-    } else {
-      std::cerr << "quatfeat-vio: " << path << ": value of '" << it.key()
-                << "' must be a number, string, boolean or array\n";
-      return false;
-    }
-  }
-  args->insert(args->begin() + 1, extra.begin(), extra.end());
-  return true;
-}
 
 void printTable(const FilterSummary& s, int runs, double duration) {
   std::printf("\n== %s  (%d run%s x %.0f s)\n", s.name.c_str(), runs, runs == 1 ? "" : "s",
@@ -137,7 +83,12 @@ nlohmann::json summaryJson(const FilterSummary& s) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> args;
-  if (!expandConfigFile(argc, argv, &args)) return apps::kExitBadInput;
+  try {
+    args = expandConfigFile(std::vector<std::string>(argv, argv + argc));
+  } catch (const ConfigFileError& e) {
+    std::cerr << "quatfeat-vio: " << e.what() << "\n";
+    return apps::kExitBadInput;
+  }
 
   SimConfig sim;
   EkfConfig ekf;

@@ -9,6 +9,9 @@ quatfeat_add_test(vio_ekf_test
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_observability_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_update_test.cpp
   LIBS quatfeat_vio)
+quatfeat_add_test(vio_config_file_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/config_file_test.cpp
+  LIBS quatfeat_vio)
 # The statistical tests (simulated flights).
 quatfeat_add_test(vio_ekf_consistency_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ekf_consistency_test.cpp
