@@ -14,6 +14,7 @@ option(QUATFEAT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" $
 option(QUATFEAT_SANITIZE "Build our own tests and apps with AddressSanitizer and UBSan" OFF)
 option(QUATFEAT_WERROR "Treat warnings as errors in our own tests and apps" OFF)
 option(QUATFEAT_INSTALL "Generate the install and export rules" ${QUATFEAT_IS_TOP_LEVEL})
+option(QUATFEAT_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (Clang only)" OFF)
 
 # QUATFEAT_WITH_CERES: AUTO (default) provides quatfeat::ceres when Ceres 2.1+ is found, ON
 # requires it, OFF never looks for it. A value the parent project set before
@@ -95,11 +96,27 @@ if(QUATFEAT_INSTALL)
   include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatInstall.cmake)
 endif()
 
-if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS)
+# The fuzzers need the code they reach built with libFuzzer's coverage and the sanitizers:
+# in a fuzz build every target of this project gets those flags.
+if(QUATFEAT_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR
+      "quatfeat: QUATFEAT_BUILD_FUZZERS needs Clang (libFuzzer), the compiler is "
+      "${CMAKE_CXX_COMPILER_ID}; configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh does)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS OR QUATFEAT_BUILD_FUZZERS)
   add_subdirectory(src)
 endif()
 if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_BENCHMARKS)
   add_subdirectory(apps)
+endif()
+if(QUATFEAT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 if(QUATFEAT_BUILD_TESTS)
   enable_testing()

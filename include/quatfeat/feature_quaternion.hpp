@@ -165,7 +165,8 @@ class FeatureQuaternion {
   Vector4 inverseCoeffs() const { return quaternionInverse(coeffs_); }
 
   /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, docs/math.md section 2). Defined for every finite d
-  /// (a non-finite d gives non-finite coefficients: estimators must not pass one).
+  /// with a finite |d| (see expMap; a non-finite d gives non-finite coefficients:
+  /// estimators must not pass one).
   FeatureQuaternion boxplus(const Vector3& delta) const {
     return FeatureQuaternion(boxplusCoeffs(coeffs_, delta));
   }

@@ -96,12 +96,15 @@ Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1> scaledNor
 }  // namespace internal
 
 /// Exponential chart (docs/math.md section 2): Exp(d) = [sin|d| d/|d| ; cos|d|].
-/// Defined for every finite d; |d| is the half-angle of the equivalent rotation.
+/// Defined for every finite d whose norm |d| is finite too (each |d_i| <= max / sqrt(3)
+/// suffices; beyond, |d| itself is not representable); |d| is the half-angle of the
+/// equivalent rotation.
 template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 4, 1> expMap(const Eigen::MatrixBase<Derived>& d) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
   using Scalar = typename Derived::Scalar;
   using std::cos;
+  using std::isfinite;
   using std::sin;
   using std::sqrt;
   const Scalar theta2 = d.squaredNorm();
@@ -110,9 +113,15 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> expMap(const Eigen::MatrixBase<Der
     // sin(t)/t = 1 - t^2/6 + ..., cos(t) = 1 - t^2/2 + ...; exact derivatives at 0 for Jets.
     q.template head<3>() = (Scalar(1) - theta2 / Scalar(6)) * d;
     q(3) = Scalar(1) - theta2 / Scalar(2);
-  } else {
+  } else if (isfinite(theta2)) {
     const Scalar theta = sqrt(theta2);
     q.template head<3>() = (sin(theta) / theta) * d;
+    q(3) = cos(theta);
+  } else {
+    // |d|^2 overflows beyond |d| = sqrt(max) (1.8e19 in float): |d| scaled, and d / |d|
+    // first so that sin|d| / |d| cannot become subnormal.
+    const Scalar theta = internal::scaledNorm(d);
+    q.template head<3>() = (d / theta) * sin(theta);
     q(3) = cos(theta);
   }
   return q;
@@ -155,7 +164,7 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> logMap(const Eigen::MatrixBase<Der
 /// The product of two unit quaternions is unit to rounding; one Newton step for 1/|r|,
 /// r (3 - |r|^2) / 2, removes that rounding drift without a square root or a division
 /// (exact to O(eps^2)), so the norm stays 1 over any number of updates. Its derivative at
-/// d = 0 is zero (F^T q = 0), so F is still the Jacobian. Domain: d finite, q unit.
+/// d = 0 is zero (F^T q = 0), so F is still the Jacobian. Domain: d and |d| finite, q unit.
 template <typename DerivedQ, typename DerivedD>
 Eigen::Matrix<typename DerivedQ::Scalar, 4, 1> boxplusCoeffs(const Eigen::MatrixBase<DerivedQ>& q,
                                                              const Eigen::MatrixBase<DerivedD>& d) {

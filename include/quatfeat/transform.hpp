@@ -28,14 +28,18 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> transformHomogeneous(
 /// The feature f, given in frame J, expressed in frame K: g = T f / |T f| (eq. 15) with
 /// T = [R_KJ, -R_KJ p_J_K; 0, 1]. R_KJ maps J-coordinates to K-coordinates and p_J_K is
 /// K's origin in J-coordinates. Defined for every unit f and rotation R_KJ (T is
-/// invertible, so |T f| > 0).
+/// invertible, so |T f| > 0); g is finite while R_KJ (v - b p_J_K) is representable,
+/// which |p_J_K| <= max / 4 guarantees (|T f| is taken scaled, so its square may
+/// overflow or underflow).
 ///
 /// Jacobians (optional, computed only when asked for; docs/math.md section 3):
 /// - J_g_f (3x3): d g~ / d f~ = (1/s) G^T T F, s = |T f| (eq. 22 with c/b written 1/s,
 ///   which has no 0/0 at b = 0).
 /// - J_g_pose (3x6): d g~ / d [theta~; p~], with the pose error R_KJ = (I - [theta~ x]) R^,
 ///   p_J_K = p^ + p~: (1/s) G^T [[R^ (v - b p^)] x, -b R^; 0, 0] (eq. 23 as re-derived).
-/// Here f~, g~ are the boxplus errors of f and g.
+/// Here f~, g~ are the boxplus errors of f and g. J_g_f grows like |T F| / s <=
+/// 2 (1 + |p_J_K|) / s, which is mathematically large (about |p_J_K|^2) where a far
+/// feature sits near K's origin; it is finite while that bound is representable.
 ///
 /// Scalar is deduced from f alone: R_KJ, p_J_K and the Jacobian outputs are in
 /// non-deduced contexts (internal::NonDeducedT), so R_KJ and p_J_K can be any Eigen
@@ -57,7 +61,7 @@ FeatureQuaternion<Scalar> transform(
   Vector4 tf;  // eq. 15 (no comma initializer: g++ 12 -Warray-bounds false positive)
   tf.template head<3>() = r;
   tf(3) = b;
-  const Scalar s = tf.norm();
+  const Scalar s = internal::scaledNorm(tf);  // |T f|^2 may over- or underflow
   const Vector4 gc = tf / s;
   if (J_g_f != nullptr || J_g_pose != nullptr) {
     const Scalar inv_s = Scalar(1) / s;

@@ -7,9 +7,14 @@ endif()
 # .bz2 BAL files are read with libbz2 (Debian: libbz2-dev).
 find_package(BZip2 REQUIRED)
 
-add_library(quatfeat_bundle_adjustment STATIC bal_problem.cpp benchmark.cpp bundle_adjuster.cpp triangulate.cpp)
+# quatfeat_bal: the BAL reader alone (what the fuzzers link).
+add_library(quatfeat_bal STATIC bal_problem.cpp)
+target_include_directories(quatfeat_bal PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE BZip2::BZip2)
+quatfeat_add_dev_target(quatfeat_bal)
+
+add_library(quatfeat_bundle_adjustment STATIC benchmark.cpp bundle_adjuster.cpp triangulate.cpp)
 target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bundle_adjustment
-  PUBLIC quatfeat::ceres nlohmann_json::nlohmann_json
-  PRIVATE BZip2::BZip2)
+  PUBLIC quatfeat_bal quatfeat::ceres nlohmann_json::nlohmann_json)
 quatfeat_add_dev_target(quatfeat_bundle_adjustment)

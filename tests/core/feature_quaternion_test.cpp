@@ -3,6 +3,9 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -272,6 +275,35 @@ TYPED_TEST(CoreFeatureQuaternionTest, BoxplusBoxminusInverse) {
     const V3 d = (n * rng.unitVector()).cast<Scalar>();
     EXPECT_LT((x.boxplus(d).boxminus(x) - d).norm(), 16 * TestFixture::tol() * std::max(1.0, n))
         << n;
+  }
+}
+
+// A finite d whose |d|^2 overflows (found by quatfeat-fuzz-core-<scalar>, both inputs
+// replayed): boxplus used to give NaN. Exp(d) now takes |d| scaled.
+TYPED_TEST(CoreFeatureQuaternionTest, BoxplusOfAHugeFiniteDeltaIsUnit) {
+  using Scalar = TypeParam;
+  using FQ = typename TestFixture::FQ;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  const Scalar big = std::numeric_limits<Scalar>::max();
+  std::vector<std::pair<V4, V3>> cases = {
+      {V4(0, 0, 0, 1), V3(big, 0, 0)},
+      {V4(1, 2, 3, 4), V3(big / 2, -big / 2, big / 2)},  // |d| = 0.87 max
+      {V4(0, 1, 0, 0), V3(std::sqrt(big) * 2, 0, 0)},    // |d|^2 just overflows
+  };
+  if (std::is_same_v<Scalar, float>) {
+    cases.push_back(
+        {V4(Scalar(-1.351777405721436e+23), Scalar(3.2e-43), Scalar(9.187e-40), Scalar(3.2e-43)),
+         V3(Scalar(-2.220329982646663e+38), 0, 0)});
+  } else {
+    cases.push_back({V4(Scalar(4.04760295092e-312), Scalar(-5.486124068793689e+303),
+                        Scalar(8.767237396100272e-191), Scalar(3.5279445393926336e+276)),
+                     V3(Scalar(7.357237527588824e+274), 0, 0)});
+  }
+  for (const auto& [coeffs, d] : cases) {
+    const FQ y = FQ::FromCoeffs(coeffs).boxplus(d);
+    ASSERT_TRUE(y.coeffs().allFinite()) << d.transpose();
+    EXPECT_NEAR(static_cast<double>(y.coeffs().norm()), 1.0, TestFixture::tol()) << d.transpose();
   }
 }
 

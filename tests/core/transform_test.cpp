@@ -2,6 +2,7 @@
 // (eq. 23 as re-derived in docs/math.md section 3), against Cartesian geometry and central
 // differences through boxplus/boxminus.
 #include <cmath>
+#include <limits>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -179,6 +180,36 @@ TYPED_TEST(CoreTransformTest, JacobiansAgainstCentralDifferences) {
                               "camera far from a near point", L);
   TestFixture::checkJacobians(FQ::FromBearing(far), rng.rotation<Scalar>(), far,
                               "point at infinity along the baseline", L);
+}
+
+// Translations whose |T f|^2 overflows (found by quatfeat-fuzz-core-<scalar>, both
+// inputs replayed): g used to come out NaN. |T f| is now taken scaled.
+TYPED_TEST(CoreTransformTest, HugeTranslationGivesAUnitFeature) {
+  using Scalar = TypeParam;
+  using FQ = typename TestFixture::FQ;
+  using M3 = typename TestFixture::M3;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  FQ f;
+  M3 R = M3::Identity();
+  V3 p;
+  if (std::is_same_v<Scalar, float>) {
+    p = V3(Scalar(-1.7013924649035208e+38), 0, 0);
+  } else {
+    f = FQ::FromCoeffs(V4(Scalar(1.66965e-319), 0, Scalar(4.104139096562714e-207),
+                          Scalar(2.4298726705906995e-308)));
+    R = Eigen::Quaternion<Scalar>(V4(0, 1, 1, 1).normalized()).toRotationMatrix();
+    p = V3(Scalar(2.7402747623953094e+288), 0, 0);
+  }
+  const Scalar big = std::numeric_limits<Scalar>::max();
+  for (const V3& t : {p, V3(V3::Constant(big / 8)), V3(V3::Constant(-big / 8))}) {
+    M3 J_g_f;
+    Eigen::Matrix<Scalar, 3, 6> J_g_pose;
+    const FQ g = transform(f, R, t, &J_g_f, &J_g_pose);
+    ASSERT_TRUE(g.coeffs().allFinite()) << t.transpose();
+    EXPECT_NEAR(static_cast<double>(g.coeffs().norm()), 1.0, TestFixture::tol());
+    EXPECT_TRUE(J_g_f.allFinite() && J_g_pose.allFinite()) << t.transpose();
+  }
 }
 
 // The Jacobians are only computed when asked for, either can be asked for alone, and a
