@@ -52,6 +52,12 @@ long double normOf(const Eigen::MatrixBase<Derived>& v) {
   return std::sqrt(v.template cast<long double>().squaredNorm());
 }
 
+// v / |v| computed in long double, so that subnormal input still gives a unit vector.
+template <typename Derived>
+Eigen::Matrix<Scalar, Derived::RowsAtCompileTime, 1> unitOf(const Eigen::MatrixBase<Derived>& v) {
+  return (v.template cast<long double>() / normOf(v)).template cast<Scalar>();
+}
+
 template <typename Derived>
 bool isUnit(const Eigen::MatrixBase<Derived>& q) {
   return q.allFinite() && std::fabs(normOf(q) - 1.0L) <= kUnitTol;
@@ -104,7 +110,7 @@ void checkCharts(const FQ& x, const Vector3& d) {
 Matrix3 rotationFrom(const Vector4& r) {
   const long double n = normOf(r);
   if (!(r.allFinite() && n > 0 && std::isfinite(n))) return Matrix3::Identity();
-  return Eigen::Quaternion<Scalar>((r / static_cast<Scalar>(n)).eval()).toRotationMatrix();
+  return Eigen::Quaternion<Scalar>(unitOf(r)).toRotationMatrix();
 }
 
 // transform's documented range: g finite for |p| <= max / 4; J_g_f finite while
@@ -158,7 +164,7 @@ void checkProjections(const FQ& g, const Vector4& intrinsics, const Vector3& u_i
 
   const long double nu = normOf(u_in);
   if (u_in.allFinite() && nu > 0 && std::isfinite(nu)) {
-    const Vector3 u = (u_in / static_cast<Scalar>(nu)).eval();
+    const Vector3 u = unitOf(u_in);
     Matrix3 J_y_g, J_y_alpha;
     const Vector3 y = quatfeat::unitVectorResidual(g, u, &J_y_g, &J_y_alpha);
     require(y.allFinite() && normOf(y) <= 1 + kUnitTol, "unitVectorResidual is finite, <= 1");
