@@ -12,7 +12,7 @@ std::vector<std::string> configFileArguments(const std::string& json_text,
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e999
     throw ConfigFileError(name + ": malformed JSON: " + e.what());
   }
   if (!j.is_object()) {

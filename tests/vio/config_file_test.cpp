@@ -36,6 +36,10 @@ TEST(VioConfigFile, EveryValueKindBecomesArguments) {
 TEST(VioConfigFile, MalformedTextNamesTheFile) {
   EXPECT_NE(configError("{\n \"runs\": oops\n}").find("c.json: malformed JSON"), std::string::npos);
   EXPECT_NE(configError("").find("c.json: malformed JSON"), std::string::npos);
+  // A number beyond double's range: nlohmann throws out_of_range, not parse_error (found
+  // by quatfeat-fuzz-vio-config; it used to escape and abort the app).
+  EXPECT_NE(configError(R"({"duration": 1e999})").find("c.json: malformed JSON"),
+            std::string::npos);
   EXPECT_NE(configError("[1]").find("c.json: the config must be a JSON object"), std::string::npos);
   EXPECT_NE(configError(R"({"config": "x.json"})").find("cannot name another config"),
             std::string::npos);

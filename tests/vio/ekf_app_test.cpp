@@ -65,6 +65,11 @@ TEST(VioApp, MalformedConfigFileExitsWithCode2AndNamesIt) {
     out << "{\"runs\": 0}\n";
   }
   expectBadInput("--config " + path, "--runs");
+  {
+    std::ofstream out(path);
+    out << "{\"duration\": 1e999}\n";  // once an uncaught exception (abort)
+  }
+  expectBadInput("--config " + path, "number overflow");
   std::remove(path.c_str());
 }
 
