@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "fuzz_check.hpp"
@@ -115,13 +116,14 @@ Matrix3 rotationFrom(const Vector4& r) {
 
 // transform's documented range: g finite for |p| <= max / 4; J_g_f finite while
 // 2 (1 + |p|) / |T f| is representable (with room for the product's sums).
-FQ checkTransform(const FQ& f, const Matrix3& R, const Vector3& p) {
+// Returns g, or nothing outside that range.
+std::optional<FQ> checkTransform(const FQ& f, const Matrix3& R, const Vector3& p) {
   Matrix3 J_g_f;
   Eigen::Matrix<Scalar, 3, 6> J_g_pose;
   const FQ g = quatfeat::transform(f, R, p, &J_g_f, &J_g_pose);
   const long double big = std::numeric_limits<Scalar>::max();
   const long double np = normOf(p);
-  if (np > big / 4) return g;
+  if (np > big / 4) return std::nullopt;
   require(isUnit(g.coeffs()), "transform is finite and unit");
   require(J_g_pose.allFinite(), "transform's pose Jacobian is finite");
   Eigen::Matrix<long double, 4, 1> tf;
@@ -211,6 +213,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const Vector3 p = read<Vector3>(&in);
   const Vector4 intrinsics = read<Vector4>(&in);
   const Vector3 u = read<Vector3>(&in);
-  if (p.allFinite()) checkProjections(checkTransform(f, R, p), intrinsics, u);
+  if (p.allFinite()) {
+    if (const std::optional<FQ> g = checkTransform(f, R, p)) checkProjections(*g, intrinsics, u);
+  }
   return 0;
 }

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Installs the Debian/Ubuntu packages quatfeat builds with, if any is missing.
+# Installs the Debian/Ubuntu packages quatfeat builds with, and any extra packages named
+# on the command line (e.g. scripts/fuzz.sh's clang), if any is missing.
 # Runs apt-get directly as root, through sudo otherwise; says what to install when neither
-# is possible. Usage: scripts/install-deps.sh
+# is possible. Usage: scripts/install-deps.sh [EXTRA_PACKAGE...]
 set -euo pipefail
 
 packages=(cmake ninja-build g++ libeigen3-dev libceres-dev libgtest-dev libgmock-dev
           libbenchmark-dev libcli11-dev nlohmann-json3-dev libbz2-dev
-          python3 python3-matplotlib python3-numpy clang-format)
+          python3 python3-matplotlib python3-numpy clang-format "$@")
 
 missing=()
 for p in "${packages[@]}"; do
