@@ -25,10 +25,16 @@ else()
   message(STATUS "quatfeat: the BAL and core fuzzers need Ceres: skipped")
 endif()
 quatfeat_add_fuzzer(vio-config SOURCES vio_config_fuzzer.cpp LIBS quatfeat_vio_config)
+# Every app's parse(): links the app modules (the libraries of src/).
+if(TARGET quatfeat_bundle_adjustment)
+  quatfeat_add_fuzzer(cli-all SOURCES cli_fuzzer.cpp
+                      LIBS quatfeat_bundle_adjustment quatfeat_triangulation quatfeat_vio)
+endif()
 
 # quatfeat-fuzzers: every fuzz target and only what they link (scripts/fuzz.sh builds it).
 set(_quatfeat_fuzzers quatfeat-fuzz-vio-config)
 if(QUATFEAT_HAVE_CERES)
-  list(APPEND _quatfeat_fuzzers quatfeat-fuzz-bal quatfeat-fuzz-core-double quatfeat-fuzz-core-float)
+  list(APPEND _quatfeat_fuzzers quatfeat-fuzz-bal quatfeat-fuzz-core-double quatfeat-fuzz-core-float
+       quatfeat-fuzz-cli-all)
 endif()
 add_custom_target(quatfeat-fuzzers DEPENDS ${_quatfeat_fuzzers})

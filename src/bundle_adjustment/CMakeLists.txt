@@ -13,8 +13,10 @@ target_include_directories(quatfeat_bal PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE BZip2::BZip2)
 quatfeat_add_dev_target(quatfeat_bal)
 
-add_library(quatfeat_bundle_adjustment STATIC benchmark.cpp bundle_adjuster.cpp triangulate.cpp)
+add_library(quatfeat_bundle_adjustment STATIC
+  benchmark.cpp bundle_adjuster.cpp triangulate.cpp
+  bundle_adjust_app.cpp ba_benchmark_app.cpp)
 target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bundle_adjustment
-  PUBLIC quatfeat_bal quatfeat::ceres nlohmann_json::nlohmann_json)
+  PUBLIC quatfeat_bal quatfeat::ceres quatfeat_common nlohmann_json::nlohmann_json)
 quatfeat_add_dev_target(quatfeat_bundle_adjustment)

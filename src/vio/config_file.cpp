@@ -44,7 +44,7 @@ std::vector<std::string> configFileArguments(const std::string& json_text,
 
 std::vector<std::string> expandConfigFile(const std::vector<std::string>& args) {
   std::string path;
-  for (std::size_t i = 1; i < args.size(); ++i) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--config" && i + 1 < args.size()) path = args[i + 1];
     if (a.rfind("--config=", 0) == 0) path = a.substr(9);
@@ -56,7 +56,7 @@ std::vector<std::string> expandConfigFile(const std::vector<std::string>& args) 
   text << in.rdbuf();
   const std::vector<std::string> extra = configFileArguments(text.str(), path);
   std::vector<std::string> expanded = args;
-  expanded.insert(expanded.begin() + (args.empty() ? 0 : 1), extra.begin(), extra.end());
+  expanded.insert(expanded.begin(), extra.begin(), extra.end());
   return expanded;
 }
 

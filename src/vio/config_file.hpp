@@ -24,10 +24,11 @@ class ConfigFileError : public std::runtime_error {
 /// a key "config" (a config cannot name another) and any other value (null, object).
 std::vector<std::string> configFileArguments(const std::string& json_text, const std::string& name);
 
-/// The command line `args` (args[0] the program) with the arguments of its --config FILE
-/// (or --config=FILE; the last one counts) inserted after args[0], so that the command
-/// line wins (options take the last value). Without --config, args unchanged. Throws
-/// ConfigFileError: "cannot read config file <path>" or configFileArguments' errors.
+/// The command-line arguments `args` (without the program name) with the arguments of
+/// their --config FILE (or --config=FILE; the last one counts) inserted before them, so
+/// that the command line wins (options take the last value). Without --config, args
+/// unchanged. Throws ConfigFileError: "cannot read config file <path>" or
+/// configFileArguments' errors.
 std::vector<std::string> expandConfigFile(const std::vector<std::string>& args);
 
 }  // namespace quatfeat::vio

@@ -54,14 +54,13 @@ TEST(VioConfigFile, ExpandPutsTheFileBeforeTheCommandLine) {
     std::ofstream out(path);
     out << R"({"runs": 3})";
   }
-  EXPECT_EQ(expandConfigFile({"vio", "--config", path, "--runs", "1"}),
-            (Args{"vio", "--runs=3", "--config", path, "--runs", "1"}));
-  EXPECT_EQ(expandConfigFile({"vio", "--config=" + path}),
-            (Args{"vio", "--runs=3", "--config=" + path}));
-  EXPECT_EQ(expandConfigFile({"vio", "--runs", "1"}), (Args{"vio", "--runs", "1"}));
+  EXPECT_EQ(expandConfigFile({"--config", path, "--runs", "1"}),
+            (Args{"--runs=3", "--config", path, "--runs", "1"}));
+  EXPECT_EQ(expandConfigFile({"--config=" + path}), (Args{"--runs=3", "--config=" + path}));
+  EXPECT_EQ(expandConfigFile({"--runs", "1"}), (Args{"--runs", "1"}));
   std::remove(path.c_str());
   try {
-    expandConfigFile({"vio", "--config", path});
+    expandConfigFile({"--config", path});
     FAIL() << "a missing config file was accepted";
   } catch (const ConfigFileError& e) {
     EXPECT_EQ(std::string(e.what()), "cannot read config file " + path);
