@@ -32,10 +32,19 @@ inline nlohmann::json matrix3(const Eigen::Matrix3d& m) {
 }
 
 /// printf-style formatting into a std::string (tables read better this way).
+/// The callers pass literals; clang's -Wformat-security cannot see that through the
+/// template when there are no arguments.
 template <typename... Args>
 std::string format(const char* fmt, Args... args) {
   char buf[512];
+#if defined(__clang__)
+#pragma clang diagnostic push
+#pragma clang diagnostic ignored "-Wformat-security"
+#endif
   std::snprintf(buf, sizeof(buf), fmt, args...);
+#if defined(__clang__)
+#pragma clang diagnostic pop
+#endif
   return buf;
 }
 

@@ -67,6 +67,12 @@ void CameraConfig::validate() const {
     failConfig("camera.features_in_nadir_view/nadir_altitude/fov_deg",
                "give no finite positive ground density");
   }
+  // The features a frame may look through: those within max_range (the default has
+  // about 4,700); the work of a frame grows with them.
+  if (featureDensity() * kPi<double> * max_range * max_range > 1e6) {
+    failConfig("camera.features_in_nadir_view/fov_deg/max_range",
+               "put more than 1e6 features within max_range of the camera");
+  }
 }
 
 double CameraConfig::featureDensity() const {

@@ -1,7 +1,10 @@
 #include "vio/simulator.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
 #include "vio/imu_model.hpp"
@@ -34,6 +37,9 @@ int integerRatio(const std::string& what, double a, double b) {
   return static_cast<int>(n);
 }
 
+// A run keeps every observation (about 50 bytes each; the default run has about 10^5).
+constexpr std::size_t kMaxObservationsPerRun = 20'000'000;
+
 }  // namespace
 
 void SimConfig::validate() const {
@@ -43,7 +49,17 @@ void SimConfig::validate() const {
   requireNonNegative("warmup", warmup);
   requirePositive("gravity", gravity);
   if (runs < 1) failConfig("runs", "must be >= 1 (got " + std::to_string(runs) + ")");
-  if (duration * imu_rate > 1e9) failConfig("duration * imu_rate", "exceeds 1e9 samples");
+  // Work and memory budgets (a run keeps every IMU sample, truth state and frame: about
+  // 1 kB per IMU sample; the default is 36,000 samples a run, 360,000 in all).
+  if (duration * imu_rate > 1e6) {
+    failConfig("duration * imu_rate", "exceeds 1e6 IMU samples per run");
+  }
+  if (duration * std::max(internal_rate, imu_rate) > 1e7) {
+    failConfig("duration * internal_rate", "exceeds 1e7 integration steps per run");
+  }
+  if (runs * duration * imu_rate > 2e7) {
+    failConfig("runs * duration * imu_rate", "exceeds 2e7 IMU samples over all runs");
+  }
   validateImuNoise(imu_noise, "imu_noise");
   quad.validate();
   camera.validate();
@@ -96,6 +112,8 @@ SimRun simulate(const SimConfig& config, std::uint64_t seed) {
   run.truth.reserve(samples);
   run.frames.reserve(samples / static_cast<std::size_t>(frame_every) + 1);
 
+  std::size_t observations = 0;  // stored so far, against kMaxObservationsPerRun
+
   // Steps are counted in integers and times computed from them, so t_k is exactly k dt.
   QuadState x = quad.initialState(t_begin);
   ReferencePath::Sample ref = path.evaluate(t_begin);  // the path at the current step's start
@@ -120,6 +138,12 @@ SimRun simulate(const SimConfig& config, std::uint64_t seed) {
     run.imu.push_back(imu.measure(t, x.omega, quad.specificForce(x, t)));
     if (k % static_cast<std::size_t>(frame_every) == 0) {
       run.frames.push_back(camera.observe(t, truth.R_GB, truth.p_G_B));
+      observations += run.frames.back().observations.size();
+      if (observations > kMaxObservationsPerRun) {
+        throw std::invalid_argument(
+            "the simulated frames hold more than 2e7 feature observations (about 1 GB); lower "
+            "--duration, --camera-rate, --features-in-view, --max-range or the altitudes");
+      }
     }
     if (k > 0) run.distance_flown += (truth.p_G_B - run.truth.back().p_G_B).norm();
     run.truth.push_back(truth);

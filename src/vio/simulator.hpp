@@ -36,7 +36,8 @@ struct SimConfig {
 };
 
 /// One run with the given seed (the path, the world, the IMU and camera noise all follow
-/// from it). Throws std::invalid_argument on a bad config.
+/// from it). Throws std::invalid_argument on a bad config, and when the frames would hold
+/// more than 2e7 observations (the memory budget of a run).
 SimRun simulate(const SimConfig& config, std::uint64_t seed);
 
 /// The seed of run k of config: config.seed + k.

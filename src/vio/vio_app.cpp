@@ -78,11 +78,11 @@ void addFlags(CLI::App& app, Options* o) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.add_option("--config", o->config_path, "JSON file of flag: value pairs (command line wins)");
   app.add_option("--runs", o->runs, "number of simulated trajectories")
-      ->check(CLI::Range(1, 1000))
+      ->check(CLI::Range(1, 200))
       ->capture_default_str();
   app.add_option("--seed", o->seed, "seed of run 0 (run k uses seed + k)")->capture_default_str();
   app.add_option("--duration", o->sim.duration, "seconds of data per run")
-      ->check(CLI::Range(1.0, 36000.0))
+      ->check(CLI::Range(1.0, 3600.0))
       ->capture_default_str();
   app.add_option("--json", o->json_path, "write the summary JSON here");
   app.add_option("--out", o->out_dir, "output folder: CSV, TUM trajectories, plots")
@@ -94,14 +94,14 @@ void addFlags(CLI::App& app, Options* o) {
       ->expected(1, 3);
   // Simulator
   app.add_option("--imu-rate", o->sim.imu_rate, "IMU rate (Hz)")
-      ->check(CLI::Range(10.0, 10000.0))
+      ->check(CLI::Range(10.0, 2000.0))
       ->capture_default_str();
   app.add_option("--internal-rate", o->sim.internal_rate, "simulator integration rate (Hz)")
-      ->check(CLI::Range(10.0, 100000.0))
+      ->check(CLI::Range(10.0, 20000.0))
       ->capture_default_str();
   app.add_option("--camera-rate", o->sim.camera.rate,
                  "camera rate (Hz); imu-rate / camera-rate must be an integer")
-      ->check(CLI::Range(0.1, 1000.0))
+      ->check(CLI::Range(0.1, 200.0))
       ->capture_default_str();
   app.add_option("--fov-deg", o->sim.camera.fov_deg, "camera field of view (deg)")
       ->check(CLI::Range(1.0, 170.0))
@@ -116,23 +116,23 @@ void addFlags(CLI::App& app, Options* o) {
       ->capture_default_str();
   app.add_option("--features-in-view", o->sim.camera.features_in_nadir_view,
                  "features in view looking straight down")
-      ->check(CLI::Range(1.0, 10000.0))
+      ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--max-range", o->sim.camera.max_range,
                  "features farther than this are not detected (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 5000.0))
       ->capture_default_str();
   app.add_option("--min-altitude", o->sim.quad.min_altitude, "lowest altitude of the path (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--max-altitude", o->sim.quad.max_altitude, "highest altitude of the path (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--min-speed", o->sim.quad.min_speed, "slowest segment speed (m/s)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
   app.add_option("--max-speed", o->sim.quad.max_speed, "fastest segment speed (m/s)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
   app.add_option("--gyro-noise", o->sim.imu_noise.gyro_noise_density,
                  "gyro noise density (rad/s/sqrt(Hz))")
