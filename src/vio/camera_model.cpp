@@ -94,8 +94,7 @@ double CameraConfig::bearingSigma() const { return bearing_sigma_deg * kDegToRad
 
 double CameraConfig::halfFovTangent() const { return std::tan(0.5 * fov_deg * kDegToRad); }
 
-GroundFeatures::GroundFeatures(double density, std::uint64_t seed)
-    : density_(density), seed_(seed) {
+GroundFeatures::GroundFeatures(double density, std::uint64_t seed) : seed_(seed) {
   requirePositive("ground feature density", density);
   cell_ = std::sqrt(kFeaturesPerCell / density);
 }

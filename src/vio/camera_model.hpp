@@ -60,7 +60,6 @@ class GroundFeatures {
  private:
   template <typename Fn>
   void forEachInCell(std::int64_t ix, std::int64_t iy, Fn&& fn) const;
-  double density_;
   double cell_;
   std::uint64_t seed_;
 };

@@ -70,6 +70,20 @@ TEST(VioSimConfig, BadValuesThrowNamingTheField) {
       {"quad.segment_duration", [](SimConfig& c) { c.quad.segment_duration = 0.0; }},
       {"quad.drag", [](SimConfig& c) { c.quad.drag = -0.1; }},
       {"quad.attitude_gain", [](SimConfig& c) { c.quad.attitude_gain = 0.0; }},
+      // The work and memory budgets.
+      {"duration * imu_rate", [](SimConfig& c) { c.duration = 5001.0; }},
+      {"duration * internal_rate",
+       [](SimConfig& c) {
+         c.duration = 3600.0;
+         c.internal_rate = 20000.0;
+       }},
+      {"runs * duration * imu_rate",
+       [](SimConfig& c) {
+         c.runs = 101;
+         c.duration = 1000.0;
+       }},
+      {"camera.features_in_nadir_view/fov_deg/max_range",
+       [](SimConfig& c) { c.camera.max_range = 10000.0; }},
   };
   for (const BadCase& bad : cases) {
     SimConfig c;
