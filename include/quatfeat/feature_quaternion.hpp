@@ -174,10 +174,11 @@ class FeatureQuaternion {
   Vector4 inverseCoeffs() const { return quaternionInverse(coeffs_); }
 
   /// boxplus(f, d) = Exp(d) (x)JPL f (eq. 8, docs/math.md section 2). Defined for every finite d
-  /// (a non-finite d gives non-finite coefficients: estimators must not pass one). The
-  /// result is unit to an ulp at every depth and at infinity; being stored to absolute
-  /// precision eps, a step d is resolved to about eps / |d| relative: in float a step
-  /// below about 1e-4 loses 1e-3 of itself (docs/numeric_edges.md).
+  /// with a finite |d| (see expMap; a non-finite d gives non-finite coefficients:
+  /// estimators must not pass one). The result is unit to an ulp at every depth and at
+  /// infinity; being stored to absolute precision eps, a step d is resolved to about
+  /// eps / |d| relative: in float a step below about 1e-4 loses 1e-3 of itself
+  /// (docs/numeric_edges.md).
   FeatureQuaternion boxplus(const Vector3& delta) const {
     return FeatureQuaternion(boxplusCoeffs(coeffs_, delta));
   }

@@ -67,6 +67,12 @@ void CameraConfig::validate() const {
     failConfig("camera.features_in_nadir_view/nadir_altitude/fov_deg",
                "give no finite positive ground density");
   }
+  // The features a frame may look through: those within max_range (the default has
+  // about 4,700); the work of a frame grows with them.
+  if (featureDensity() * kPi<double> * max_range * max_range > 1e6) {
+    failConfig("camera.features_in_nadir_view/fov_deg/max_range",
+               "put more than 1e6 features within max_range of the camera");
+  }
 }
 
 double CameraConfig::featureDensity() const {
@@ -88,8 +94,7 @@ double CameraConfig::bearingSigma() const { return bearing_sigma_deg * kDegToRad
 
 double CameraConfig::halfFovTangent() const { return std::tan(0.5 * fov_deg * kDegToRad); }
 
-GroundFeatures::GroundFeatures(double density, std::uint64_t seed)
-    : density_(density), seed_(seed) {
+GroundFeatures::GroundFeatures(double density, std::uint64_t seed) : seed_(seed) {
   requirePositive("ground feature density", density);
   cell_ = std::sqrt(kFeaturesPerCell / density);
 }

@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <exception>
-#include <fstream>
 #include <map>
 #include <ostream>
 #include <stdexcept>
@@ -14,6 +13,7 @@
 #include "common/plot.hpp"
 #include "common/progress.hpp"
 #include "quatfeat/constants.hpp"
+#include "vio/config_file.hpp"
 #include "vio/evaluation.hpp"
 
 namespace quatfeat::apps::vio {
@@ -22,60 +22,6 @@ namespace {
 using namespace quatfeat::vio;
 using output::format;
 constexpr double kDeg = quatfeat::kPi<double> / 180.0;
-
-/// --config FILE: a JSON object whose keys are flag names (without "--"). Its entries become
-/// flags placed before the command line's, so the command line wins (options take the last
-/// value). Returns false (message printed) for an unreadable or malformed file.
-bool expandConfigFile(std::vector<std::string>* args, std::ostream& err) {
-  std::string path;
-  for (std::size_t i = 0; i < args->size(); ++i) {
-    const std::string& a = (*args)[i];
-    if (a == "--config" && i + 1 < args->size()) path = (*args)[i + 1];
-    if (a.rfind("--config=", 0) == 0) path = a.substr(9);
-  }
-  if (path.empty()) return true;
-  std::ifstream in(path);
-  if (!in) {
-    err << kName << ": cannot read config file " << path << "\n";
-    return false;
-  }
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    err << kName << ": " << path << ": malformed JSON: " << e.what() << "\n";
-    return false;
-  }
-  if (!j.is_object()) {
-    err << kName << ": " << path << ": the config must be a JSON object of flag: value\n";
-    return false;
-  }
-  std::vector<std::string> extra;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string flag = "--" + it.key();
-    if (it.key() == "config") {
-      err << kName << ": " << path << ": a config file cannot name another config\n";
-      return false;
-    }
-    const nlohmann::json& v = it.value();
-    if (v.is_boolean()) {
-      if (v.get<bool>()) extra.push_back(flag);
-    } else if (v.is_array()) {
-      extra.push_back(flag);
-      for (const auto& e : v) extra.push_back(e.is_string() ? e.get<std::string>() : e.dump());
-    } else if (v.is_string()) {
-      extra.push_back(flag + "=" + v.get<std::string>());
-    } else if (v.is_number()) {
-      extra.push_back(flag + "=" + v.dump());
-    } else {
-      err << kName << ": " << path << ": value of '" << it.key()
-          << "' must be a number, string, boolean or array\n";
-      return false;
-    }
-  }
-  args->insert(args->begin(), extra.begin(), extra.end());
-  return true;
-}
 
 void printTable(std::ostream& out, const FilterSummary& s, int runs, double duration) {
   out << format("\n== %s  (%d run%s x %.0f s)\n", s.name.c_str(), runs, runs == 1 ? "" : "s",
@@ -132,11 +78,11 @@ void addFlags(CLI::App& app, Options* o) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.add_option("--config", o->config_path, "JSON file of flag: value pairs (command line wins)");
   app.add_option("--runs", o->runs, "number of simulated trajectories")
-      ->check(CLI::Range(1, 1000))
+      ->check(CLI::Range(1, 200))
       ->capture_default_str();
   app.add_option("--seed", o->seed, "seed of run 0 (run k uses seed + k)")->capture_default_str();
   app.add_option("--duration", o->sim.duration, "seconds of data per run")
-      ->check(CLI::Range(1.0, 36000.0))
+      ->check(CLI::Range(1.0, 3600.0))
       ->capture_default_str();
   app.add_option("--json", o->json_path, "write the summary JSON here");
   app.add_option("--out", o->out_dir, "output folder: CSV, TUM trajectories, plots")
@@ -148,14 +94,14 @@ void addFlags(CLI::App& app, Options* o) {
       ->expected(1, 3);
   // Simulator
   app.add_option("--imu-rate", o->sim.imu_rate, "IMU rate (Hz)")
-      ->check(CLI::Range(10.0, 10000.0))
+      ->check(CLI::Range(10.0, 2000.0))
       ->capture_default_str();
   app.add_option("--internal-rate", o->sim.internal_rate, "simulator integration rate (Hz)")
-      ->check(CLI::Range(10.0, 100000.0))
+      ->check(CLI::Range(10.0, 20000.0))
       ->capture_default_str();
   app.add_option("--camera-rate", o->sim.camera.rate,
                  "camera rate (Hz); imu-rate / camera-rate must be an integer")
-      ->check(CLI::Range(0.1, 1000.0))
+      ->check(CLI::Range(0.1, 200.0))
       ->capture_default_str();
   app.add_option("--fov-deg", o->sim.camera.fov_deg, "camera field of view (deg)")
       ->check(CLI::Range(1.0, 170.0))
@@ -170,23 +116,23 @@ void addFlags(CLI::App& app, Options* o) {
       ->capture_default_str();
   app.add_option("--features-in-view", o->sim.camera.features_in_nadir_view,
                  "features in view looking straight down")
-      ->check(CLI::Range(1.0, 10000.0))
+      ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--max-range", o->sim.camera.max_range,
                  "features farther than this are not detected (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 5000.0))
       ->capture_default_str();
   app.add_option("--min-altitude", o->sim.quad.min_altitude, "lowest altitude of the path (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--max-altitude", o->sim.quad.max_altitude, "highest altitude of the path (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--min-speed", o->sim.quad.min_speed, "slowest segment speed (m/s)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
   app.add_option("--max-speed", o->sim.quad.max_speed, "fastest segment speed (m/s)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
   app.add_option("--gyro-noise", o->sim.imu_noise.gyro_noise_density,
                  "gyro noise density (rad/s/sqrt(Hz))")
@@ -277,8 +223,13 @@ void addFlags(CLI::App& app, Options* o) {
 
 std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::ostream& out,
                          std::ostream& err) {
-  std::vector<std::string> expanded = args;
-  if (!expandConfigFile(&expanded, err)) return kExitBadInput;
+  std::vector<std::string> expanded;
+  try {
+    expanded = expandConfigFile(args);
+  } catch (const ConfigFileError& e) {
+    err << kName << ": " << e.what() << "\n";
+    return kExitBadInput;
+  }
   o->sigma_attitude0_deg = o->ekf.sigma_attitude0 / kDeg;
   CLI::App app{
       "quatfeat-vio: simulated quadcopter VIO with an EKF over three feature "
