@@ -15,6 +15,7 @@ option(QUATFEAT_SANITIZE "Build our own tests and apps with AddressSanitizer and
 option(QUATFEAT_WERROR "Treat warnings as errors in our own tests and apps" OFF)
 option(QUATFEAT_INSTALL "Generate the install and export rules" ${QUATFEAT_IS_TOP_LEVEL})
 option(QUATFEAT_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (Clang only)" OFF)
+option(QUATFEAT_BUILD_PYTHON "Build the Python extension module (pip install . sets it)" OFF)
 
 # QUATFEAT_WITH_CERES: AUTO (default) provides quatfeat::ceres when Ceres 2.1+ is found, ON
 # requires it, OFF never looks for it. A value the parent project set before
@@ -109,7 +110,11 @@ if(QUATFEAT_BUILD_FUZZERS)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS OR QUATFEAT_BUILD_FUZZERS)
+# The Python module links the apps' support libraries into a shared object.
+if(QUATFEAT_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS OR QUATFEAT_BUILD_FUZZERS OR QUATFEAT_BUILD_PYTHON)
   add_subdirectory(src)
 endif()
 if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_BENCHMARKS)
@@ -117,6 +122,9 @@ if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_BENCHMARKS)
 endif()
 if(QUATFEAT_BUILD_FUZZERS)
   add_subdirectory(fuzz)
+endif()
+if(QUATFEAT_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(QUATFEAT_BUILD_TESTS)
   enable_testing()

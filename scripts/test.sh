@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Builds quatfeat with warnings as errors and runs every test (the README's test command).
+# Builds quatfeat with warnings as errors and runs every test (the README's test command):
+# the C++ tests with ctest, then the Python package's with pytest (scripts/test-python.sh).
 # Usage: scripts/test.sh [build-dir]      (default: build/test)
 # Environment: QUATFEAT_CMAKE_ARGS adds CMake arguments (e.g. -DQUATFEAT_SANITIZE=ON);
-#              QUATFEAT_CTEST_ARGS adds ctest arguments (e.g. -E Consumer).
+#              QUATFEAT_CTEST_ARGS adds ctest arguments (e.g. -E Consumer);
+#              QUATFEAT_PYTHON_TESTS=OFF leaves the Python tests out (and says so).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build/test}"
@@ -15,3 +17,10 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DQUATFEAT_WERR
 cmake --build "$build" --parallel "$jobs"
 # shellcheck disable=SC2086
 ctest --test-dir "$build" --output-on-failure --parallel "$jobs" ${QUATFEAT_CTEST_ARGS:-}
+# The Python package (pip install into a venv under the build folder, then pytest), with the
+# apps just built for the tests that compare against them. QUATFEAT_PYTHON_TESTS=OFF skips it.
+if [ "${QUATFEAT_PYTHON_TESTS:-ON}" = "OFF" ]; then
+  echo "test.sh: QUATFEAT_PYTHON_TESTS=OFF: the Python tests were not run"
+else
+  QUATFEAT_APPS_DIR="$build/apps" "$root/scripts/test-python.sh" "$build/python"
+fi

@@ -1,0 +1,49 @@
+# The Python package's extension module quatfeat._quatfeat (nanobind), built when
+# QUATFEAT_BUILD_PYTHON is ON (pyproject.toml sets it for `pip install .`). Installed into
+# the wheel's quatfeat/ folder with its type stubs (component "python").
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT
+  RESULT_VARIABLE _quatfeat_nanobind_found)
+if(NOT _quatfeat_nanobind_found EQUAL 0)
+  message(FATAL_ERROR "quatfeat: QUATFEAT_BUILD_PYTHON needs nanobind for ${Python_EXECUTABLE} "
+                      "(pip install nanobind)")
+endif()
+find_package(nanobind CONFIG REQUIRED)
+
+nanobind_add_module(_quatfeat NB_STATIC
+  src/module.cpp
+  src/arrays.cpp
+  src/batch.cpp
+  src/apps.cpp)
+# The apps' modules (src/): triangulation and init-bound always, bundle adjustment with Ceres.
+target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat quatfeat_triangulation)
+if(TARGET quatfeat_bundle_adjustment)
+  target_link_libraries(_quatfeat PRIVATE quatfeat_bundle_adjustment)
+  target_compile_definitions(_quatfeat PRIVATE QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST=1)
+endif()
+quatfeat_add_dev_target(_quatfeat)
+
+# The package is assembled in the build tree (quatfeat/ with the module beside __init__.py),
+# so that it imports from there (PYTHONPATH=<build>/python) and stubgen can import it.
+set_target_properties(_quatfeat PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/quatfeat)
+foreach(_quatfeat_py __init__.py _apps.py py.typed)
+  configure_file(quatfeat/${_quatfeat_py} ${CMAKE_CURRENT_BINARY_DIR}/quatfeat/${_quatfeat_py} COPYONLY)
+endforeach()
+
+# Type stubs from the built module (nanobind's stubgen): _quatfeat/__init__.pyi and
+# _quatfeat/batch.pyi, installed beside the module.
+set(_quatfeat_stub_dir ${CMAKE_CURRENT_BINARY_DIR}/stubs)
+nanobind_add_stub(_quatfeat_stub
+  MODULE quatfeat._quatfeat
+  RECURSIVE
+  INCLUDE_PRIVATE
+  OUTPUT_PATH ${_quatfeat_stub_dir}
+  OUTPUT ${_quatfeat_stub_dir}/_quatfeat/__init__.pyi ${_quatfeat_stub_dir}/_quatfeat/batch.pyi
+  PYTHON_PATH ${CMAKE_CURRENT_BINARY_DIR}
+  DEPENDS _quatfeat ${CMAKE_CURRENT_BINARY_DIR}/quatfeat/__init__.py
+          ${CMAKE_CURRENT_BINARY_DIR}/quatfeat/_apps.py)
+
+install(TARGETS _quatfeat LIBRARY DESTINATION quatfeat COMPONENT python)
+install(DIRECTORY ${_quatfeat_stub_dir}/_quatfeat DESTINATION quatfeat COMPONENT python)

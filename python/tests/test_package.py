@@ -1,0 +1,37 @@
+"""The installed package: its type stubs and py.typed, and what it exports."""
+
+import ast
+import pathlib
+
+import quatfeat
+
+
+def _package_dir():
+    return pathlib.Path(quatfeat.__file__).parent
+
+
+def _stub_names(path):
+    tree = ast.parse(path.read_text())
+    return {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+
+
+def test_py_typed_and_stubs_are_installed_and_parse():
+    pkg = _package_dir()
+    assert (pkg / "py.typed").is_file()
+    top = _stub_names(pkg / "_quatfeat" / "__init__.pyi")
+    for name in ("FeatureQuaternion", "initial_covariance", "transform", "project"):
+        assert name in top
+    assert {"boxplus", "boxminus", "transform", "project"} <= _stub_names(pkg / "_quatfeat" / "batch.pyi")
+
+
+def test_stub_methods_match_the_module():
+    tree = ast.parse((_package_dir() / "_quatfeat" / "__init__.pyi").read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "FeatureQuaternion")
+    stubbed = {n.name for n in cls.body if isinstance(n, ast.FunctionDef)}
+    public = {n for n in dir(quatfeat.FeatureQuaternion) if not n.startswith("_")}
+    assert public <= stubbed
+
+
+def test_all_names_exist():
+    for name in quatfeat.__all__:
+        assert hasattr(quatfeat, name), name
