@@ -1,8 +1,10 @@
 // quatfeat._quatfeat: the Python bindings (nanobind) of the feature quaternion, its batch
 // operations over numpy arrays and, with Ceres, the apps.
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <new>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 
@@ -22,6 +24,9 @@ using namespace nb::literals;
 
 namespace quatfeat::python {
 namespace {
+
+/// How far |c| may be from 1 for from_coeffs without normalize=True.
+constexpr double kUnitTolerance = 1e-6;
 
 using FQ = FeatureQuaterniond;
 
@@ -78,10 +83,23 @@ void bindFeatureQuaternion(nb::module_& m) {
           "The point (u/|u|) / rho; rho = 0 is the point at infinity. Raises ValueError on a "
           "zero or non-finite u or a non-finite rho.")
       .def_static(
-          "from_coeffs", [](nb::handle c) { return FQ::FromCoeffs(smallVector<4>(c, "c")); }, "c"_a,
-          nb::sig("def from_coeffs(c: numpy.typing.ArrayLike) -> FeatureQuaternion"),
-          "From coefficients [x y z w] = [v; b], normalized. Raises ValueError on a zero norm "
-          "or non-finite input.")
+          "from_coeffs",
+          [](nb::handle c, bool normalize) {
+            const Eigen::Vector4d v = smallVector<4>(c, "c");
+            const double n = v.norm();
+            if (!normalize && v.allFinite() && !(std::abs(n - 1.0) <= kUnitTolerance)) {
+              throw std::invalid_argument(
+                  "FeatureQuaternion.from_coeffs: c must be unit (|c| = " + std::to_string(n) +
+                  "); pass normalize=True to normalize it");
+            }
+            return FQ::FromCoeffs(v);
+          },
+          "c"_a, "normalize"_a = false,
+          nb::sig("def from_coeffs(c: numpy.typing.ArrayLike, normalize: bool = False) -> "
+                  "FeatureQuaternion"),
+          "From unit coefficients [x y z w] = [v; b]. Raises ValueError on a non-finite input, "
+          "and on one whose norm differs from 1 by more than 1e-6 unless normalize=True (then "
+          "only a zero norm is refused).")
       .def(
           "coeffs", [](const FQ& f) -> Eigen::Vector4d { return f.coeffs(); },
           "The unit coefficients [x y z w] = [v; b].")

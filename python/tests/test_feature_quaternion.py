@@ -34,7 +34,7 @@ def test_inputs_may_be_lists_tuples_and_int_arrays():
 
 
 def test_coeffs_are_xyzw_vector_part_first():
-    f = FQ.from_coeffs([0.0, 0.0, 3.0, 4.0])
+    f = FQ.from_coeffs([0.0, 0.0, 3.0, 4.0], normalize=True)
     c = f.coeffs()
     assert isinstance(c, np.ndarray) and c.dtype == np.float64 and c.shape == (4,)
     np.testing.assert_allclose(c, [0.0, 0.0, 0.6, 0.8], atol=1e-16)
@@ -84,9 +84,16 @@ def test_bad_input_raises_value_error(make):
         make()
 
 
-def test_from_coeffs_normalizes_a_non_unit_input():
+def test_from_coeffs_refuses_a_non_unit_input_unless_asked_to_normalize():
     c = np.array([1.0, 2.0, 2.0, 4.0])
-    np.testing.assert_allclose(FQ.from_coeffs(c).coeffs(), c / 5.0, atol=1e-16)
+    with pytest.raises(ValueError, match="unit"):
+        FQ.from_coeffs(c)
+    np.testing.assert_allclose(FQ.from_coeffs(c, normalize=True).coeffs(), c / 5.0, atol=1e-16)
+    # Within 1e-6 of unit is accepted (and normalized).
+    near = np.array([0.0, 0.0, 0.6, 0.8]) * (1.0 + 5e-7)
+    np.testing.assert_allclose(FQ.from_coeffs(near).coeffs(), [0.0, 0.0, 0.6, 0.8], atol=1e-15)
+    with pytest.raises(ValueError):
+        FQ.from_coeffs([0.0, 0.0, 0.0, 0.0], normalize=True)
 
 
 def test_default_is_the_origin():
