@@ -135,7 +135,7 @@ Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G,
 /// parameterization). The same for f and -f; +infinity at infinity (rho = 0).
 template <typename Feature>
 double inverseDistanceRelativeSigma(const Feature& f, const Eigen::Matrix3d& P_ff) {
-  const Eigen::Vector4d h = f.homogeneous();
+  const Eigen::Vector4d& h = f.homogeneous();  // a copy, or a reference to the stored one
   const double nv = h.template head<3>().norm();
   const double rho = h(3) / nv;
   if (!(std::abs(rho) > 0.0)) return std::numeric_limits<double>::infinity();
@@ -190,7 +190,7 @@ template <typename Model>
 bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
                         const Eigen::Matrix3d& R_CB, Eigen::Vector2d* y,
                         Eigen::Matrix<double, 2, 3>* H_f, Eigen::Matrix<double, 2, 3>* H_theta) {
-  const Eigen::Vector4d h = f.homogeneous();
+  const Eigen::Vector4d& h = f.homogeneous();  // a copy, or a reference to the stored one
   Eigen::Matrix<double, 2, 4> J_y_X;
   if (!Model::kGlobalAxes) {
     const Projection<double> pr =

@@ -296,7 +296,7 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
       problem_->GetParameterBlocksForResidualBlock(id, &blocks);
       const int m = cost->num_residuals();
       residual.resize(static_cast<std::size_t>(m));
-      jacobian.resize(static_cast<std::size_t>(p.size * m));
+      jacobian.resize(static_cast<std::size_t>(p.size) * static_cast<std::size_t>(m));
       jacobians.assign(blocks.size(), nullptr);
       for (std::size_t i = 0; i < blocks.size(); ++i) {
         if (blocks[i] == p.block) jacobians[i] = jacobian.data();
@@ -312,7 +312,8 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
       }
       double column_dot_r = 0.0;  // row-major m x size Jacobian, column k
       for (int i = 0; i < m; ++i) {
-        column_dot_r += jacobian[static_cast<std::size_t>(i * p.size + k)] *
+        column_dot_r += jacobian[static_cast<std::size_t>(i) * static_cast<std::size_t>(p.size) +
+                                 static_cast<std::size_t>(k)] *
                         residual[static_cast<std::size_t>(i)];
       }
       derivative += weight * column_dot_r;
