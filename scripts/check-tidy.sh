@@ -5,22 +5,24 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build/tidy}"
+mkdir -p "$build"
+build="$(cd "$build" && pwd)"
 "$root/scripts/install-deps.sh"
 # g++ 12 defaults to C++17, so CMake writes no -std flag; clang-tidy (clang 14) needs one.
 
 # Only configured (the compile commands and the generated header units), never built.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_EXPORT_COMPILE_COMMANDS=ON \
-      -DQUATFEAT_BUILD_BENCHMARKS=OFF > "$build.configure.log" 2>&1 ||
-  { cat "$build.configure.log"; exit 1; }
+      -DQUATFEAT_BUILD_BENCHMARKS=OFF > "$build/configure.log" 2>&1 ||
+  { cat "$build/configure.log"; exit 1; }
 
 mapfile -t units < <(cd "$root" && { find "$build/tests/headers" -name '*.cpp'; find src -name '*.cpp'; } | sort)
 echo "check-tidy: ${#units[@]} translation units (every header, src/)"
 jobs="$(nproc 2>/dev/null || echo 2)"
 if printf '%s\n' "${units[@]}" |
-    (cd "$root" && xargs -P "$jobs" -n 4 clang-tidy -p "$build" --quiet --extra-arg=-std=c++17 2> "$build.tidy.log" >&2); then
+    (cd "$root" && xargs -P "$jobs" -n 4 clang-tidy -p "$build" --quiet --extra-arg=-std=c++17 2> "$build/tidy.log" >&2); then
   echo "check-tidy: clean"
 else
-  grep -E "(warning|error):" "$build.tidy.log" | sort -u | head -50
+  grep -E "(warning|error):" "$build/tidy.log" | sort -u | head -50
   echo "check-tidy: clang-tidy reported the above (.clang-tidy)" >&2
   exit 1
 fi
