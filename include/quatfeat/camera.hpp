@@ -29,7 +29,8 @@ class PinholeCamera {
   }
 
   /// Pixel projection of g (eq. 24): y = f [w_x/w_z, w_y/w_z] + c, with J_y_g (2x3)
-  /// with respect to the boxplus error of g. Same domain and flag as projectNormalized.
+  /// with respect to the boxplus error of g. Same domain and flag as projectNormalized;
+  /// y overflows to inf where fx y_x or fy y_y exceeds the largest Scalar (no flag says so).
   Projection<Scalar> project(const FeatureQuaternion<Scalar>& g,
                              Eigen::Matrix<Scalar, 2, 3>* J_y_g = nullptr,
                              const Scalar& tolerance = Scalar(1e-12)) const {

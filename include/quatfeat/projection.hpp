@@ -20,7 +20,8 @@ enum class ProjectionStatus {
   kOnPrincipalPlane,
 };
 
-/// A projection with its validity flag. y is always finite.
+/// A projection with its validity flag. y is finite for a finite, unit input (in pixels,
+/// PinholeCamera::project, it overflows to inf where f times the normalized y does).
 template <typename Scalar>
 struct Projection {
   Eigen::Matrix<Scalar, 2, 1> y = Eigen::Matrix<Scalar, 2, 1>::Zero();
