@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "cost_function_checks.hpp"
+
 namespace quatfeat::test {
 
 /// A BAL camera looking down -z from `centre`, no rotation, f = 500, no distortion.
@@ -33,14 +35,7 @@ inline const Eigen::Vector4d kFarInFront = Eigen::Vector4d(-0.3, -0.2, -400.0, 1
 /// Solves with 200 iterations and tolerances tight enough that a converging run ends at its
 /// optimum.
 inline ceres::Solver::Summary solveTinyProblem(ceres::Problem* problem) {
-  ceres::Solver::Options so;
-  so.max_num_iterations = 200;
-  so.function_tolerance = 1e-14;
-  so.gradient_tolerance = 1e-16;
-  so.parameter_tolerance = 1e-14;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, problem, &summary);
-  return summary;
+  return solveWith(problem, 200, 1e-14, 1e-16, 1e-14);
 }
 
 }  // namespace quatfeat::test

@@ -105,17 +105,25 @@ inline void expectTangentJacobiansMatchCentralDifferences(
   }
 }
 
-/// Solves with tolerances tight enough that only the iteration limit (50) stops a
-/// converging run.
-inline ceres::Solver::Summary solveToConvergence(ceres::Problem* problem) {
+/// Solves with the given iteration budget and tolerances (every other option Ceres'
+/// default): the one solve the Ceres tests share.
+inline ceres::Solver::Summary solveWith(ceres::Problem* problem, int max_iterations,
+                                        double function_tolerance, double gradient_tolerance,
+                                        double parameter_tolerance) {
   ceres::Solver::Options options;
-  options.max_num_iterations = 50;
-  options.function_tolerance = 1e-16;
-  options.parameter_tolerance = 1e-16;
-  options.gradient_tolerance = 1e-16;
+  options.max_num_iterations = max_iterations;
+  options.function_tolerance = function_tolerance;
+  options.gradient_tolerance = gradient_tolerance;
+  options.parameter_tolerance = parameter_tolerance;
   ceres::Solver::Summary summary;
   ceres::Solve(options, problem, &summary);
   return summary;
+}
+
+/// Solves with tolerances tight enough that only the iteration limit (50) stops a
+/// converging run.
+inline ceres::Solver::Summary solveToConvergence(ceres::Problem* problem) {
+  return solveWith(problem, 50, 1e-16, 1e-16, 1e-16);
 }
 
 }  // namespace quatfeat::test
