@@ -1,4 +1,16 @@
 # The apps: thin mains over src/. Each app lives in its own folder.
+
+# quatfeat_add_app(<name> <library>): the executable <name> from main.cpp over the app's
+# module library, with our warnings and its install rule.
+function(quatfeat_add_app name library)
+  add_executable(${name} main.cpp)
+  target_link_libraries(${name} PRIVATE ${library} quatfeat_common)
+  quatfeat_add_dev_target(${name})
+  if(QUATFEAT_INSTALL)
+    install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endfunction()
+
 if(QUATFEAT_BUILD_APPS)
   add_subdirectory(triangulation)
   add_subdirectory(init_bound)

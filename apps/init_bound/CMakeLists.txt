@@ -1,6 +1,1 @@
-add_executable(quatfeat-init-bound main.cpp)
-target_link_libraries(quatfeat-init-bound PRIVATE quatfeat_triangulation quatfeat_common)
-quatfeat_add_dev_target(quatfeat-init-bound)
-if(QUATFEAT_INSTALL)
-  install(TARGETS quatfeat-init-bound RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
+quatfeat_add_app(quatfeat-init-bound quatfeat_triangulation)

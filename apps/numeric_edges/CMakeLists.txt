@@ -1,6 +1,1 @@
-add_executable(quatfeat-numeric-edges main.cpp)
-target_link_libraries(quatfeat-numeric-edges PRIVATE quatfeat_numeric_edges quatfeat_common)
-quatfeat_add_dev_target(quatfeat-numeric-edges)
-if(QUATFEAT_INSTALL)
-  install(TARGETS quatfeat-numeric-edges RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
+quatfeat_add_app(quatfeat-numeric-edges quatfeat_numeric_edges)

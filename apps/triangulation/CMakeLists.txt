@@ -1,6 +1,1 @@
-add_executable(quatfeat-triangulation main.cpp)
-target_link_libraries(quatfeat-triangulation PRIVATE quatfeat_triangulation quatfeat_common)
-quatfeat_add_dev_target(quatfeat-triangulation)
-if(QUATFEAT_INSTALL)
-  install(TARGETS quatfeat-triangulation RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
+quatfeat_add_app(quatfeat-triangulation quatfeat_triangulation)
