@@ -1,6 +1,7 @@
 // quatfeat: the Eigen-only core. Ceres plug-ins: #include <quatfeat/ceres.hpp>.
 #pragma once
 
+#include "quatfeat/bal_camera.hpp"
 #include "quatfeat/camera.hpp"
 #include "quatfeat/cheirality.hpp"
 #include "quatfeat/constants.hpp"

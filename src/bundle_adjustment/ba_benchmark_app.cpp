@@ -88,6 +88,12 @@ void addFlags(CLI::App& app, Options* o) {
                  "while their cost pushes outward (the active set)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  app.add_option("--loss", o->benchmark.loss, "robust loss of every solve (problems with outliers)")
+      ->check(CLI::IsMember(ba::lossNames()))
+      ->capture_default_str();
+  app.add_option("--loss-scale", o->benchmark.loss_scale, "scale of the robust loss (pixels)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--json", o->flags.json, "write the results as JSON to this path");
   app.add_option("--csv", o->flags.csv, "write the table as CSV to this path");
   app.add_option("--plot", o->flags.plot,
@@ -153,13 +159,13 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
 
   out << format(
       "%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
-      "cheirality %s, structure-first %s, hold-at-infinity %s\n  success: final cost "
-      "within %g (relative) or %g (absolute) of the reference, no point changed "
-      "side\n\n",
+      "cheirality %s, structure-first %s, hold-at-infinity %s, loss %s\n  success: final "
+      "cost within %g (relative) or %g (absolute) of the reference, no observation that "
+      "started in front of its camera ended behind it\n\n",
       kName, problems.size(), options.max_iterations, options.seeds,
       static_cast<unsigned>(options.seed), options.threads, ba::toString(options.cheirality),
-      onOff(options.structure_first), onOff(options.hold_at_infinity), ba::kSuccessTolerance,
-      ba::kSuccessFloor);
+      onOff(options.structure_first), onOff(options.hold_at_infinity), options.loss.c_str(),
+      ba::kSuccessTolerance, ba::kSuccessFloor);
   ba::writeTable(results, out);
   out << "\n";
   for (const ba::BenchmarkReference& r : results.references) {

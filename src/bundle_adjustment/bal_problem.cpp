@@ -15,6 +15,7 @@
 
 #include <ceres/rotation.h>
 
+#include "quatfeat/ceres/bal_reprojection.hpp"
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat::bundle_adjustment {
@@ -106,16 +107,6 @@ class Tokenizer {
   std::size_t pos_ = 0;
   long line_ = 1;
 };
-
-Eigen::Matrix3d rotationOf(const double* camera) {
-  Eigen::Matrix3d R;  // ceres writes column-major by default
-  ceres::AngleAxisToRotationMatrix(camera, R.data());
-  return R;
-}
-
-}  // namespace
-
-namespace {
 
 BalProblem parseBalText(const std::string& text, const std::string& name) {
   Tokenizer tok(text, name);
@@ -241,15 +232,10 @@ BalProblem readBalFile(const std::string& path) {
   return endsWith(path, ".bz2") ? parseBalBz2(bytes, path) : parseBal(bytes, path);
 }
 
-Eigen::Vector3d cameraCentre(const double* camera) {
-  const Eigen::Vector3d t(camera[3], camera[4], camera[5]);
-  return -rotationOf(camera).transpose() * t;
-}
+Eigen::Vector3d cameraCentre(const double* camera) { return BalCamera(camera).centre(); }
 
 bool inFront(const double* camera, const Eigen::Vector4d& X) {
-  const Eigen::Vector3d t(camera[3], camera[4], camera[5]);
-  const double Pz = (rotationOf(camera) * X.head<3>() + X(3) * t)(2);
-  return X(3) == 0.0 ? Pz < 0.0 : -Pz * X(3) > 0.0;
+  return BalCamera(camera).inFront(X);
 }
 
 int countBehindCamera(const BalProblem& problem) {

@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "quatfeat/ceres/bal_reprojection.hpp"
+#include "quatfeat/bal_camera.hpp"
 
 namespace quatfeat::bundle_adjustment {
 

@@ -99,6 +99,8 @@ SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel p
   o.hold_at_infinity = options.hold_at_infinity;
   o.max_iterations = options.max_iterations;
   o.threads = options.threads;
+  o.loss = options.loss;
+  o.loss_scale = options.loss_scale;
   if (mode == BenchmarkMode::kStructure) {
     o.fix_cameras = true;
     o.structure_solver = StructureSolver::kJoint;
@@ -136,10 +138,17 @@ void validate(const BenchmarkOptions& options) {
   }
   if (options.max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
   if (options.threads < 1) throw std::invalid_argument("threads must be >= 1");
+  const std::vector<std::string>& losses = lossNames();
+  if (std::find(losses.begin(), losses.end(), options.loss) == losses.end()) {
+    throw std::invalid_argument("loss: unknown robust loss '" + options.loss + "'");
+  }
+  if (!(std::isfinite(options.loss_scale) && options.loss_scale > 0.0)) {
+    throw std::invalid_argument("loss_scale must be finite and > 0");
+  }
 }
 
 bool succeeded(const BenchmarkRun& run, const std::optional<double>& reference_cost) {
-  return reference_cost && run.points_changed_side == 0 &&
+  return reference_cost && run.observations_turned_behind == 0 &&
          std::abs(run.final_cost - *reference_cost) <=
              std::max(kSuccessTolerance * *reference_cost, kSuccessFloor);
 }
@@ -151,6 +160,8 @@ CellSummary summarize(const BenchmarkCell& cell) {
   for (const BenchmarkRun& r : cell.runs) {
     if (succeeded(r, cell.reference_cost)) ++s.successes;
     s.max_points_changed_side = std::max(s.max_points_changed_side, r.points_changed_side);
+    s.max_points_turned_behind =
+        std::max(s.max_points_turned_behind, static_cast<int>(r.points_turned_behind.size()));
   }
   s.success_fraction = static_cast<double>(s.successes) / s.runs;
   s.median_iterations = medianOf(cell.runs, [](const BenchmarkRun& r) { return r.iterations; });
@@ -179,48 +190,88 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
   validate(options);
   BenchmarkResults results;
   results.options = options;
-  // K unset: the problem's own start.
-  const auto solve = [&](const BalProblem& start, PointModel points, BenchmarkMode mode,
-                         std::optional<double> K, std::uint32_t seed) {
-    BalProblem p = start;
-    if (K) perturbDepth(&p, *K, seed);
-    const SolveReport r = solveBundleAdjustment(&p, benchmarkSolveOptions(options, points, mode));
-    if (on_solve) on_solve();
+  struct Solved {
     BenchmarkRun run;
+    BalProblem solution;
+  };
+  // seed unset: the problem's own start.
+  const auto solve = [&](const BalProblem& start, PointModel points, BenchmarkMode mode, double K,
+                         std::optional<std::uint32_t> seed) {
+    Solved s{{}, start};
+    if (seed) perturbDepth(&s.solution, K, *seed);
+    const SolveReport r =
+        solveBundleAdjustment(&s.solution, benchmarkSolveOptions(options, points, mode));
+    if (on_solve) on_solve();
+    BenchmarkRun& run = s.run;
+    run.seed = seed;
     run.final_cost = r.final_cost;
     run.iterations = r.iterations;
     run.cpu_seconds_per_iteration = r.cpu_seconds_per_iteration;
     run.solve_seconds = r.solve_seconds;
     run.points_changed_side = r.points_changed_side;
+    run.observations_turned_behind = r.observations_turned_behind;
+    run.points_turned_behind = r.points_turned_behind;
+    run.final_cost_turned_behind = r.final_cost_turned_behind;
     run.behind_camera_final = r.behind_camera_final;
     run.points_at_infinity_final = r.points_at_infinity_final;
-    return run;
+    return s;
+  };
+  // A failed run: the points that did not return to the reference solution.
+  const auto describeFailure = [](Solved* s, const BalProblem& reference,
+                                  const std::optional<double>& reference_cost) {
+    if (succeeded(s->run, reference_cost)) return;
+    BenchmarkRun& run = s->run;
+    const std::vector<bool> at = pointsAt(s->solution, reference, kReturnTolerance);
+    const std::vector<double> cost = pointCosts(s->solution);
+    const std::vector<double> reference_costs = pointCosts(reference);
+    for (std::size_t j = 0; j < at.size(); ++j) {
+      if (at[j]) continue;
+      ++run.stray_points;
+      run.final_cost_stray += cost[j];
+      run.reference_cost_stray += reference_costs[j];
+      run.strays.push_back({static_cast<int>(j), cost[j], reference_costs[j]});
+    }
+    std::stable_sort(run.strays.begin(), run.strays.end(),
+                     [](const StrayPoint& a, const StrayPoint& b) {
+                       return a.final_cost - a.reference_cost > b.final_cost - b.reference_cost;
+                     });
+    if (run.strays.size() > kMaxStrayPoints) run.strays.resize(kMaxStrayPoints);
   };
 
   for (const BenchmarkProblem& problem : problems) {
     for (const BenchmarkMode mode : options.modes) {
-      std::vector<BenchmarkRun> unperturbed;
+      std::vector<Solved> unperturbed;
       BenchmarkReference reference{problem.name, mode, std::nullopt, std::nullopt};
+      std::size_t reference_index = 0;
       for (const PointModel points : options.points) {
-        const BenchmarkRun run = solve(problem.problem, points, mode, std::nullopt, 0);
-        unperturbed.push_back(run);
-        if (run.points_changed_side == 0 && std::isfinite(run.final_cost) &&
+        Solved s = solve(problem.problem, points, mode, 1.0, std::nullopt);
+        const BenchmarkRun& run = s.run;
+        if (run.observations_turned_behind == 0 && std::isfinite(run.final_cost) &&
             (!reference.cost || run.final_cost < *reference.cost)) {
           reference.points = points;
           reference.cost = run.final_cost;
+          reference_index = unperturbed.size();
         }
+        unperturbed.push_back(std::move(s));
       }
       results.references.push_back(reference);
+      const BalProblem reference_solution =
+          reference.cost ? unperturbed[reference_index].solution : BalProblem{};
+      for (Solved& s : unperturbed) {
+        if (reference.cost) describeFailure(&s, reference_solution, reference.cost);
+      }
 
       for (std::size_t i = 0; i < options.points.size(); ++i) {
         for (const double K : options.perturb_depths) {
           BenchmarkCell cell{problem.name, options.points[i], K, mode, reference.cost, {}};
           if (K == 1.0) {
-            cell.runs.push_back(unperturbed[i]);
+            cell.runs.push_back(unperturbed[i].run);
           } else {
-            for (int s = 0; s < options.seeds; ++s) {
-              cell.runs.push_back(solve(problem.problem, options.points[i], mode, K,
-                                        options.seed + static_cast<std::uint32_t>(s)));
+            for (int k = 0; k < options.seeds; ++k) {
+              Solved s = solve(problem.problem, options.points[i], mode, K,
+                               options.seed + static_cast<std::uint32_t>(k));
+              if (reference.cost) describeFailure(&s, reference_solution, reference.cost);
+              cell.runs.push_back(std::move(s.run));
             }
           }
           results.cells.push_back(std::move(cell));
@@ -246,6 +297,9 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["cheirality"] = toString(o.cheirality);
   j["structure_first"] = o.structure_first;
   j["hold_at_infinity"] = o.hold_at_infinity;
+  j["loss"] = o.loss;
+  j["loss_scale"] = o.loss_scale;
+  j["return_tolerance"] = kReturnTolerance;
   j["success_tolerance"] = kSuccessTolerance;
   j["success_floor"] = kSuccessFloor;
   j["references"] = nlohmann::json::array();
@@ -276,9 +330,38 @@ nlohmann::json toJson(const BenchmarkResults& results) {
          {"median_cpu_seconds_per_iteration", s.median_cpu_seconds_per_iteration},
          {"median_seconds", s.median_seconds},
          {"max_points_changed_side", s.max_points_changed_side},
+         {"max_points_turned_behind", s.max_points_turned_behind},
          {"median_behind_camera_final", s.median_behind_camera_final},
          {"median_points_at_infinity_final", s.median_points_at_infinity_final},
          {"final_costs", std::move(costs)}});
+  }
+  j["failed_runs"] = nlohmann::json::array();
+  for (const BenchmarkCell& cell : results.cells) {
+    for (const BenchmarkRun& r : cell.runs) {
+      if (succeeded(r, cell.reference_cost)) continue;
+      nlohmann::json strays = nlohmann::json::array();
+      for (const StrayPoint& p : r.strays) {
+        strays.push_back({{"point", p.point},
+                          {"final_cost", p.final_cost},
+                          {"reference_cost", p.reference_cost}});
+      }
+      j["failed_runs"].push_back({{"bal", cell.bal},
+                                  {"points", toString(cell.points)},
+                                  {"perturb_depth", cell.perturb_depth},
+                                  {"mode", toString(cell.mode)},
+                                  {"seed", r.seed ? nlohmann::json(*r.seed) : nlohmann::json()},
+                                  {"final_cost", r.final_cost},
+                                  {"reference_cost", orNull(cell.reference_cost)},
+                                  {"iterations", r.iterations},
+                                  {"observations_turned_behind", r.observations_turned_behind},
+                                  {"points_turned_behind", r.points_turned_behind},
+                                  {"final_cost_turned_behind", r.final_cost_turned_behind},
+                                  {"points_changed_side", r.points_changed_side},
+                                  {"stray_points", r.stray_points},
+                                  {"final_cost_stray", r.final_cost_stray},
+                                  {"reference_cost_stray", r.reference_cost_stray},
+                                  {"strays", std::move(strays)}});
+    }
   }
   return j;
 }

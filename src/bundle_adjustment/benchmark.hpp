@@ -45,9 +45,9 @@ struct BenchmarkOptions {
   std::vector<PointModel> points = {PointModel::kCartesian, PointModel::kInverseDepth,
                                     PointModel::kQuaternion, PointModel::kSphere};
   /// Depth factors K > 0 (perturbDepth); K == 1 is the unperturbed start, one run.
-  std::vector<double> perturb_depths = {1.0, 10.0, 100.0};
+  std::vector<double> perturb_depths = {1.0, 10.0, 100.0, 1000.0};
   std::vector<BenchmarkMode> modes = {BenchmarkMode::kFull, BenchmarkMode::kStructure};
-  int seeds = 3;  // perturbations per cell, seeded seed, seed + 1, ...
+  int seeds = 10;  // perturbations per cell, seeded seed, seed + 1, ...
   std::uint32_t seed = 1;
   int max_iterations = 100;
   int threads = 2;
@@ -59,35 +59,66 @@ struct BenchmarkOptions {
   /// SolveOptions::hold_at_infinity of every solve (quaternion points with cheirality
   /// enforced: the active set at infinity).
   bool hold_at_infinity = true;
+  /// SolveOptions::loss and loss_scale of every solve (problems with outliers).
+  std::string loss = "none";
+  double loss_scale = 1.0;
 };
 
 /// The SolveOptions of every solve of `points` in `mode`: the options' cheirality,
-/// structure_first, hold_at_infinity, max_iterations and threads; structure: cameras fixed,
-/// StructureSolver::kJoint.
+/// structure_first, hold_at_infinity, loss, max_iterations and threads; structure: cameras
+/// fixed, StructureSolver::kJoint.
 SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel points,
                                    BenchmarkMode mode);
 
 /// Throws std::invalid_argument naming the option: an empty or repeated list entry, a
-/// depth factor that is not finite and > 0, seeds outside 1..1000, max_iterations < 0 or
-/// threads < 1.
+/// depth factor that is not finite and > 0, seeds outside 1..1000, max_iterations < 0,
+/// threads < 1, an unknown loss or a loss scale that is not finite and > 0.
 void validate(const BenchmarkOptions& options);
+
+/// A point of a failed run that did not come back to the reference solution
+/// (fractionOfPointsAt's test at kReturnTolerance), with its cost there and in the
+/// reference (0.5 sum |r|^2, no robust loss).
+struct StrayPoint {
+  int point = 0;
+  double final_cost = 0.0;
+  double reference_cost = 0.0;
+};
+
+/// A point counts as returned when it is within this fraction of its distance from its
+/// first camera of the reference solution's point (directions: this angle in radians).
+inline constexpr double kReturnTolerance = 1e-3;
+/// A failed run lists at most this many stray points, the costliest first.
+inline constexpr std::size_t kMaxStrayPoints = 20;
 
 /// What a benchmark keeps of one solve.
 struct BenchmarkRun {
+  std::optional<std::uint32_t> seed;  // of the perturbation; empty: the problem's own start
   double final_cost = 0.0;
   int iterations = 0;
   double cpu_seconds_per_iteration = 0.0;
   /// Wall clock, SolveReport::solve_seconds (Ceres' total time; the structure-first pass
   /// before it is not included).
   double solve_seconds = 0.0;
-  int points_changed_side = 0;
+  int points_changed_side = 0;  // of any observing camera, either way (SolveReport)
+  /// SolveReport's cheirality audit: observations in front at the start and not at the
+  /// end, their points and those points' share of the final cost.
+  int observations_turned_behind = 0;
+  std::vector<int> points_turned_behind;
+  double final_cost_turned_behind = 0.0;
   int behind_camera_final = 0;
   int points_at_infinity_final = 0;
+  /// Filled for failed runs only (when there is a reference solution): the points that did
+  /// not return to it (at most kMaxStrayPoints, the costliest first), how many there were
+  /// and their share of the final cost and of the reference's.
+  int stray_points = 0;
+  double final_cost_stray = 0.0;
+  double reference_cost_stray = 0.0;
+  std::vector<StrayPoint> strays;
 };
 
 /// The reference of one problem and mode: the lowest unperturbed final cost among the
-/// parameterizations whose unperturbed solution has no point that changed side. Both
-/// fields are empty when no parameterization qualifies.
+/// parameterizations whose unperturbed solution turned no observation behind its camera.
+/// Both fields are empty when no parameterization qualifies.
 struct BenchmarkReference {
   std::string bal;
   BenchmarkMode mode = BenchmarkMode::kFull;
@@ -105,8 +136,9 @@ struct BenchmarkCell {
   std::vector<BenchmarkRun> runs;        // one per seed; one for K == 1
 };
 
-/// |final - reference| <= max(kSuccessTolerance * reference, kSuccessFloor) and no point
-/// changed side; false without a reference.
+/// |final - reference| <= max(kSuccessTolerance * reference, kSuccessFloor) and no
+/// observation that started in front of its camera ended behind it; false without a
+/// reference.
 bool succeeded(const BenchmarkRun& run, const std::optional<double>& reference_cost);
 
 /// The figures of a cell over its runs (medians of an even count average the middle two).
@@ -119,6 +151,7 @@ struct CellSummary {
   double median_cpu_seconds_per_iteration = 0.0;
   double median_seconds = 0.0;  // of BenchmarkRun::solve_seconds
   int max_points_changed_side = 0;
+  int max_points_turned_behind = 0;
   double median_behind_camera_final = 0.0;
   double median_points_at_infinity_final = 0.0;
 };
@@ -144,8 +177,11 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
                               const BenchmarkOptions& options,
                               const std::function<void()>& on_solve = {});
 
-/// The options (structure_first and hold_at_infinity as booleans), the references and one
-/// entry per cell (keys as in the app's --json).
+/// The options (structure_first and hold_at_infinity as booleans), the references, one
+/// entry per cell and `failed_runs`, one entry per run that did not succeed (problem,
+/// points, perturb_depth, mode, seed, its cost against the reference, the points that
+/// turned behind a camera and those that did not return, with their shares of the cost;
+/// keys as in the app's --json).
 nlohmann::json toJson(const BenchmarkResults& results);
 
 /// One row per cell, columns aligned: bal (file name only), mode, points, K, runs,

@@ -233,7 +233,11 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     printRow(out, "observations behind camera final", std::to_string(r.behind_camera_final));
     printRow(out, "points re-triangulated first", std::to_string(r.points_retriangulated));
     printRow(out, "points at infinity final", std::to_string(r.points_at_infinity_final));
-    printRow(out, "points that changed side of camera", std::to_string(r.points_changed_side));
+    printRow(out, "observations kept in front", std::to_string(r.observations_kept_in_front));
+    printRow(out, "observations turned behind", std::to_string(r.observations_turned_behind));
+    printRow(out, "points turned behind a camera", std::to_string(r.points_turned_behind.size()));
+    printRow(out, "  their share of the final cost", num(r.final_cost_turned_behind));
+    printRow(out, "points that changed side of a camera", std::to_string(r.points_changed_side));
     printRow(out, "  their share of the final cost", num(r.final_cost_changed_side));
     if (r.failed_projections_final > 0) {
       printRow(out, "observations on a camera plane", std::to_string(r.failed_projections_final));
@@ -281,6 +285,10 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     j["points_at_infinity_final"] = r.points_at_infinity_final;
     j["points_retriangulated"] = r.points_retriangulated;
     j["final_cost_changed_side"] = r.final_cost_changed_side;
+    j["observations_kept_in_front"] = r.observations_kept_in_front;
+    j["observations_turned_behind"] = r.observations_turned_behind;
+    j["points_turned_behind"] = r.points_turned_behind;
+    j["final_cost_turned_behind"] = r.final_cost_turned_behind;
     if (reference) {
       j["reference_final_cost"] = reference_report->final_cost;
       j["points_at_reference_fraction"] = fraction;

@@ -55,27 +55,36 @@ std::unique_ptr<ceres::LossFunction> makeLoss(const std::string& name, double sc
 }
 
 // The cost of observation o. Inverse-depth points: `anchored` says whether o is made by the
-// point's anchor camera (blocks anchor, q) or by another (blocks camera, anchor, q).
+// point's anchor camera (blocks anchor, q) or by another (blocks camera, anchor, q). `side`:
+// BalSide::kInFront makes the cost fail where the point is not in front of the camera.
 ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObservation& o,
-                              bool anchored = false) {
+                              bool anchored, BalSide side) {
   const bool autodiff = mode == JacobianMode::kAutodiff;
   switch (model) {
     case PointModel::kCartesian:
-      if (autodiff) return BalCartesianReprojection::Create(o.x, o.y);
-      return new BalCartesianAnalyticCost(o.x, o.y);
+      if (autodiff) return BalCartesianReprojection::Create(o.x, o.y, side);
+      return new BalCartesianAnalyticCost(o.x, o.y, side);
     case PointModel::kInverseDepth:
       if (anchored) {
-        if (autodiff) return BalInverseDepthAnchorReprojection::Create(o.x, o.y);
-        return new BalInverseDepthAnchorAnalyticCost(o.x, o.y);
+        if (autodiff) return BalInverseDepthAnchorReprojection::Create(o.x, o.y, side);
+        return new BalInverseDepthAnchorAnalyticCost(o.x, o.y, side);
       }
-      if (autodiff) return BalInverseDepthReprojection::Create(o.x, o.y);
-      return new BalInverseDepthAnalyticCost(o.x, o.y);
+      if (autodiff) return BalInverseDepthReprojection::Create(o.x, o.y, side);
+      return new BalInverseDepthAnalyticCost(o.x, o.y, side);
     case PointModel::kQuaternion:
     case PointModel::kSphere:
       break;
   }
-  if (autodiff) return BalHomogeneousReprojection::Create(o.x, o.y);
-  return new BalHomogeneousAnalyticCost(o.x, o.y);
+  if (autodiff) return BalHomogeneousReprojection::Create(o.x, o.y, side);
+  return new BalHomogeneousAnalyticCost(o.x, o.y, side);
+}
+
+// Whether the solve keeps every observation that starts in front of its camera in front
+// (docs/cheirality.md section 7): with cheirality enforced, for the point models whose
+// manifold keeps the point on its side of infinity.
+bool keepsObservationsInFront(const SolveOptions& options) {
+  return options.keep_in_front && options.cheirality == Cheirality::kEnforce &&
+         (options.points == PointModel::kQuaternion || options.points == PointModel::kInverseDepth);
 }
 
 std::vector<int> firstObservingCamera(const BalProblem& problem) {
@@ -208,17 +217,30 @@ void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
 }
 
 // Adds the residual of observation o to `problem`: the point block and the observing camera,
-// and for an inverse-depth point observed by another camera also the anchor camera.
-void addObservation(ceres::Problem* problem, const SolveOptions& options, const BalObservation& o,
+// and for an inverse-depth point observed by another camera also the anchor camera. With
+// keepsObservationsInFront(options) an observation whose point is in front of its camera
+// now (its cost evaluates with BalSide::kInFront at the blocks' values) gets the cost that
+// fails behind the camera, so that no accepted step can carry it there; the others (behind
+// at the start) keep the cost that projects from either side. Returns whether o is kept in
+// front.
+bool addObservation(ceres::Problem* problem, const SolveOptions& options, const BalObservation& o,
                     ceres::LossFunction* loss, double* camera, double* anchor_camera,
                     double* point) {
   const bool anchored = camera == anchor_camera;
-  ceres::CostFunction* cost = makeCost(options.points, options.jacobians, o, anchored);
-  if (options.points == PointModel::kInverseDepth && !anchored) {
-    problem->AddResidualBlock(cost, loss, camera, anchor_camera, point);
-  } else {
-    problem->AddResidualBlock(cost, loss, camera, point);
+  const bool three_blocks = options.points == PointModel::kInverseDepth && !anchored;
+  std::vector<double*> blocks = {camera, point};
+  if (three_blocks) blocks = {camera, anchor_camera, point};
+  std::unique_ptr<ceres::CostFunction> cost;
+  bool in_front = false;
+  if (keepsObservationsInFront(options)) {
+    cost.reset(makeCost(options.points, options.jacobians, o, anchored, BalSide::kInFront));
+    double residual[2];
+    in_front = cost->Evaluate(blocks.data(), residual, nullptr);
   }
+  if (!in_front)
+    cost.reset(makeCost(options.points, options.jacobians, o, anchored, BalSide::kAny));
+  problem->AddResidualBlock(cost.release(), loss, blocks);
+  return in_front;
 }
 
 // The points' manifolds of one Ceres problem (the problem does not own them).
@@ -309,8 +331,10 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   ceres::Problem ceres_problem(manifolds.problemOptions());
   for (const auto& o : problem->observations) {
     const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
-    addObservation(&ceres_problem, options, o, loss, problem->camera(o.camera),
-                   problem->camera(anchor), points->point(o.point));
+    if (addObservation(&ceres_problem, options, o, loss, problem->camera(o.camera),
+                       problem->camera(anchor), points->point(o.point))) {
+      ++report->observations_kept_in_front;
+    }
   }
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int j = 0; j < problem->numPoints(); ++j) {
@@ -373,7 +397,7 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
   struct Totals {
     double initial_cost = 0.0, final_cost = 0.0;
     long iterations = 0;
-    int max_iterations = 0, not_converged = 0, failed = 0;
+    int max_iterations = 0, not_converged = 0, failed = 0, kept_in_front = 0;
   };
   std::vector<Totals> totals(static_cast<std::size_t>(options.threads));
   std::atomic<int> next{0};
@@ -397,8 +421,10 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
-        addObservation(&local, options, o, loss, o.camera == anchor ? anchor_copy : c, anchor_copy,
-                       points->point(j));
+        if (addObservation(&local, options, o, loss, o.camera == anchor ? anchor_copy : c,
+                           anchor_copy, points->point(j))) {
+          ++t->kept_in_front;
+        }
       }
       for (std::size_t k = 0; k < obs.size(); ++k) {
         double* c = cameras.data() + k * kBalCameraSize;
@@ -440,7 +466,9 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
     all.max_iterations = std::max(all.max_iterations, t.max_iterations);
     all.not_converged += t.not_converged;
     all.failed += t.failed;
+    all.kept_in_front += t.kept_in_front;
   }
+  report->observations_kept_in_front = all.kept_in_front;
   report->initial_cost = all.initial_cost;
   report->final_cost = all.final_cost;
   report->iterations = all.max_iterations;
@@ -478,7 +506,7 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.num_cameras = problem->numCameras();
   report.num_points = problem->numPoints();
   report.num_observations = problem->numObservations();
-  const std::vector<bool> side_before = inFrontOfFirstCamera(*problem);
+  const std::vector<bool> front_before = observationsInFront(*problem);
   report.initial_rms = rmsReprojectionError(*problem);
   report.behind_camera_initial = countBehindCamera(*problem);
   if (options.structure_first) report.points_retriangulated = retriangulatePoints(problem);
@@ -496,15 +524,40 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.points_at_infinity_final =
       static_cast<int>(std::count_if(problem->points.begin(), problem->points.end(),
                                      [](const Eigen::Vector4d& X) { return X(3) == 0.0; }));
-  const std::vector<bool> side_after = inFrontOfFirstCamera(*problem);
+  const std::vector<bool> front_after = observationsInFront(*problem);
+  std::vector<bool> changed(problem->points.size(), false);
+  std::vector<bool> turned(problem->points.size(), false);
+  for (std::size_t k = 0; k < front_after.size(); ++k) {
+    if (front_before[k] == front_after[k]) continue;
+    const auto j = static_cast<std::size_t>(problem->observations[k].point);
+    changed[j] = true;
+    if (front_before[k]) {
+      turned[j] = true;
+      ++report.observations_turned_behind;
+    }
+  }
   const std::vector<double> costs = pointCosts(*problem);
   for (std::size_t j = 0; j < costs.size(); ++j) {
-    if (side_before[j] != side_after[j]) {
+    if (changed[j]) {
       ++report.points_changed_side;
       report.final_cost_changed_side += costs[j];
     }
+    if (turned[j]) {
+      report.points_turned_behind.push_back(static_cast<int>(j));
+      report.final_cost_turned_behind += costs[j];
+    }
   }
   return report;
+}
+
+std::vector<bool> observationsInFront(const BalProblem& problem) {
+  std::vector<bool> in_front(problem.observations.size(), false);
+  for (std::size_t k = 0; k < in_front.size(); ++k) {
+    const BalObservation& o = problem.observations[k];
+    in_front[k] =
+        inFront(problem.camera(o.camera), problem.points[static_cast<std::size_t>(o.point)]);
+  }
+  return in_front;
 }
 
 std::vector<bool> inFrontOfFirstCamera(const BalProblem& problem) {
@@ -528,27 +581,39 @@ std::vector<double> pointCosts(const BalProblem& problem) {
   return costs;
 }
 
-double fractionOfPointsAt(const BalProblem& solution, const BalProblem& reference,
-                          double tolerance) {
+std::vector<bool> pointsAt(const BalProblem& solution, const BalProblem& reference,
+                           double tolerance) {
   const std::vector<int> first_camera = firstObservingCamera(reference);
-  int reached = 0;
-  int counted = 0;
+  std::vector<bool> at(reference.points.size(), true);
   for (std::size_t j = 0; j < reference.points.size(); ++j) {
     if (first_camera[j] < 0) continue;
-    ++counted;
     const Eigen::Vector4d& R = reference.points[j];
     const Eigen::Vector4d& S = solution.points[j];
     if (R(3) == 0.0 || S(3) == 0.0) {
       // Directions (sign fixed by the homogeneous weight, docs/math.md section 1).
       const Eigen::Vector3d dr = (R(3) < 0.0 ? -1.0 : 1.0) * R.head<3>().normalized();
       const Eigen::Vector3d ds = (S(3) < 0.0 ? -1.0 : 1.0) * S.head<3>().normalized();
-      if (R(3) == 0.0 && std::acos(std::clamp(dr.dot(ds), -1.0, 1.0)) <= tolerance) ++reached;
+      at[j] = R(3) == 0.0 && std::acos(std::clamp(dr.dot(ds), -1.0, 1.0)) <= tolerance;
       continue;
     }
     const Eigen::Vector3d c = cameraCentre(reference.camera(first_camera[j]));
     const Eigen::Vector3d pr = R.head<3>() / R(3);
     const Eigen::Vector3d ps = S.head<3>() / S(3);
-    if ((ps - pr).norm() <= tolerance * (pr - c).norm()) ++reached;
+    at[j] = (ps - pr).norm() <= tolerance * (pr - c).norm();
+  }
+  return at;
+}
+
+double fractionOfPointsAt(const BalProblem& solution, const BalProblem& reference,
+                          double tolerance) {
+  const std::vector<int> first_camera = firstObservingCamera(reference);
+  const std::vector<bool> at = pointsAt(solution, reference, tolerance);
+  int reached = 0;
+  int counted = 0;
+  for (std::size_t j = 0; j < at.size(); ++j) {
+    if (first_camera[j] < 0) continue;
+    ++counted;
+    reached += at[j] ? 1 : 0;
   }
   return counted > 0 ? static_cast<double>(reached) / counted : 1.0;
 }

@@ -47,6 +47,12 @@ struct SolveOptions {
   /// holds a point at infinity while its cost pushes it outward (CheiralityActiveSet). Off:
   /// the cheiral manifolds alone, whose unrealizable outward steps shrink the trust region.
   bool hold_at_infinity = true;
+  /// With cheirality enforced on quaternion and inverse-depth points: every observation in
+  /// front of its camera at the start of the solve gets the cost that fails behind it
+  /// (BalSide::kInFront), so that no accepted step carries it behind, onto the principal
+  /// plane or past it along the plane at infinity (docs/cheirality.md section 7). Off: the
+  /// point can still jump a principal plane in one step.
+  bool keep_in_front = true;
   /// Structure-first pass before the solve: every point re-triangulated linearly from its
   /// observations with the cameras as given, kept when it lowers the point's cost and keeps
   /// its side of its first camera (retriangulatePoints).
@@ -95,12 +101,23 @@ struct SolveReport {
   int failed_projections_final = 0;  // observations on a camera plane at the end
   int points_at_infinity_final = 0;  // points with w == 0 at the end (neither side)
   int points_retriangulated = 0;     // replaced by the structure-first pass
-  /// Points whose side of their first observing camera (in front / behind) differs between
-  /// start and end: a homogeneous point gets there through infinity, a Cartesian one only
-  /// by crossing the camera plane. final_cost_changed_side is their share of final_cost
-  /// (without robust loss).
+  /// Points whose side of some observing camera (in front / behind or on its principal
+  /// plane) differs between the start (the input, before the structure-first pass) and the
+  /// end, in either direction: a homogeneous point gets there through infinity or across
+  /// that camera's principal plane, a Cartesian one only across the principal plane.
+  /// final_cost_changed_side is their share of final_cost (without robust loss).
   int points_changed_side = 0;
   double final_cost_changed_side = 0.0;
+  /// What the cheirality guarantee is about (docs/cheirality.md section 7): observations in
+  /// front of their camera at the start and not at the end, the points they belong to
+  /// (indices, ascending) and those points' share of final_cost (without robust loss).
+  /// Always empty for quaternion and inverse-depth points with cheirality enforced.
+  int observations_turned_behind = 0;
+  std::vector<int> points_turned_behind;
+  double final_cost_turned_behind = 0.0;
+  /// Observations whose cost refused steps that would leave the front of the camera (with
+  /// cheirality enforced, those in front after the structure-first pass).
+  int observations_kept_in_front = 0;
   int num_cameras = 0;
   int num_points = 0;
   int num_observations = 0;
@@ -110,6 +127,9 @@ struct SolveReport {
 /// Per point: whether it lies in front of its first observing camera (false too for a
 /// point without observations).
 std::vector<bool> inFrontOfFirstCamera(const BalProblem& problem);
+
+/// Per observation: whether its point lies strictly in front of its camera (inFront).
+std::vector<bool> observationsInFront(const BalProblem& problem);
 
 /// Per point: 0.5 sum |r|^2 over its observations (no robust loss).
 std::vector<double> pointCosts(const BalProblem& problem);
@@ -123,6 +143,11 @@ int progressUnits(const BalProblem& problem, const SolveOptions& options);
 /// max_iterations < 0, non-positive loss_scale) and std::runtime_error when the
 /// cartesian model is asked for a point at infinity.
 SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& options);
+
+/// Per point: whether the point of `solution` is at that of `reference` (the test of
+/// fractionOfPointsAt; true for a point without observations).
+std::vector<bool> pointsAt(const BalProblem& solution, const BalProblem& reference,
+                           double tolerance);
 
 /// The fraction of the points of `solution` that are at those of `reference` (the same
 /// problem solved from another start): |p - p_ref| <= tolerance |p_ref - c|, c the centre

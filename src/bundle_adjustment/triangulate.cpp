@@ -1,12 +1,13 @@
 #include "bundle_adjustment/triangulate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
 
-#include <ceres/rotation.h>
-
 #include <Eigen/SVD>
+
+#include "quatfeat/ceres/bal_reprojection.hpp"
 
 namespace quatfeat::bundle_adjustment {
 namespace {
@@ -27,30 +28,21 @@ double pointCost(const BalProblem& problem, const std::vector<int>& observations
   return cost;
 }
 
+// Whether moving a point from `from` to `to` would put it behind (or on the principal
+// plane of) a camera among `observations` that has it in front now.
+bool turnsAnyBehind(const BalProblem& problem, const std::vector<int>& observations,
+                    const Eigen::Vector4d& from, const Eigen::Vector4d& to) {
+  return std::any_of(observations.begin(), observations.end(), [&](int k) {
+    const BalCamera camera(
+        problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
+    return camera.inFront(from) && !camera.inFront(to);
+  });
+}
+
 }  // namespace
 
 std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, double u_y) {
-  const double f = camera[6], k1 = camera[7], k2 = camera[8];
-  if (!(std::isfinite(f) && f > 0.0)) return std::nullopt;
-  const Eigen::Vector2d pd(u_x / f, u_y / f);  // distorted normalized point
-  const double rd = pd.norm();
-  if (rd == 0.0) return Eigen::Vector2d::Zero();
-  // Solve g(r) = r (1 + k1 r^2 + k2 r^4) - rd = 0 from r = rd.
-  double r = rd;
-  for (int i = 0; i < 20; ++i) {
-    const double r2 = r * r;
-    const double g = r * (1.0 + r2 * (k1 + k2 * r2)) - rd;
-    const double dg = 1.0 + r2 * (3.0 * k1 + 5.0 * k2 * r2);
-    if (!(dg > 0.0)) return std::nullopt;  // past the fold of the polynomial
-    const double step = g / dg;
-    r -= step;
-    if (std::abs(step) <= 1e-15 * rd) break;
-  }
-  const double r2 = r * r;
-  if (!(r > 0.0) || std::abs(r * (1.0 + r2 * (k1 + k2 * r2)) - rd) > 1e-9 * rd) {
-    return std::nullopt;
-  }
-  return Eigen::Vector2d(pd * (r / rd));
+  return BalCamera(camera).undistort(Eigen::Vector2d(u_x, u_y));
 }
 
 std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
@@ -61,18 +53,12 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
   for (const int k : observations) {
     const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
     const double* camera = problem.camera(o.camera);
-    const std::optional<Eigen::Vector2d> p = undistortBal(camera, o.x, o.y);
+    const std::optional<Eigen::Vector2d> p = BalCamera(camera).undistort({o.x, o.y});
     if (!p) continue;
     // [R t] as a 3x4 map of X: P = R x + t w.
+    const BalCamera view(camera);
     Eigen::Matrix<double, 3, 4> M;
-    for (int c = 0; c < 3; ++c) {
-      Eigen::Vector4d e = Eigen::Vector4d::Zero();
-      e(c) = 1.0;
-      double P[3];
-      ceres::AngleAxisRotatePoint(camera, e.data(), P);
-      M.col(c) = Eigen::Vector3d(P[0], P[1], P[2]);
-    }
-    M.col(3) = Eigen::Vector3d(camera[3], camera[4], camera[5]);
+    M << view.rotation(), view.translation();
     // p = -P_xy / P_z  <=>  P_xy + p P_z = 0, each row scaled to unit norm.
     for (int i = 0; i < 2; ++i) {
       const Eigen::RowVector4d row = M.row(i) + (*p)(i)*M.row(2);
@@ -113,7 +99,7 @@ int retriangulatePoints(BalProblem* problem) {
     const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
     const Eigen::Vector4d& start = problem->points[j];
     const std::optional<Eigen::Vector4d> X = triangulateBal(*problem, obs, anchor, start);
-    if (!X) continue;
+    if (!X || turnsAnyBehind(*problem, obs, start, *X)) continue;
     if (pointCost(*problem, obs, *X) < pointCost(*problem, obs, start)) {
       problem->points[j] = *X;
       ++replaced;

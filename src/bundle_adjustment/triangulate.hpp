@@ -11,10 +11,7 @@
 
 namespace quatfeat::bundle_adjustment {
 
-/// The normalized image point p (p = -P/P_z) of a BAL pixel u, undistorting
-/// u = f (1 + k1 |p|^2 + k2 |p|^4) p by Newton's method on |p|. Empty when f is not a finite
-/// positive number, or when the distortion cannot be inverted (no root near the pixel's
-/// radius: the polynomial folds back before it).
+/// The normalized image point p (p = -P/P_z) of a BAL pixel u: BalCamera::undistort.
 std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, double u_y);
 
 /// The homogeneous point X (unit norm) that best satisfies p_k P_z + P_xy = 0,
@@ -29,8 +26,8 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
 
 /// The structure-first pass: for every point with two or more observations, the
 /// triangulated candidate replaces the start when it lowers the point's reprojection cost
-/// (0.5 sum |r|^2) and keeps its side of the point's first observing camera. Returns the
-/// number of points replaced.
+/// (0.5 sum |r|^2) and puts the point behind none of the cameras that observe it in front
+/// (it may bring it in front of one it was behind). Returns the number of points replaced.
 int retriangulatePoints(BalProblem* problem);
 
 }  // namespace quatfeat::bundle_adjustment

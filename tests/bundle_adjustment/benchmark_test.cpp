@@ -31,7 +31,7 @@ std::vector<BenchmarkProblem> syntheticProblems() {
 // The success rule spelled out again, independently of succeeded().
 bool withinTolerance(const BenchmarkRun& run, const std::optional<double>& reference) {
   if (!reference) return false;
-  return run.points_changed_side == 0 && run.final_cost >= *reference * (1.0 - 1e-3) &&
+  return run.observations_turned_behind == 0 && run.final_cost >= *reference * (1.0 - 1e-3) &&
          run.final_cost <= *reference * (1.0 + 1e-3);
 }
 
@@ -56,7 +56,7 @@ TEST(BundleAdjustmentBenchmark, SyntheticCellsReferencesAndSuccesses) {
       if (cell.mode != reference.mode || cell.perturb_depth != 1.0) continue;
       ASSERT_EQ(cell.runs.size(), 1u);
       const BenchmarkRun& run = cell.runs.front();
-      if (run.points_changed_side == 0 && (!lowest || run.final_cost < *lowest)) {
+      if (run.observations_turned_behind == 0 && (!lowest || run.final_cost < *lowest)) {
         lowest = run.final_cost;
         lowest_model = cell.points;
       }
@@ -265,9 +265,11 @@ TEST(BundleAdjustmentBenchmark, SuccessRule) {
   run.final_cost = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(succeeded(run, reference));
   run.final_cost = 100.0;
-  run.points_changed_side = 1;  // the right cost with a point on the wrong side
+  run.observations_turned_behind = 1;  // the right cost with a point behind a camera
   EXPECT_FALSE(succeeded(run, reference));
-  run.points_changed_side = 0;
+  run.observations_turned_behind = 0;
+  run.points_changed_side = 2;  // observations that started behind and came in front
+  EXPECT_TRUE(succeeded(run, reference));
   EXPECT_FALSE(succeeded(run, std::nullopt));  // no reference: no success
   // An exactly fitted problem: costs at rounding level agree whatever their ratio.
   const std::optional<double> zero = 2e-20;
@@ -287,6 +289,8 @@ TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {
     r.cpu_seconds_per_iteration = 0.01 * iterations;
     r.solve_seconds = 0.1 * iterations + 0.5;
     r.points_changed_side = changed;
+    r.observations_turned_behind = changed;
+    r.points_turned_behind.assign(static_cast<std::size_t>(changed), 0);
     r.behind_camera_final = behind;
     r.points_at_infinity_final = infinity;
     return r;
@@ -302,6 +306,7 @@ TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {
   EXPECT_DOUBLE_EQ(s.median_cpu_seconds_per_iteration, 0.07);
   EXPECT_DOUBLE_EQ(s.median_seconds, 0.5 * (1.0 + 1.4));  // of 0.9, 1.0, 1.4, 2.5
   EXPECT_EQ(s.max_points_changed_side, 3);
+  EXPECT_EQ(s.max_points_turned_behind, 3);
   EXPECT_DOUBLE_EQ(s.median_behind_camera_final, 0.5);
   EXPECT_DOUBLE_EQ(s.median_points_at_infinity_final, 0.5);
 
@@ -361,6 +366,80 @@ TEST(BundleAdjustmentBenchmark, RejectsBadOptions) {
     EXPECT_EQ(toString(parseBenchmarkMode(name)), name);
   }
   EXPECT_THROW(parseBenchmarkMode("bogus"), std::invalid_argument);
+}
+
+TEST(BundleAdjustmentBenchmark, JsonListsEveryFailedRun) {
+  BenchmarkResults results;
+  results.options.points = {PointModel::kQuaternion};
+  BenchmarkCell cell;
+  cell.bal = "scene.txt";
+  cell.points = PointModel::kQuaternion;
+  cell.perturb_depth = 100.0;
+  cell.reference_cost = 10.0;
+  BenchmarkRun good;
+  good.seed = 3;
+  good.final_cost = 10.0;
+  BenchmarkRun behind = good;
+  behind.seed = 4;
+  behind.observations_turned_behind = 2;
+  behind.points_turned_behind = {17};
+  behind.final_cost_turned_behind = 0.5;
+  BenchmarkRun high = good;
+  high.seed = 5;
+  high.final_cost = 12.0;
+  high.stray_points = 1;
+  high.final_cost_stray = 2.5;
+  high.reference_cost_stray = 0.5;
+  high.strays = {{42, 2.5, 0.5}};
+  cell.runs = {good, behind, high};
+  results.cells = {cell};
+  const nlohmann::json j = toJson(results);
+  ASSERT_TRUE(j.contains("failed_runs"));
+  ASSERT_EQ(j["failed_runs"].size(), 2u);
+  const nlohmann::json& a = j["failed_runs"][0];
+  EXPECT_EQ(a["bal"], "scene.txt");
+  EXPECT_EQ(a["points"], "quaternion");
+  EXPECT_EQ(a["mode"], "full");
+  EXPECT_EQ(a["perturb_depth"], 100.0);
+  EXPECT_EQ(a["seed"], 4);
+  EXPECT_EQ(a["observations_turned_behind"], 2);
+  EXPECT_EQ(a["points_turned_behind"], nlohmann::json::array({17}));
+  EXPECT_EQ(a["final_cost_turned_behind"], 0.5);
+  const nlohmann::json& b = j["failed_runs"][1];
+  EXPECT_EQ(b["seed"], 5);
+  EXPECT_EQ(b["final_cost"], 12.0);
+  EXPECT_EQ(b["reference_cost"], 10.0);
+  EXPECT_EQ(b["stray_points"], 1);
+  EXPECT_EQ(b["final_cost_stray"], 2.5);
+  ASSERT_EQ(b["strays"].size(), 1u);
+  EXPECT_EQ(b["strays"][0]["point"], 42);
+  EXPECT_EQ(b["strays"][0]["reference_cost"], 0.5);
+}
+
+TEST(BundleAdjustmentBenchmark, FailedRunsNameTheirStrayPoints) {
+  // A budget of one iteration from depths x10 without the structure-first pass cannot reach
+  // the reference: each such run is listed with the points that did not return.
+  BenchmarkOptions o = smallOptions();
+  o.points = {PointModel::kQuaternion};
+  o.modes = {BenchmarkMode::kStructure};
+  o.structure_first = false;
+  o.max_iterations = 1;
+  const BenchmarkResults results = runBenchmark(syntheticProblems(), o);
+  const nlohmann::json j = toJson(results);
+  int failed = 0;
+  for (const BenchmarkCell& cell : results.cells) {
+    for (const BenchmarkRun& run : cell.runs) {
+      if (succeeded(run, cell.reference_cost)) continue;
+      ++failed;
+      EXPECT_TRUE(run.seed.has_value());
+      EXPECT_GT(run.stray_points, 0);
+      EXPECT_FALSE(run.strays.empty());
+      EXPECT_LE(run.strays.size(), kMaxStrayPoints);
+      EXPECT_GT(run.final_cost_stray, run.reference_cost_stray);
+    }
+  }
+  EXPECT_GT(failed, 0);
+  EXPECT_EQ(j["failed_runs"].size(), static_cast<std::size_t>(failed));
 }
 
 }  // namespace

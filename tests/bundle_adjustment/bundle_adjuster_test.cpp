@@ -137,6 +137,9 @@ TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
     BalProblem p = original;
     const SolveReport r = solveBundleAdjustment(&p, problem49Options(model));
     EXPECT_EQ(r.points_changed_side, 0);
+    EXPECT_EQ(r.observations_turned_behind, 0);
+    // Every observation in front at the start is guarded: 31843 minus the 31 behind.
+    EXPECT_EQ(r.observations_kept_in_front, r.num_observations - r.behind_camera_initial);
     EXPECT_LE(r.behind_camera_final, r.behind_camera_initial);
     EXPECT_LE(r.final_cost, c.final_cost);
     EXPECT_EQ(r.termination, "CONVERGENCE");
@@ -151,6 +154,8 @@ TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
   o.cheirality = Cheirality::kIgnore;
   const SolveReport r = solveBundleAdjustment(&free, o);
   EXPECT_GT(r.points_changed_side, 10);
+  EXPECT_GT(r.observations_turned_behind, 10);
+  EXPECT_EQ(r.observations_kept_in_front, 0);
   EXPECT_GT(r.behind_camera_final, 3 * r.behind_camera_initial);
 }
 
@@ -182,7 +187,8 @@ TEST(BundleAdjustmentCheirality, Problem49StructureFirstRecoversBadDepths) {
     perturbDepth(&far, 10.0, 4);
     const SolveReport full = solveBundleAdjustment(&far, problem49Options(model));
     EXPECT_NEAR(full.final_cost, reference.final_cost, 1e-3 * reference.final_cost);
-    EXPECT_EQ(full.points_changed_side, 0);
+    EXPECT_EQ(full.observations_turned_behind, 0);
+    EXPECT_TRUE(full.points_turned_behind.empty());
     // One joint structure-only solve from depths x100 reaches the structure optimum.
     SolveOptions o = problem49Options(model);
     o.fix_cameras = true;
@@ -193,8 +199,42 @@ TEST(BundleAdjustmentCheirality, Problem49StructureFirstRecoversBadDepths) {
     perturbDepth(&farther, 100.0, 4);
     const SolveReport joint = solveBundleAdjustment(&farther, o);
     EXPECT_NEAR(joint.final_cost, optimum.final_cost, 1e-3 * optimum.final_cost);
-    EXPECT_EQ(joint.points_changed_side, 0);
+    EXPECT_EQ(joint.observations_turned_behind, 0);
     EXPECT_GT(joint.points_retriangulated, 7000);
+  }
+}
+
+// docs/cheirality.md section 7: without the structure-first pass a joint structure-only
+// solve from depths x100 used to carry points across principal planes in single steps (8
+// points on problem-49). The costs of the observations that start in front now fail behind
+// their camera, so Ceres rejects such steps: no observation ends behind.
+TEST(BundleAdjustmentCheirality, Problem49NoObservationTurnsBehindWithoutStructureFirst) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
+  const BalProblem original = readBalFile(path);
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
+    SCOPED_TRACE(toString(model));
+    SolveOptions o = problem49Options(model);
+    o.fix_cameras = true;
+    o.structure_solver = StructureSolver::kJoint;
+    o.structure_first = false;
+    BalProblem farther = original;
+    perturbDepth(&farther, 100.0, 4);
+    const int behind_at_start = countBehindCamera(farther);
+    const SolveReport r = solveBundleAdjustment(&farther, o);
+    EXPECT_EQ(r.observations_turned_behind, 0);
+    EXPECT_TRUE(r.points_turned_behind.empty());
+    EXPECT_EQ(r.observations_kept_in_front, r.num_observations - behind_at_start);
+    EXPECT_LE(r.behind_camera_final, behind_at_start);
+    EXPECT_LT(r.final_cost, r.initial_cost);
+    // Without the guarded costs some quaternion points jump a principal plane (inverse depth
+    // happens not to on this start).
+    if (model != PointModel::kQuaternion) continue;
+    o.keep_in_front = false;
+    BalProblem unguarded = original;
+    perturbDepth(&unguarded, 100.0, 4);
+    const SolveReport u = solveBundleAdjustment(&unguarded, o);
+    EXPECT_GT(u.observations_turned_behind, 0);
+    EXPECT_EQ(u.observations_kept_in_front, 0);
   }
 }
 

@@ -14,6 +14,7 @@
 
 #include "bal_test_data.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
+#include "quatfeat/ceres/bal_reprojection.hpp"
 
 namespace quatfeat::bundle_adjustment {
 namespace {

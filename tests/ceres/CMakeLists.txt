@@ -8,7 +8,7 @@ quatfeat_add_test(quatfeat_ceres_manifold_test
   LIBS quatfeat::ceres GTest::gmock)
 
 quatfeat_add_test(quatfeat_ceres_cost_test
-  SOURCES reprojection_cost_test.cpp bal_inverse_depth_test.cpp
+  SOURCES reprojection_cost_test.cpp bal_inverse_depth_test.cpp bal_side_test.cpp
   LIBS quatfeat::ceres)
 
 quatfeat_add_test(quatfeat_ceres_cheiral_test

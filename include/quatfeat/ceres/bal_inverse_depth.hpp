@@ -106,11 +106,14 @@ inline Eigen::Vector4d homogeneousFromInverseDepth(const double* anchor_camera,
 /// P = m = [alpha, beta, -1], so only f, k1, k2 of the anchor enter (its extrinsic
 /// Jacobian columns are zero). P_z = -1, so evaluation never fails.
 struct BalInverseDepthAnchorReprojection {
-  BalInverseDepthAnchorReprojection(double observed_x, double observed_y)
-      : observed{observed_x, observed_y} {}
+  BalInverseDepthAnchorReprojection(double observed_x, double observed_y,
+                                    BalSide required = BalSide::kAny)
+      : observed{observed_x, observed_y}, side(required) {}
 
   template <typename T>
   bool operator()(const T* anchor_camera, const T* q, T* residual) const {
+    // In the anchor P = m (P_z = -1) with weight rho: in front iff rho >= 0.
+    if (!balMeets(side, T(-1), q[2])) return false;
     // The anchor with zero extrinsics: R(0) m + 0 w = m exactly.
     const T intrinsics_only[kBalCameraSize] = {
         T(0), T(0), T(0), T(0), T(0), T(0), anchor_camera[6], anchor_camera[7], anchor_camera[8]};
@@ -122,40 +125,45 @@ struct BalInverseDepthAnchorReprojection {
     return true;
   }
 
-  static ceres::CostFunction* Create(double observed_x, double observed_y) {
+  static ceres::CostFunction* Create(double observed_x, double observed_y,
+                                     BalSide required = BalSide::kAny) {
     return new ceres::AutoDiffCostFunction<BalInverseDepthAnchorReprojection, 2, kBalCameraSize,
                                            kBalInverseDepthSize>(
-        new BalInverseDepthAnchorReprojection(observed_x, observed_y));
+        new BalInverseDepthAnchorReprojection(observed_x, observed_y, required));
   }
 
   double observed[2];
+  BalSide side;
 };
 
 /// Autodiff functor of the observation by camera i of a point anchored at another camera,
 /// blocks observing camera (9), anchor camera (9) and q (3): the BAL model at the
 /// homogeneous point X = [R_a^T (m - rho t_a); rho]. Returns false only when P_i,z == 0.
 struct BalInverseDepthReprojection {
-  BalInverseDepthReprojection(double observed_x, double observed_y)
-      : observed{observed_x, observed_y} {}
+  BalInverseDepthReprojection(double observed_x, double observed_y,
+                              BalSide required = BalSide::kAny)
+      : observed{observed_x, observed_y}, side(required) {}
 
   template <typename T>
   bool operator()(const T* camera, const T* anchor_camera, const T* q, T* residual) const {
     T x[3];
     balInverseDepthWorldPoint(anchor_camera, q, x);
     T u[2];
-    if (!balProjectHomogeneous(camera, x, q[2], u)) return false;
+    if (!balProjectHomogeneous(camera, x, q[2], u, side)) return false;
     residual[0] = u[0] - T(observed[0]);
     residual[1] = u[1] - T(observed[1]);
     return true;
   }
 
-  static ceres::CostFunction* Create(double observed_x, double observed_y) {
+  static ceres::CostFunction* Create(double observed_x, double observed_y,
+                                     BalSide required = BalSide::kAny) {
     return new ceres::AutoDiffCostFunction<BalInverseDepthReprojection, 2, kBalCameraSize,
                                            kBalCameraSize, kBalInverseDepthSize>(
-        new BalInverseDepthReprojection(observed_x, observed_y));
+        new BalInverseDepthReprojection(observed_x, observed_y, required));
   }
 
   double observed[2];
+  BalSide side;
 };
 
 /// The anchor's own observation with analytic Jacobians; the residual of
@@ -169,13 +177,16 @@ struct BalInverseDepthReprojection {
 class BalInverseDepthAnchorAnalyticCost final
     : public ceres::SizedCostFunction<2, kBalCameraSize, kBalInverseDepthSize> {
  public:
-  BalInverseDepthAnchorAnalyticCost(double observed_x, double observed_y)
-      : observed_{observed_x, observed_y} {}
+  BalInverseDepthAnchorAnalyticCost(double observed_x, double observed_y,
+                                    BalSide side = BalSide::kAny)
+      : observed_{observed_x, observed_y}, side_(side) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
     const double* anchor = parameters[0];
     const double* q = parameters[1];
+    // In the anchor P = m (P_z = -1) with weight rho: in front iff rho >= 0.
+    if (!balMeets(side_, -1.0, q[2])) return false;
     const double intrinsics_only[kBalCameraSize] = {0.0, 0.0,       0.0,       0.0,      0.0,
                                                     0.0, anchor[6], anchor[7], anchor[8]};
     const double m[3] = {q[0], q[1], -1.0};
@@ -208,6 +219,7 @@ class BalInverseDepthAnchorAnalyticCost final
 
  private:
   double observed_[2];
+  BalSide side_;
 };
 
 /// The observation by camera i of a point anchored at camera a, with analytic Jacobians;
@@ -238,8 +250,8 @@ class BalInverseDepthAnchorAnalyticCost final
 class BalInverseDepthAnalyticCost final
     : public ceres::SizedCostFunction<2, kBalCameraSize, kBalCameraSize, kBalInverseDepthSize> {
  public:
-  BalInverseDepthAnalyticCost(double observed_x, double observed_y)
-      : observed_{observed_x, observed_y} {}
+  BalInverseDepthAnalyticCost(double observed_x, double observed_y, BalSide side = BalSide::kAny)
+      : observed_{observed_x, observed_y}, side_(side) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -255,13 +267,14 @@ class BalInverseDepthAnalyticCost final
                                                jacobians[2] != nullptr);
     if (!want) {
       return internal::balEvaluate(camera, x.data(), rho, observed_, residuals, nullptr, nullptr,
-                                   nullptr);
+                                   nullptr, side_);
     }
     double J_camera_scratch[2 * kBalCameraSize];
     double* J_camera = jacobians[0] != nullptr ? jacobians[0] : J_camera_scratch;
     Eigen::Matrix<double, 2, 3> A;  // du/dP
     Eigen::Matrix3d R_i;
-    if (!internal::balEvaluate(camera, x.data(), rho, observed_, residuals, J_camera, &A, &R_i)) {
+    if (!internal::balEvaluate(camera, x.data(), rho, observed_, residuals, J_camera, &A, &R_i,
+                               side_)) {
       return false;
     }
     if (jacobians[1] == nullptr && jacobians[2] == nullptr) return true;
@@ -290,6 +303,7 @@ class BalInverseDepthAnalyticCost final
 
  private:
   double observed_[2];
+  BalSide side_;
 };
 
 }  // namespace quatfeat

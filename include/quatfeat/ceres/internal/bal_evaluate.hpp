@@ -1,20 +1,16 @@
 // quatfeat internal: the analytic BAL evaluation (residual and Jacobians, in double) shared
 // by the BAL cost functions of bal_reprojection.hpp and bal_inverse_depth.hpp; not part of
-// the API except kBalCameraSize, which bal_reprojection.hpp exports.
+// the API.
 #pragma once
 
 #include <Eigen/Core>
 
+#include "quatfeat/bal_camera.hpp"
 #include "quatfeat/internal/so3_coefficients.hpp"
 #include "quatfeat/projection.hpp"
 #include "quatfeat/so3.hpp"
 
-namespace quatfeat {
-
-/// The BAL camera block: [angle-axis (3), translation (3), f, k1, k2].
-inline constexpr int kBalCameraSize = 9;
-
-namespace internal {
+namespace quatfeat::internal {
 
 /// The SO(3) coefficients of the camera rotation omega (so3.hpp): R = Exp(omega) =
 /// I + a [omega]x + b [omega]x^2 and the left Jacobian J_l = I + b [omega]x + c [omega]x^2,
@@ -33,7 +29,8 @@ struct BalRotation : So3Coefficients<double> {
 
 /// Residual of the BAL model; when J_r_camera is given also its analytic Jacobians
 /// J_r_camera (row-major 2x9), J_r_P (2x3, with respect to P = R x + t w) and R. The
-/// residual is bit-identical with and without Jacobians.
+/// residual is bit-identical with and without Jacobians. Returns false when P_z == 0 or
+/// when the point does not meet `side` (balMeets).
 ///
 /// Rotation: d(R x)/d omega = -[R x]x J_l(omega), from Exp(omega + d) = Exp(J_l d) Exp(omega).
 /// Projection: with p = -P/P_z, r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2,
@@ -41,13 +38,13 @@ struct BalRotation : So3Coefficients<double> {
 ///   P_y/P_z^2], du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p, du/dt = (du/dP) w.
 inline bool balEvaluate(const double* camera, const double* x, double w, const double* observed,
                         double* residual, double* J_r_camera, Eigen::Matrix<double, 2, 3>* J_r_P,
-                        Eigen::Matrix3d* R_out) {
+                        Eigen::Matrix3d* R_out, BalSide side = BalSide::kAny) {
   const Eigen::Map<const Eigen::Vector3d> omega(camera);
   const Eigen::Map<const Eigen::Vector3d> t(camera + 3);
   const BalRotation rotation{Eigen::Vector3d(omega)};
   const Eigen::Vector3d Rx = rotation.rotate(omega, Eigen::Map<const Eigen::Vector3d>(x));
   const Eigen::Vector3d P = Rx + w * t;
-  if (P(2) == 0.0) return false;
+  if (P(2) == 0.0 || !balMeets(side, P(2), w)) return false;
   const double px = -P(0) / P(2);
   const double py = -P(1) / P(2);
   const double r2 = px * px + py * py;
@@ -98,5 +95,4 @@ inline Eigen::Vector3d balInverseDepthWorldPoint(const double* anchor_camera, co
   return rotation_a.rotate(-omega_a, *z);
 }
 
-}  // namespace internal
-}  // namespace quatfeat
+}  // namespace quatfeat::internal
