@@ -238,6 +238,22 @@ bool inFront(const double* camera, const Eigen::Vector4d& X) {
   return BalCamera(camera).inFront(X);
 }
 
+std::vector<int> firstObservingCameras(const BalProblem& problem) {
+  std::vector<int> first(problem.points.size(), -1);
+  for (const auto& o : problem.observations) {
+    int& c = first[static_cast<std::size_t>(o.point)];
+    if (c < 0) c = o.camera;
+  }
+  return first;
+}
+
+std::optional<double> squaredReprojectionError(const BalProblem& problem, const BalObservation& o,
+                                               const Eigen::Vector4d& X) {
+  double u[2];
+  if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) return std::nullopt;
+  return (u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y);
+}
+
 int countBehindCamera(const BalProblem& problem) {
   int behind = 0;
   for (const auto& o : problem.observations) {
@@ -253,13 +269,13 @@ double rmsReprojectionError(const BalProblem& problem, int* skipped) {
   int used = 0;
   int failed = 0;
   for (const auto& o : problem.observations) {
-    const Eigen::Vector4d& X = problem.points[static_cast<std::size_t>(o.point)];
-    double u[2];
-    if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) {
+    const std::optional<double> e2 =
+        squaredReprojectionError(problem, o, problem.points[static_cast<std::size_t>(o.point)]);
+    if (!e2) {
       ++failed;
       continue;
     }
-    sum += (u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y);
+    sum += *e2;
     ++used;
   }
   if (skipped != nullptr) *skipped = failed;
@@ -352,11 +368,7 @@ void perturbDepth(BalProblem* problem, double K, std::uint32_t seed) {
   if (!(std::isfinite(K) && K > 0.0)) {
     throw std::invalid_argument("perturbDepth: K must be finite and > 0");
   }
-  std::vector<int> first_camera(problem->points.size(), -1);
-  for (const auto& o : problem->observations) {
-    int& c = first_camera[static_cast<std::size_t>(o.point)];
-    if (c < 0) c = o.camera;
-  }
+  const std::vector<int> first_camera = firstObservingCameras(*problem);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
   for (std::size_t j = 0; j < problem->points.size(); ++j) {

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -78,6 +79,14 @@ Eigen::Vector3d cameraCentre(const double* camera);
 /// -z, so -P_z w > 0 with P = R x + t w (for w = 0, P_z < 0). Scale-invariant up to the
 /// sign of X, the homogeneous convention of docs/math.md section 4.
 bool inFront(const double* camera, const Eigen::Vector4d& X);
+
+/// Per point: the camera of its first observation in the file's order (-1: none).
+std::vector<int> firstObservingCameras(const BalProblem& problem);
+
+/// |u(X) - u_obs|^2 of observation o (pixels^2) with X in place of its point; empty when X
+/// lies on the camera plane (no projection).
+std::optional<double> squaredReprojectionError(const BalProblem& problem, const BalObservation& o,
+                                               const Eigen::Vector4d& X);
 
 /// The number of observations whose point is behind (or on the plane of) its camera.
 int countBehindCamera(const BalProblem& problem);

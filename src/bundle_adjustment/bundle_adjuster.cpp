@@ -87,15 +87,6 @@ bool keepsObservationsInFront(const SolveOptions& options) {
          (options.points == PointModel::kQuaternion || options.points == PointModel::kInverseDepth);
 }
 
-std::vector<int> firstObservingCamera(const BalProblem& problem) {
-  std::vector<int> first(problem.points.size(), -1);
-  for (const auto& o : problem.observations) {
-    int& c = first[static_cast<std::size_t>(o.point)];
-    if (c < 0) c = o.camera;
-  }
-  return first;
-}
-
 }  // namespace
 
 const char* toString(PointModel model) {
@@ -175,7 +166,7 @@ PointBlocks toPointBlocks(BalProblem* problem, PointModel model) {
   blocks.model = model;
   blocks.size = model == PointModel::kCartesian || model == PointModel::kInverseDepth ? 3 : 4;
   blocks.data.resize(static_cast<std::size_t>(blocks.size) * problem->points.size());
-  blocks.anchor = firstObservingCamera(*problem);
+  blocks.anchor = firstObservingCameras(*problem);
   for (int j = 0; j < problem->numPoints(); ++j) {
     Eigen::Vector4d& X = problem->points[static_cast<std::size_t>(j)];
     const int anchor = blocks.anchor[static_cast<std::size_t>(j)];
@@ -561,7 +552,7 @@ std::vector<bool> observationsInFront(const BalProblem& problem) {
 }
 
 std::vector<bool> inFrontOfFirstCamera(const BalProblem& problem) {
-  const std::vector<int> first = firstObservingCamera(problem);
+  const std::vector<int> first = firstObservingCameras(problem);
   std::vector<bool> in_front(problem.points.size(), false);
   for (std::size_t j = 0; j < first.size(); ++j) {
     if (first[j] >= 0) in_front[j] = inFront(problem.camera(first[j]), problem.points[j]);
@@ -572,18 +563,17 @@ std::vector<bool> inFrontOfFirstCamera(const BalProblem& problem) {
 std::vector<double> pointCosts(const BalProblem& problem) {
   std::vector<double> costs(problem.points.size(), 0.0);
   for (const auto& o : problem.observations) {
-    const Eigen::Vector4d& X = problem.points[static_cast<std::size_t>(o.point)];
-    double u[2];
-    if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) continue;
-    costs[static_cast<std::size_t>(o.point)] +=
-        0.5 * ((u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y));
+    const auto j = static_cast<std::size_t>(o.point);
+    if (const std::optional<double> e2 = squaredReprojectionError(problem, o, problem.points[j])) {
+      costs[j] += 0.5 * *e2;
+    }
   }
   return costs;
 }
 
 std::vector<bool> pointsAt(const BalProblem& solution, const BalProblem& reference,
                            double tolerance) {
-  const std::vector<int> first_camera = firstObservingCamera(reference);
+  const std::vector<int> first_camera = firstObservingCameras(reference);
   std::vector<bool> at(reference.points.size(), true);
   for (std::size_t j = 0; j < reference.points.size(); ++j) {
     if (first_camera[j] < 0) continue;
@@ -606,7 +596,7 @@ std::vector<bool> pointsAt(const BalProblem& solution, const BalProblem& referen
 
 double fractionOfPointsAt(const BalProblem& solution, const BalProblem& reference,
                           double tolerance) {
-  const std::vector<int> first_camera = firstObservingCamera(reference);
+  const std::vector<int> first_camera = firstObservingCameras(reference);
   const std::vector<bool> at = pointsAt(solution, reference, tolerance);
   int reached = 0;
   int counted = 0;

@@ -7,8 +7,6 @@
 
 #include <Eigen/SVD>
 
-#include "quatfeat/ceres/bal_reprojection.hpp"
-
 namespace quatfeat::bundle_adjustment {
 namespace {
 
@@ -18,12 +16,10 @@ double pointCost(const BalProblem& problem, const std::vector<int>& observations
                  const Eigen::Vector4d& X) {
   double cost = 0.0;
   for (const int k : observations) {
-    const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
-    double u[2];
-    if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) {
-      return std::numeric_limits<double>::infinity();
-    }
-    cost += 0.5 * ((u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y));
+    const std::optional<double> e2 =
+        squaredReprojectionError(problem, problem.observations[static_cast<std::size_t>(k)], X);
+    if (!e2) return std::numeric_limits<double>::infinity();
+    cost += 0.5 * *e2;
   }
   return cost;
 }
