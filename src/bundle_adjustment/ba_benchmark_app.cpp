@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
-#include <filesystem>
 #include <ostream>
 #include <stdexcept>
 
@@ -23,16 +22,6 @@ namespace ba = quatfeat::bundle_adjustment;
 using output::format;
 
 const char* onOff(bool on) { return on ? "on" : "off"; }
-
-/// An output path whose folder does not exist, found before the benchmark rather than
-/// after it.
-void checkOutputPath(const std::string& flag, const std::string& path) {
-  if (path.empty()) return;
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-    throw std::invalid_argument(flag + ": the folder " + dir.string() + " does not exist");
-  }
-}
 
 /// A depth factor: finite and > 0 (CLI::PositiveNumber lets inf and nan through, and its
 /// message spells out the largest double).
@@ -126,9 +115,9 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
     b.structure_first = f.structure_first == "on";
     b.hold_at_infinity = f.hold_at_infinity == "on";
     ba::validate(b);
-    checkOutputPath("--json", f.json);
-    checkOutputPath("--csv", f.csv);
-    checkOutputPath("--plot", f.plot);
+    output::checkOutputFolder("--json", f.json);
+    output::checkOutputFolder("--csv", f.csv);
+    output::checkOutputFolder("--plot", f.plot);
     if (!f.plot.empty() && f.json.empty()) f.json = f.plot + ".json";
   } catch (const std::exception& e) {
     return reportError(kName, e, err);

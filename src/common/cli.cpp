@@ -1,8 +1,11 @@
 #include "common/cli.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 
 namespace quatfeat::apps {
@@ -29,6 +32,20 @@ std::optional<int> parseArguments(CLI::App& app, const std::vector<std::string>&
     return kExitBadInput;
   }
   return std::nullopt;
+}
+
+CLI::Validator finiteRange(double lo, double hi) {
+  std::ostringstream range;
+  range << "[" << lo << ", " << hi << "]";
+  return {[lo, hi, bounds = range.str()](std::string& value) -> std::string {
+            char* end = nullptr;
+            const double v = std::strtod(value.c_str(), &end);
+            if (end == value.c_str() || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) {
+              return "Value " + value + " is not a finite number in " + bounds;
+            }
+            return "";
+          },
+          "in " + range.str()};
 }
 
 int reportError(const std::string& name, const std::exception& e, std::ostream& err) {

@@ -34,6 +34,9 @@ std::vector<std::string> arguments(int argc, char** argv);
 std::optional<int> parseArguments(CLI::App& app, const std::vector<std::string>& args,
                                   std::ostream& out, std::ostream& err);
 
+/// A CLI11 check that a number is finite and in [lo, hi] (CLI::Range lets nan through).
+CLI::Validator finiteRange(double lo, double hi);
+
 /// The exit code of an exception that ended a run: kExitBadInput for
 /// std::invalid_argument (and the input-file errors derived from it), kExitFailure
 /// otherwise; "<name>: <what>" goes to err.
