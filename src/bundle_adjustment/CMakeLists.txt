@@ -1,5 +1,5 @@
-# quatfeat_bundle_adjustment: BAL problems (reader, synthetic problem, depth perturbation)
-# and their Ceres bundle adjustment; apps/bundle_adjust is a thin main over it.
+# quatfeat_bundle_adjustment: BAL problems (reader, writer, synthetic problem,
+# depth perturbation) and their Ceres bundle adjustment; the apps are thin mains over it.
 if(NOT QUATFEAT_HAVE_CERES)
   message(STATUS "quatfeat: bundle adjustment needs Ceres: skipped")
   return()
@@ -7,10 +7,10 @@ endif()
 # .bz2 BAL files are read with libbz2 (Debian: libbz2-dev).
 find_package(BZip2 REQUIRED)
 
-# quatfeat_bal: the BAL reader alone (what the fuzzers link).
+# quatfeat_bal: the BAL reader and writer alone (what the fuzzers link).
 add_library(quatfeat_bal STATIC bal_problem.cpp)
 target_include_directories(quatfeat_bal PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE BZip2::BZip2)
+target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE quatfeat_common BZip2::BZip2)
 quatfeat_add_dev_target(quatfeat_bal)
 
 add_library(quatfeat_bundle_adjustment STATIC

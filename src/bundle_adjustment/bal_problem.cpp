@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <climits>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -15,6 +16,7 @@
 
 #include <ceres/rotation.h>
 
+#include "common/output.hpp"
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat::bundle_adjustment {
@@ -106,12 +108,6 @@ class Tokenizer {
   std::size_t pos_ = 0;
   long line_ = 1;
 };
-
-Eigen::Matrix3d rotationOf(const double* camera) {
-  Eigen::Matrix3d R;  // ceres writes column-major by default
-  ceres::AngleAxisToRotationMatrix(camera, R.data());
-  return R;
-}
 
 }  // namespace
 
@@ -241,14 +237,122 @@ BalProblem readBalFile(const std::string& path) {
   return endsWith(path, ".bz2") ? parseBalBz2(bytes, path) : parseBal(bytes, path);
 }
 
+std::vector<int> firstObservingCameras(const BalProblem& problem) {
+  std::vector<int> first(problem.points.size(), -1);
+  for (const auto& o : problem.observations) {
+    int& c = first[static_cast<std::size_t>(o.point)];
+    if (c < 0) c = o.camera;
+  }
+  return first;
+}
+
+Eigen::Vector3d balFilePoint(const Eigen::Vector4d& X, const double* first_camera) {
+  if (!X.allFinite() || X.head<3>().norm() == 0.0) {
+    throw std::invalid_argument("balFilePoint: the point is not finite or has no direction");
+  }
+  if (X(3) != 0.0) {
+    const Eigen::Vector3d p = X.head<3>() / X(3);
+    if (p.allFinite()) return p;
+  }
+  const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
+  const Eigen::Vector3d c =
+      first_camera != nullptr ? cameraCentre(first_camera) : Eigen::Vector3d::Zero();
+  return c + kBalInfinityDistance * d;
+}
+
+namespace {
+
+// What a BAL file cannot hold: empty counts, indices out of range, numbers not finite.
+void checkWritable(const BalProblem& problem) {
+  const int num_cameras = problem.numCameras();
+  const int num_points = problem.numPoints();
+  if (num_cameras == 0 || num_points == 0 || problem.numObservations() == 0 ||
+      problem.cameras.size() != static_cast<std::size_t>(num_cameras) * kBalCameraSize) {
+    throw std::invalid_argument(
+        "writeBal: a BAL file needs at least one camera, point and observation (and 9 "
+        "numbers per camera)");
+  }
+  for (const auto& o : problem.observations) {
+    if (o.camera < 0 || o.camera >= num_cameras || o.point < 0 || o.point >= num_points) {
+      throw std::invalid_argument("writeBal: an observation's index is out of range");
+    }
+    if (!std::isfinite(o.x) || !std::isfinite(o.y)) {
+      throw std::invalid_argument("writeBal: an observation is not finite");
+    }
+  }
+  for (const double v : problem.cameras) {
+    if (!std::isfinite(v)) throw std::invalid_argument("writeBal: a camera is not finite");
+  }
+}
+
+}  // namespace
+
+void writeBal(const BalProblem& problem, std::ostream& out) {
+  using output::format;
+  checkWritable(problem);
+  const std::vector<int> first = firstObservingCameras(problem);
+  std::vector<Eigen::Vector3d> points(problem.points.size());
+  for (std::size_t j = 0; j < problem.points.size(); ++j) {  // throws before writing
+    points[j] = balFilePoint(problem.points[j], first[j] < 0 ? nullptr : problem.camera(first[j]));
+    if (!points[j].allFinite()) throw std::invalid_argument("writeBal: a point is not finite");
+  }
+  out << problem.numCameras() << ' ' << problem.numPoints() << ' ' << problem.numObservations()
+      << '\n';
+  for (const auto& o : problem.observations) {
+    out << format("%d %d %.17g %.17g\n", o.camera, o.point, o.x, o.y);
+  }
+  for (const double v : problem.cameras) out << format("%.17g\n", v);
+  for (const Eigen::Vector3d& p : points) out << format("%.17g %.17g %.17g\n", p(0), p(1), p(2));
+}
+
+namespace {
+
+std::string compressBzip2(const std::string& text, const std::string& path) {
+  if (text.size() > UINT_MAX / 2) {
+    throw std::runtime_error("cannot write " + path + ": too large for one bzip2 buffer");
+  }
+  // libbz2's bound for the compressed size: 1% more than the input plus 600 bytes.
+  unsigned int size = static_cast<unsigned int>(text.size() + text.size() / 100 + 600);
+  std::string compressed(size, '\0');
+  const int rc = BZ2_bzBuffToBuffCompress(compressed.data(), &size, const_cast<char*>(text.data()),
+                                          static_cast<unsigned int>(text.size()), 9, 0, 0);
+  if (rc != BZ_OK) {
+    throw std::runtime_error("cannot write " + path + ": bzip2 compression failed (libbz2 error " +
+                             std::to_string(rc) + ")");
+  }
+  compressed.resize(size);
+  return compressed;
+}
+
+}  // namespace
+
+void writeBalFile(const BalProblem& problem, const std::string& path) {
+  checkWritable(problem);  // before the file is made
+  std::ofstream out = output::openForWriting(path);
+  if (endsWith(path, ".bz2")) {
+    std::ostringstream text;
+    writeBal(problem, text);
+    out << compressBzip2(text.str(), path);
+  } else {
+    writeBal(problem, out);
+  }
+  output::finishWriting(out, path);
+}
+
+Eigen::Matrix3d cameraRotation(const double* camera) {
+  Eigen::Matrix3d R;  // ceres writes column-major by default
+  ceres::AngleAxisToRotationMatrix(camera, R.data());
+  return R;
+}
+
 Eigen::Vector3d cameraCentre(const double* camera) {
   const Eigen::Vector3d t(camera[3], camera[4], camera[5]);
-  return -rotationOf(camera).transpose() * t;
+  return -cameraRotation(camera).transpose() * t;
 }
 
 bool inFront(const double* camera, const Eigen::Vector4d& X) {
   const Eigen::Vector3d t(camera[3], camera[4], camera[5]);
-  const double Pz = (rotationOf(camera) * X.head<3>() + X(3) * t)(2);
+  const double Pz = (cameraRotation(camera) * X.head<3>() + X(3) * t)(2);
   return X(3) == 0.0 ? Pz < 0.0 : -Pz * X(3) > 0.0;
 }
 
@@ -366,11 +470,7 @@ void perturbDepth(BalProblem* problem, double K, std::uint32_t seed) {
   if (!(std::isfinite(K) && K > 0.0)) {
     throw std::invalid_argument("perturbDepth: K must be finite and > 0");
   }
-  std::vector<int> first_camera(problem->points.size(), -1);
-  for (const auto& o : problem->observations) {
-    int& c = first_camera[static_cast<std::size_t>(o.point)];
-    if (c < 0) c = o.camera;
-  }
+  const std::vector<int> first_camera = firstObservingCameras(*problem);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
   for (std::size_t j = 0; j < problem->points.size(); ++j) {

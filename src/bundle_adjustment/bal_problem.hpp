@@ -1,10 +1,11 @@
-// A BAL (Bundle Adjustment in the Large) problem: reading it (plain text or .bz2), a
-// synthetic problem with far and at-infinity points, and the depth perturbation of the
+// A BAL (Bundle Adjustment in the Large) problem: reading and writing it (plain text or
+// .bz2), a synthetic problem with far and at-infinity points, and the depth perturbation of the
 // convergence experiments (docs/math.md section 9).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <iosfwd>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -70,6 +71,34 @@ std::string decompressBzip2(const std::string& compressed, const std::string& na
 /// parseBal of the decompressed bzip2 data `compressed` (the bytes of a .bz2 file).
 BalProblem parseBalBz2(const std::string& compressed, const std::string& name,
                        std::size_t max_text_bytes = kNoTextLimit);
+
+/// How far from its first observing camera writeBal puts a point at infinity.
+inline constexpr double kBalInfinityDistance = 1e10;
+
+/// The index of every point's first observing camera (the camera of its first observation
+/// in file order), -1 for a point without observations.
+std::vector<int> firstObservingCameras(const BalProblem& problem);
+
+/// The Cartesian point a BAL file holds for the homogeneous X = [x; w]: x / w when that is
+/// finite; otherwise (w == 0, a point at infinity, or a w so small that x / w overflows)
+/// c + kBalInfinityDistance d, with d = x / |x| (-x / |x| for w < 0) and c the centre of
+/// `first_camera` (the origin when it is null). A camera that sees the direction d sees
+/// that point in front of it. Throws std::invalid_argument when X is not finite or zero.
+Eigen::Vector3d balFilePoint(const Eigen::Vector4d& X, const double* first_camera);
+
+/// Writes `problem` as BAL text: observations in their order, cameras, then every point
+/// as balFilePoint (with its first observing camera), every number with 17 significant
+/// digits, so parseBal(text) gives back the problem bit for bit when every point has
+/// w == 1. Throws std::invalid_argument when a count is zero, an index is out of range or
+/// a number is not finite (a BAL file holds neither).
+void writeBal(const BalProblem& problem, std::ostream& out);
+
+/// writeBal to the file `path`, bzip2-compressed (libbz2) when the name ends in .bz2.
+/// Throws std::runtime_error naming the path when it cannot be written.
+void writeBalFile(const BalProblem& problem, const std::string& path);
+
+/// The rotation R of a camera's angle-axis block (world to camera, P = R x + t).
+Eigen::Matrix3d cameraRotation(const double* camera);
 
 /// The camera centre -R^T t in world coordinates.
 Eigen::Vector3d cameraCentre(const double* camera);

@@ -1,4 +1,5 @@
-// The BAL reader, its error messages, the synthetic problem and the depth perturbation.
+// The BAL reader, its error messages, the writer, the synthetic problem and the depth
+// perturbation.
 #include "bundle_adjustment/bal_problem.hpp"
 
 #include <bzlib.h>
@@ -253,6 +254,101 @@ TEST(BundleAdjustmentPerturbDepth, MovesPointsAlongTheRayOfTheirFirstCamera) {
   for (int j = 0; j < original.numPoints(); ++j) EXPECT_EQ(again.points[j], moved.points[j]);
   EXPECT_THROW(perturbDepth(&again, 0.0, 1), std::invalid_argument);
   EXPECT_THROW(perturbDepth(&again, INFINITY, 1), std::invalid_argument);
+}
+
+// Every number the BAL reader reads, compared bit for bit (EXPECT_EQ on doubles).
+void expectSameProblem(const BalProblem& a, const BalProblem& b) {
+  ASSERT_EQ(a.numCameras(), b.numCameras());
+  ASSERT_EQ(a.numPoints(), b.numPoints());
+  ASSERT_EQ(a.numObservations(), b.numObservations());
+  for (std::size_t k = 0; k < a.cameras.size(); ++k) EXPECT_EQ(a.cameras[k], b.cameras[k]) << k;
+  for (std::size_t j = 0; j < a.points.size(); ++j) EXPECT_EQ(a.points[j], b.points[j]) << j;
+  for (std::size_t k = 0; k < a.observations.size(); ++k) {
+    EXPECT_EQ(a.observations[k].camera, b.observations[k].camera);
+    EXPECT_EQ(a.observations[k].point, b.observations[k].point);
+    EXPECT_EQ(a.observations[k].x, b.observations[k].x);
+    EXPECT_EQ(a.observations[k].y, b.observations[k].y);
+  }
+}
+
+// The synthetic problem with its points at infinity made finite: what a file can hold.
+BalProblem finiteSynthetic() {
+  BalProblem p = makeSyntheticProblem(4, 40, 0.5, 3);
+  for (auto& X : p.points) {
+    if (X(3) == 0.0) X << 1e3 * X.head<3>(), 1.0;
+  }
+  return p;
+}
+
+TEST(BundleAdjustmentBalWriter, RoundTripIsBitExact) {
+  BalProblem p = finiteSynthetic();
+  p.points[0] << 0.1, 1.0 / 3.0, -1e-300, 1.0;  // digits that a short format would lose
+  p.cameras[7] = 1e-17;
+  std::ostringstream text;
+  writeBal(p, text);
+  expectSameProblem(parseBal(text.str(), "written.txt"), p);
+}
+
+TEST(BundleAdjustmentBalWriter, FilesPlainAndBzip2ReadBack) {
+  const BalProblem p = finiteSynthetic();
+  const std::string dir = ::testing::TempDir();
+  for (const std::string name : {"written.txt", "written.txt.bz2"}) {
+    writeBalFile(p, dir + "/" + name);
+    expectSameProblem(readBalFile(dir + "/" + name), p);
+  }
+  EXPECT_THROW(writeBalFile(p, "/nonexistent/folder/x.txt"), std::runtime_error);
+}
+
+TEST(BundleAdjustmentBalWriter, PointAtInfinityGoesFarAlongItsDirection) {
+  BalProblem p = makeSyntheticProblem(3, 20, 0.0, 5);
+  const std::vector<int> first = firstObservingCameras(p);
+  std::ostringstream text;
+  writeBal(p, text);
+  const BalProblem back = parseBal(text.str(), "written.txt");
+  int at_infinity = 0;
+  for (int j = 0; j < p.numPoints(); ++j) {
+    const Eigen::Vector4d& X = p.points[j];
+    if (X(3) != 0.0) {
+      EXPECT_LT((back.points[j].head<3>() - X.head<3>() / X(3)).norm(),
+                1e-15 * X.head<3>().norm() / std::abs(X(3)));
+      continue;
+    }
+    ++at_infinity;
+    const Eigen::Vector3d c = cameraCentre(p.camera(first[j]));
+    const Eigen::Vector3d offset = back.points[j].head<3>() - c;
+    EXPECT_NEAR(offset.norm(), kBalInfinityDistance, 1e-5 * kBalInfinityDistance);
+    EXPECT_GT(offset.normalized().dot(X.head<3>().normalized()), 1.0 - 1e-12);
+    // Still in front of every camera that saw the direction.
+    for (const auto& o : p.observations) {
+      if (o.point == j) {
+        EXPECT_TRUE(inFront(back.camera(o.camera), back.points[j]));
+      }
+    }
+  }
+  EXPECT_GT(at_infinity, 0);
+  // w < 0: the direction -x; a w whose x / w overflows counts as at infinity.
+  const Eigen::Vector3d behind = balFilePoint(Eigen::Vector4d(0, 0, 2, -1e-320), nullptr);
+  EXPECT_EQ(behind, Eigen::Vector3d(0, 0, -kBalInfinityDistance));
+  EXPECT_EQ(balFilePoint(Eigen::Vector4d(2, 4, 6, 2), nullptr), Eigen::Vector3d(1, 2, 3));
+  EXPECT_THROW(balFilePoint(Eigen::Vector4d(0, 0, 0, 0), nullptr), std::invalid_argument);
+  EXPECT_THROW(balFilePoint(Eigen::Vector4d(NAN, 0, 0, 1), nullptr), std::invalid_argument);
+}
+
+TEST(BundleAdjustmentBalWriter, RejectsWhatAFileCannotHold) {
+  BalProblem p = finiteSynthetic();
+  std::ostringstream text;
+  BalProblem bad = p;
+  bad.observations[3].x = INFINITY;
+  EXPECT_THROW(writeBal(bad, text), std::invalid_argument);
+  bad = p;
+  bad.observations[3].camera = p.numCameras();
+  EXPECT_THROW(writeBal(bad, text), std::invalid_argument);
+  bad = p;
+  bad.cameras[2] = NAN;
+  EXPECT_THROW(writeBal(bad, text), std::invalid_argument);
+  bad = p;
+  bad.observations.clear();
+  EXPECT_THROW(writeBal(bad, text), std::invalid_argument);
 }
 
 }  // namespace
