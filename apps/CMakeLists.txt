@@ -16,6 +16,7 @@ if(QUATFEAT_BUILD_APPS)
   add_subdirectory(init_bound)
   add_subdirectory(bundle_adjust)  # needs Ceres
   add_subdirectory(ba_benchmark)   # needs Ceres
+  add_subdirectory(ba_generate)    # needs Ceres
   add_subdirectory(vio)
   add_subdirectory(numeric_edges)
   if(QUATFEAT_INSTALL)

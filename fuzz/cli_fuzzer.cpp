@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bundle_adjustment/ba_benchmark_app.hpp"
+#include "bundle_adjustment/ba_generate_app.hpp"
 #include "bundle_adjustment/bundle_adjust_app.hpp"
 #include "fuzz_check.hpp"
 #include "triangulation/init_bound_app.hpp"
@@ -51,6 +52,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   namespace apps = quatfeat::apps;
   checkParse<apps::bundle_adjust::Options>(args, apps::bundle_adjust::parse);
   checkParse<apps::ba_benchmark::Options>(args, apps::ba_benchmark::parse);
+  checkParse<apps::ba_generate::Options>(args, apps::ba_generate::parse);
   checkParse<apps::triangulation::Options>(args, apps::triangulation::parse);
   checkParse<apps::init_bound::Options>(args, apps::init_bound::parse);
   checkParse<apps::vio::Options>(args, apps::vio::parse);

@@ -1,4 +1,4 @@
-# quatfeat_bundle_adjustment: BAL problems (reader, writer, synthetic problem,
+# quatfeat_bundle_adjustment: BAL problems (reader, writer, synthetic and stress problems,
 # depth perturbation) and their Ceres bundle adjustment; the apps are thin mains over it.
 if(NOT QUATFEAT_HAVE_CERES)
   message(STATUS "quatfeat: bundle adjustment needs Ceres: skipped")
@@ -14,8 +14,8 @@ target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE quatfeat_commo
 quatfeat_add_dev_target(quatfeat_bal)
 
 add_library(quatfeat_bundle_adjustment STATIC
-  benchmark.cpp bundle_adjuster.cpp triangulate.cpp
-  bundle_adjust_app.cpp ba_benchmark_app.cpp)
+  benchmark.cpp bundle_adjuster.cpp triangulate.cpp stress_problem.cpp
+  bundle_adjust_app.cpp ba_benchmark_app.cpp ba_generate_app.cpp)
 target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bundle_adjustment
   PUBLIC quatfeat_bal quatfeat::ceres quatfeat_common nlohmann_json::nlohmann_json)

@@ -1,12 +1,13 @@
-# Tests of src/bundle_adjustment and the quatfeat-bundle-adjust and quatfeat-ba-benchmark
-# apps; suites are named BundleAdjustment*.
+# Tests of src/bundle_adjustment and the quatfeat-bundle-adjust, quatfeat-ba-benchmark and
+# quatfeat-ba-generate apps; suites are named BundleAdjustment*.
 if(NOT TARGET quatfeat_bundle_adjustment)
   return()
 endif()
 find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
-  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp triangulate_test.cpp
+  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp stress_problem_test.cpp
+          triangulate_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.
@@ -74,4 +75,26 @@ if(TARGET quatfeat-ba-benchmark)
            COMMAND ${expect} 0 "^bal .* CPU s/it\\. +median s$"
                    ${app} --quiet --bal ${sample} --points quaternion --perturb-depth 1
                    --modes structure --max-iterations 5)
+endif()
+
+# quatfeat-ba-generate: a missing output folder is 2 before any work, a small run 0 with its
+# table, and its file is a BAL problem quatfeat-bundle-adjust reads.
+if(TARGET quatfeat-ba-generate)
+  set(expect sh ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.sh)
+  set(app $<TARGET_FILE:quatfeat-ba-generate>)
+  add_test(NAME BundleAdjustmentGenerateApp.MissingFolder
+           COMMAND ${expect} 2 "--output: the folder /nonexistent does not exist"
+                   ${app} --output /nonexistent/gen.txt)
+  add_test(NAME BundleAdjustmentGenerateApp.OutOfRangeOutliers
+           COMMAND ${expect} 2 "--outliers" ${app} --output gen.txt --outliers 0.9)
+  add_test(NAME BundleAdjustmentGenerateApp.SmallRun
+           COMMAND ${expect} 0 "near a principal plane +[0-9]+ " ${app} --quiet --cameras 10
+                   --points 200 --output ${CMAKE_CURRENT_BINARY_DIR}/generated.txt)
+  if(TARGET quatfeat-bundle-adjust)
+    add_test(NAME BundleAdjustmentGenerateApp.BundleAdjustReadsIt
+             COMMAND ${expect} 0 "observations" $<TARGET_FILE:quatfeat-bundle-adjust> --quiet
+                     --bal ${CMAKE_CURRENT_BINARY_DIR}/generated.txt --max-iterations 2)
+    set_tests_properties(BundleAdjustmentGenerateApp.BundleAdjustReadsIt PROPERTIES
+                         DEPENDS BundleAdjustmentGenerateApp.SmallRun)
+  endif()
 endif()

@@ -1,0 +1,5 @@
+# quatfeat-ba-generate: a thin main over src/bundle_adjustment/stress_problem (needs Ceres).
+if(NOT QUATFEAT_BUILD_APPS OR NOT TARGET quatfeat_bundle_adjustment)
+  return()
+endif()
+quatfeat_add_app(quatfeat-ba-generate quatfeat_bundle_adjustment)
