@@ -251,7 +251,7 @@ Eigen::Vector3d balFilePoint(const Eigen::Vector4d& X, const double* first_camer
     throw std::invalid_argument("balFilePoint: the point is not finite or has no direction");
   }
   if (X(3) != 0.0) {
-    const Eigen::Vector3d p = X.head<3>() / X(3);
+    Eigen::Vector3d p = X.head<3>() / X(3);
     if (p.allFinite()) return p;
   }
   const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -52,12 +53,18 @@ constexpr double kDegree = triangulation::kPi / 180.0;
   throw std::invalid_argument(std::string("StressOptions.") + field + ": " + value + " " + why);
 }
 
+// A number as %g writes it (std::to_string would write 0.500000).
+std::string str(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
 void checkRange(const char* field, double v, double lo, double hi, bool open_low = false) {
-  if (!std::isfinite(v)) fail(field, std::to_string(v), "is not finite");
+  if (!std::isfinite(v)) fail(field, str(v), "is not finite");
   if (v < lo || v > hi || (open_low && v == lo)) {
-    fail(field, std::to_string(v),
-         "is out of range " + std::string(open_low ? "(" : "[") + std::to_string(lo) + ", " +
-             std::to_string(hi) + "]");
+    fail(field, str(v),
+         "is out of range " + std::string(open_low ? "(" : "[") + str(lo) + ", " + str(hi) + "]");
   }
 }
 
@@ -88,7 +95,8 @@ void makeCamera(const StressOptions& o, int i, double* camera, StressCameraRole*
   RandomStream rng(o.seed, kCameraStream, static_cast<std::uint64_t>(i));
   const int k = i % kRigSize;
   *role = kRig[k];
-  const double along = (i / kRigSize) * o.wide_baseline + k * o.narrow_baseline;
+  const int rig = i / kRigSize;
+  const double along = rig * o.wide_baseline + k * o.narrow_baseline;
   const double phase = along / kPathWavelength;
   Eigen::Vector3d centre(along, kPathAmplitude * std::sin(phase), 0.0);
   for (int a = 0; a < 3; ++a) centre(a) += 0.1 * o.narrow_baseline * rng.uniform(-1.0, 1.0);
@@ -282,8 +290,8 @@ void validate(const StressOptions& o) {
   checkRange("infinity_share", o.infinity_share, 0.0, 1.0);
   checkRange("principal_share", o.principal_share, 0.0, 1.0);
   if (o.infinity_share + o.principal_share > 1.0) {
-    fail("principal_share", std::to_string(o.principal_share),
-         "plus infinity_share " + std::to_string(o.infinity_share) + " is more than 1");
+    fail("principal_share", str(o.principal_share),
+         "plus infinity_share " + str(o.infinity_share) + " is more than 1");
   }
   checkRange("track_window", o.track_window, 1, kStressMaxCameras);
   checkRange("wide_baseline", o.wide_baseline, 0.0, 1e3, true);
@@ -298,7 +306,7 @@ void validate(const StressOptions& o) {
   if (most > kStressMaxObservations) {
     fail("points", std::to_string(o.points),
          "with " + std::to_string(o.cameras) + " cameras and track_window " +
-             std::to_string(o.track_window) + " could make " + std::to_string(most) +
+             std::to_string(o.track_window) + " could make " + str(most) +
              " observations, more than the 5e7 allowed");
   }
 }
