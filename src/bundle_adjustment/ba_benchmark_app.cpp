@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
-#include <filesystem>
 #include <ostream>
 #include <stdexcept>
 
@@ -23,16 +22,6 @@ namespace ba = quatfeat::bundle_adjustment;
 using output::format;
 
 const char* onOff(bool on) { return on ? "on" : "off"; }
-
-/// An output path whose folder does not exist, found before the benchmark rather than
-/// after it.
-void checkOutputPath(const std::string& flag, const std::string& path) {
-  if (path.empty()) return;
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-    throw std::invalid_argument(flag + ": the folder " + dir.string() + " does not exist");
-  }
-}
 
 /// A depth factor: finite and > 0 (CLI::PositiveNumber lets inf and nan through, and its
 /// message spells out the largest double).
@@ -83,6 +72,11 @@ void addFlags(CLI::App& app, Options* o) {
                  "most perturbed points are replaced so before the solve starts)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  app.add_option("--keep-in-front", o->flags.keep_in_front,
+                 "with --cheirality enforce and quaternion or inverse-depth points: no step may "
+                 "put an observation that is in front of its camera at the start behind it")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   app.add_option("--hold-at-infinity", o->flags.hold_at_infinity,
                  "with --cheirality enforce and quaternion points: hold points at infinity "
                  "while their cost pushes outward (the active set)")
@@ -115,6 +109,7 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
   f.cheirality = ba::toString(b.cheirality);
   f.structure_first = onOff(b.structure_first);
   f.hold_at_infinity = onOff(b.hold_at_infinity);
+  f.keep_in_front = onOff(b.keep_in_front);
   CLI::App app(
       "Convergence of bundle adjustment with every point parameterization: each BAL "
       "problem solved from its own start and from seeded depth perturbations, in full "
@@ -131,10 +126,11 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
     b.cheirality = ba::parseCheirality(f.cheirality);
     b.structure_first = f.structure_first == "on";
     b.hold_at_infinity = f.hold_at_infinity == "on";
+    b.keep_in_front = f.keep_in_front == "on";
     ba::validate(b);
-    checkOutputPath("--json", f.json);
-    checkOutputPath("--csv", f.csv);
-    checkOutputPath("--plot", f.plot);
+    output::checkOutputFolder("--json", f.json);
+    output::checkOutputFolder("--csv", f.csv);
+    output::checkOutputFolder("--plot", f.plot);
     if (!f.plot.empty() && f.json.empty()) f.json = f.plot + ".json";
   } catch (const std::exception& e) {
     return reportError(kName, e, err);
@@ -159,13 +155,14 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
 
   out << format(
       "%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
-      "cheirality %s, structure-first %s, hold-at-infinity %s, loss %s\n  success: final "
+      "cheirality %s, structure-first %s, hold-at-infinity %s, keep-in-front %s, loss %s\n  "
+      "success: final "
       "cost within %g (relative) or %g (absolute) of the reference, no observation that "
       "started in front of its camera ended behind it\n\n",
       kName, problems.size(), options.max_iterations, options.seeds,
       static_cast<unsigned>(options.seed), options.threads, ba::toString(options.cheirality),
-      onOff(options.structure_first), onOff(options.hold_at_infinity), options.loss.c_str(),
-      ba::kSuccessTolerance, ba::kSuccessFloor);
+      onOff(options.structure_first), onOff(options.hold_at_infinity), onOff(options.keep_in_front),
+      options.loss.c_str(), ba::kSuccessTolerance, ba::kSuccessFloor);
   ba::writeTable(results, out);
   out << "\n";
   for (const ba::BenchmarkReference& r : results.references) {

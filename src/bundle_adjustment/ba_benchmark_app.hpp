@@ -27,6 +27,7 @@ struct Options {
     std::string cheirality;
     std::string structure_first;   // on, off
     std::string hold_at_infinity;  // on, off
+    std::string keep_in_front;     // on, off
     std::string json;
     std::string csv;
     std::string plot;

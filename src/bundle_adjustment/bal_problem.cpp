@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <climits>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -15,6 +16,7 @@
 
 #include <ceres/rotation.h>
 
+#include "common/output.hpp"
 #include "quatfeat/ceres/bal_reprojection.hpp"
 #include "quatfeat/jpl.hpp"
 
@@ -252,6 +254,99 @@ std::optional<double> squaredReprojectionError(const BalProblem& problem, const 
   double u[2];
   if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) return std::nullopt;
   return (u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y);
+}
+
+Eigen::Vector3d balFilePoint(const Eigen::Vector4d& X, const double* first_camera) {
+  if (!X.allFinite() || X.head<3>().norm() == 0.0) {
+    throw std::invalid_argument("balFilePoint: the point is not finite or has no direction");
+  }
+  if (X(3) != 0.0) {
+    Eigen::Vector3d p = X.head<3>() / X(3);
+    if (p.allFinite()) return p;
+  }
+  const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
+  const Eigen::Vector3d c =
+      first_camera != nullptr ? cameraCentre(first_camera) : Eigen::Vector3d::Zero();
+  return c + kBalInfinityDistance * d;
+}
+
+namespace {
+
+// What a BAL file cannot hold: empty counts, indices out of range, numbers not finite.
+void checkWritable(const BalProblem& problem) {
+  const int num_cameras = problem.numCameras();
+  const int num_points = problem.numPoints();
+  if (num_cameras == 0 || num_points == 0 || problem.numObservations() == 0 ||
+      problem.cameras.size() != static_cast<std::size_t>(num_cameras) * kBalCameraSize) {
+    throw std::invalid_argument(
+        "writeBal: a BAL file needs at least one camera, point and observation (and 9 "
+        "numbers per camera)");
+  }
+  for (const auto& o : problem.observations) {
+    if (o.camera < 0 || o.camera >= num_cameras || o.point < 0 || o.point >= num_points) {
+      throw std::invalid_argument("writeBal: an observation's index is out of range");
+    }
+    if (!std::isfinite(o.x) || !std::isfinite(o.y)) {
+      throw std::invalid_argument("writeBal: an observation is not finite");
+    }
+  }
+  for (const double v : problem.cameras) {
+    if (!std::isfinite(v)) throw std::invalid_argument("writeBal: a camera is not finite");
+  }
+}
+
+}  // namespace
+
+void writeBal(const BalProblem& problem, std::ostream& out) {
+  using output::format;
+  checkWritable(problem);
+  const std::vector<int> first = firstObservingCameras(problem);
+  std::vector<Eigen::Vector3d> points(problem.points.size());
+  for (std::size_t j = 0; j < problem.points.size(); ++j) {  // throws before writing
+    points[j] = balFilePoint(problem.points[j], first[j] < 0 ? nullptr : problem.camera(first[j]));
+    if (!points[j].allFinite()) throw std::invalid_argument("writeBal: a point is not finite");
+  }
+  out << problem.numCameras() << ' ' << problem.numPoints() << ' ' << problem.numObservations()
+      << '\n';
+  for (const auto& o : problem.observations) {
+    out << format("%d %d %.17g %.17g\n", o.camera, o.point, o.x, o.y);
+  }
+  for (const double v : problem.cameras) out << format("%.17g\n", v);
+  for (const Eigen::Vector3d& p : points) out << format("%.17g %.17g %.17g\n", p(0), p(1), p(2));
+}
+
+namespace {
+
+std::string compressBzip2(const std::string& text, const std::string& path) {
+  if (text.size() > UINT_MAX / 2) {
+    throw std::runtime_error("cannot write " + path + ": too large for one bzip2 buffer");
+  }
+  // libbz2's bound for the compressed size: 1% more than the input plus 600 bytes.
+  unsigned int size = static_cast<unsigned int>(text.size() + text.size() / 100 + 600);
+  std::string compressed(size, '\0');
+  const int rc = BZ2_bzBuffToBuffCompress(compressed.data(), &size, const_cast<char*>(text.data()),
+                                          static_cast<unsigned int>(text.size()), 9, 0, 0);
+  if (rc != BZ_OK) {
+    throw std::runtime_error("cannot write " + path + ": bzip2 compression failed (libbz2 error " +
+                             std::to_string(rc) + ")");
+  }
+  compressed.resize(size);
+  return compressed;
+}
+
+}  // namespace
+
+void writeBalFile(const BalProblem& problem, const std::string& path) {
+  checkWritable(problem);  // before the file is made
+  std::ofstream out = output::openForWriting(path);
+  if (endsWith(path, ".bz2")) {
+    std::ostringstream text;
+    writeBal(problem, text);
+    out << compressBzip2(text.str(), path);
+  } else {
+    writeBal(problem, out);
+  }
+  output::finishWriting(out, path);
 }
 
 int countBehindCamera(const BalProblem& problem) {

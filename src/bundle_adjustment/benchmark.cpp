@@ -97,6 +97,7 @@ SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel p
   o.cheirality = options.cheirality;
   o.structure_first = options.structure_first;
   o.hold_at_infinity = options.hold_at_infinity;
+  o.keep_in_front = options.keep_in_front;
   o.max_iterations = options.max_iterations;
   o.threads = options.threads;
   o.loss = options.loss;
@@ -297,6 +298,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["cheirality"] = toString(o.cheirality);
   j["structure_first"] = o.structure_first;
   j["hold_at_infinity"] = o.hold_at_infinity;
+  j["keep_in_front"] = o.keep_in_front;
   j["loss"] = o.loss;
   j["loss_scale"] = o.loss_scale;
   j["return_tolerance"] = kReturnTolerance;

@@ -59,6 +59,9 @@ struct BenchmarkOptions {
   /// SolveOptions::hold_at_infinity of every solve (quaternion points with cheirality
   /// enforced: the active set at infinity).
   bool hold_at_infinity = true;
+  /// SolveOptions::keep_in_front of every solve (quaternion and inverse-depth points with
+  /// cheirality enforced: no observation in front at the start ends behind its camera).
+  bool keep_in_front = true;
   /// SolveOptions::loss and loss_scale of every solve (problems with outliers).
   std::string loss = "none";
   double loss_scale = 1.0;

@@ -27,6 +27,7 @@ ba::SolveOptions solveOptions(const Options& f) {
   o.cheirality = ba::parseCheirality(f.cheirality);
   o.structure_first = f.structure_first == "on";
   o.hold_at_infinity = f.hold_at_infinity == "on";
+  o.keep_in_front = f.keep_in_front == "on";
   o.fix_cameras = f.fix_cameras;
   o.max_iterations = f.max_iterations;
   o.threads = f.threads;
@@ -52,6 +53,11 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--structure-first", o->structure_first,
                  "before the solve, re-triangulate every point from its observations with the "
                  "cameras held, keeping it where that lowers its cost and keeps its side")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--keep-in-front", o->keep_in_front,
+                 "with --cheirality enforce and quaternion or inverse-depth points: no step may "
+                 "put an observation that is in front of its camera at the start behind it")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--hold-at-infinity", o->hold_at_infinity,
@@ -256,6 +262,7 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     j["cheirality"] = f.cheirality;
     j["structure_first"] = f.structure_first == "on";
     j["hold_at_infinity"] = f.hold_at_infinity == "on";
+    j["keep_in_front"] = f.keep_in_front == "on";
     j["solver"] = f.solver;
     j["threads"] = f.threads;
     j["loss"] = f.loss;

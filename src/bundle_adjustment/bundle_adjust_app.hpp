@@ -25,6 +25,7 @@ struct Options {
   std::string cheirality = "enforce";
   std::string structure_first = "on";
   std::string hold_at_infinity = "on";
+  std::string keep_in_front = "on";
   std::optional<double> perturb_depth;
   bool fix_cameras = false;
   std::uint32_t seed = 1;

@@ -160,11 +160,17 @@ TEST(BundleAdjustmentBenchmark, SolveOptionsCarryTheSwitches) {
     for (const bool hold_at_infinity : {true, false}) {
       options.structure_first = structure_first;
       options.hold_at_infinity = hold_at_infinity;
+      options.keep_in_front = !hold_at_infinity;
+      options.loss = hold_at_infinity ? "cauchy" : "none";
+      options.loss_scale = hold_at_infinity ? 2.0 : 1.0;
       options.cheirality = structure_first ? Cheirality::kEnforce : Cheirality::kIgnore;
       for (const BenchmarkMode mode : {BenchmarkMode::kFull, BenchmarkMode::kStructure}) {
         const SolveOptions o = benchmarkSolveOptions(options, PointModel::kSphere, mode);
         EXPECT_EQ(o.structure_first, structure_first);
         EXPECT_EQ(o.hold_at_infinity, hold_at_infinity);
+        EXPECT_EQ(o.keep_in_front, !hold_at_infinity);
+        EXPECT_EQ(o.loss, options.loss);
+        EXPECT_EQ(o.loss_scale, options.loss_scale);
         EXPECT_EQ(o.cheirality, options.cheirality);
         EXPECT_EQ(o.points, PointModel::kSphere);
         EXPECT_EQ(o.max_iterations, options.max_iterations);
@@ -362,6 +368,16 @@ TEST(BundleAdjustmentBenchmark, RejectsBadOptions) {
   o = BenchmarkOptions{};
   o.seeds = 0;
   EXPECT_THROW(runBenchmark({}, o), std::invalid_argument);
+  o = BenchmarkOptions{};
+  o.loss = "bogus";
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o.loss = "huber";
+  o.loss_scale = 0.0;
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o.loss_scale = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o.loss_scale = 2.0;
+  EXPECT_NO_THROW(validate(o));
   for (const std::string& name : benchmarkModeNames()) {
     EXPECT_EQ(toString(parseBenchmarkMode(name)), name);
   }
