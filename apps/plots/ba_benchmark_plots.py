@@ -91,12 +91,15 @@ def main():
     # The solver's switches (absent from files written before the app had them).
     switches = "".join(f", {name} {'on' if data[key] else 'off'}"
                        for name, key in (("structure-first", "structure_first"),
-                                         ("hold-at-infinity", "hold_at_infinity"))
+                                         ("hold-at-infinity", "hold_at_infinity"),
+                                         ("keep-in-front", "keep_in_front"))
                        if key in data)
+    loss = f", loss {data['loss']}" if "loss" in data else ""
     fig.suptitle(f"quatfeat-ba-benchmark: {data['seeds']} seed(s), "
                  f"{data['max_iterations']} iterations, cheirality {data['cheirality']}"
-                 f"{switches}\nsuccess: within {data['success_tolerance']:g} (relative) of the "
-                 f"reference, or {data.get('success_floor', 0):g} px^2, no point changed side")
+                 f"{switches}{loss}\nsuccess: within {data['success_tolerance']:g} (relative) of "
+                 f"the reference, or {data.get('success_floor', 0):g} px^2, no observation "
+                 f"turned behind its camera")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
     fig.savefig(args.out, dpi=110)
 
