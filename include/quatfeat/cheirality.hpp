@@ -58,39 +58,19 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> cheiralRepresentative(
   return X;
 }
 
-/// boxplus restricted to the closed hemisphere b >= 0: Exp(d) (x)JPL x, except that a step
-/// that would carry b through zero stops where it reaches infinity.
-///
-/// The step is the geodesic q(s) = cos(s) x + sin(s) (u (x)JPL x), s in [0, |d|],
-/// u = [d/|d|; 0], along which b(s) = x_b cos(s) - (u_v . x_v) sin(s). With x_b >= 0 its
-/// first zero is s* = atan2(x_b, u_v . x_v) in [0, pi]:
-/// - |d| <= s*: the ordinary boxplus (b stays >= 0 all the way);
-/// - |d| > s* > 0: the point stops at q(s*) = [w; 0], the point at infinity the step
-///   reached, on the side it came from (b set to exactly 0, w normalized);
-/// - s* = 0 (x at infinity and the step points outward, or along the boundary): the
-///   step's component along x_v, the only one that changes b to first order, is dropped and
-///   the point moves along the plane at infinity, b staying exactly 0.
-/// x must be unit with x_b >= 0 (see cheiralRepresentative). Sets *stopped (when given) to
-/// whether the step was shortened or projected. Costs one comparison more than boxplus
-/// unless the step ends at b < 0 or is longer than pi.
+namespace internal {
+
+/// cheiralBoxplus once the ordinary step r = boxplusCoeffs(x, d) (|d|^2 = theta2) has left
+/// the hemisphere or is longer than pi: the stopped or projected step. Kept out of line so
+/// that the common case inlines into its callers as boxplus plus one comparison.
 template <typename DerivedX, typename DerivedD>
-Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(const Eigen::MatrixBase<DerivedX>& x,
-                                                              const Eigen::MatrixBase<DerivedD>& d,
-                                                              bool* stopped = nullptr) {
-  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedX, 4);
-  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
+EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusStop(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
+    const typename DerivedX::Scalar& theta2, Eigen::Matrix<typename DerivedX::Scalar, 4, 1> r) {
   using Scalar = typename DerivedX::Scalar;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   using std::atan2;
   using std::sqrt;
-  const Scalar pi = Scalar(kPi<double>);
-  Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
-  const Scalar theta2 = d.squaredNorm();
-  if (stopped != nullptr) *stopped = false;
-  // Two zeros of b(s) are pi apart: a step shorter than pi that ends at b >= 0 never left
-  // the hemisphere.
-  if (!(r(3) < Scalar(0)) && theta2 < pi * pi) return r;
-  if (stopped != nullptr) *stopped = true;
   const Scalar theta = sqrt(theta2);
   const Vector3 u = d / theta;
   const auto v = x.template head<3>();
@@ -117,6 +97,41 @@ Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(const Eigen::Matri
     r = x;  // unreachable for a unit x; kept so that the result is always a unit point
   }
   return r;
+}
+
+}  // namespace internal
+
+/// boxplus restricted to the closed hemisphere b >= 0: Exp(d) (x)JPL x, except that a step
+/// that would carry b through zero stops where it reaches infinity.
+///
+/// The step is the geodesic q(s) = cos(s) x + sin(s) (u (x)JPL x), s in [0, |d|],
+/// u = [d/|d|; 0], along which b(s) = x_b cos(s) - (u_v . x_v) sin(s). With x_b >= 0 its
+/// first zero is s* = atan2(x_b, u_v . x_v) in [0, pi]:
+/// - |d| <= s*: the ordinary boxplus (b stays >= 0 all the way);
+/// - |d| > s* > 0: the point stops at q(s*) = [w; 0], the point at infinity the step
+///   reached, on the side it came from (b set to exactly 0, w normalized);
+/// - s* = 0 (x at infinity and the step points outward, or along the boundary): the
+///   step's component along x_v, the only one that changes b to first order, is dropped and
+///   the point moves along the plane at infinity, b staying exactly 0.
+/// x must be unit with x_b >= 0 (see cheiralRepresentative). Sets *stopped (when given) to
+/// whether the step was shortened or projected. Costs one comparison more than boxplus
+/// unless the step ends at b < 0 or is longer than pi.
+template <typename DerivedX, typename DerivedD>
+EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
+    bool* stopped = nullptr) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedX, 4);
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
+  using Scalar = typename DerivedX::Scalar;
+  const Scalar pi = Scalar(kPi<double>);
+  const Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
+  const Scalar theta2 = d.squaredNorm();
+  // Two zeros of b(s) are pi apart: a step shorter than pi that ends at b >= 0 never left
+  // the hemisphere.
+  const bool inside = !(r(3) < Scalar(0)) && theta2 < pi * pi;
+  if (stopped != nullptr) *stopped = !inside;
+  if (inside) return r;
+  return internal::cheiralBoxplusStop(x, d, theta2, r);
 }
 
 }  // namespace quatfeat

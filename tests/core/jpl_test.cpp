@@ -1,6 +1,8 @@
 // The JPL product and the exponential chart (docs/math.md sections 1-2); so3Exp is in
 // so3_test.cpp.
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -100,6 +102,35 @@ TYPED_TEST(CoreJplTest, ExpLogRoundTrip) {
   const V3 d_near = logMap(q_near);
   EXPECT_TRUE(d_near.allFinite());
   EXPECT_NEAR(d_near(0), EIGEN_PI, 4 * tol);
+}
+
+// Below |d| = 1/2 expMap takes sin and cos from their Taylor polynomials: within a few ulp
+// of the long double sin and cos across that branch and at both sides of its end.
+TYPED_TEST(CoreJplTest, ExpPolynomialBranchIsAsAccurateAsSinCos) {
+  using Scalar = TypeParam;
+  using V3 = Eigen::Matrix<Scalar, 3, 1>;
+  const long double eps = std::numeric_limits<Scalar>::epsilon();
+  Random rng(15);
+  const Scalar end = std::sqrt(internal::expPolynomialThreshold<Scalar>());
+  std::vector<Scalar> angles = {Scalar(1e-4),
+                                Scalar(1e-2),
+                                Scalar(0.1),
+                                Scalar(0.3),
+                                std::nextafter(end, Scalar(0)),
+                                end,
+                                std::nextafter(end, Scalar(1))};
+  for (int i = 0; i < 400; ++i) angles.push_back(Scalar(0.5 * (i + 0.5) / 400));
+  for (const Scalar t : angles) {
+    const V3 d = (rng.unitVector().cast<Scalar>() * t).eval();
+    const Eigen::Matrix<Scalar, 4, 1> q = expMap(d);
+    const long double theta = std::sqrt(static_cast<long double>(d.squaredNorm()));
+    EXPECT_LE(std::abs(q(3) - std::cos(theta)), 2 * eps) << "t=" << t;
+    for (int k = 0; k < 3; ++k) {
+      const long double expected = std::sin(theta) / theta * static_cast<long double>(d(k));
+      EXPECT_LE(std::abs(q(k) - expected), 3 * eps * std::abs(expected) + 1e-300L)
+          << "t=" << t << " k=" << k;
+    }
+  }
 }
 
 // d Exp / d d at 0 is [I; 0] and Log is its inverse; checked by central differences.

@@ -104,20 +104,13 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public Ch
   int TangentSize() const override { return 3; }
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    // cheiralRepresentative(x), written with a select rather than a branch.
-    const double sign = x[3] < 0.0 ? -1.0 : 1.0;
-    const Eigen::Vector4d start = sign * Eigen::Map<const Eigen::Vector4d>(x);
-    const Eigen::Map<const Eigen::Vector3d> d(delta);
-    Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
-    if (held(start.data())) {
-      // Held: only the direction moves (the component along v, which changes b, is dropped
-      // as in Ceres' model, whose PlusJacobian has no b row here).
-      const Eigen::Vector3d along = d - d.dot(start.head<3>()) * start.head<3>();
-      Eigen::Vector4d r = boxplusCoeffs(start, along);
-      r(3) = 0.0;  // exactly: the point stays held
-      out << r.head<3>().normalized(), 0.0;
+    // From cheiralRepresentative(x): x itself unless b < 0 (a branch, not a select, so that
+    // the common case reads x in place).
+    if (x[3] < 0.0) {
+      const Eigen::Vector4d flipped = -Eigen::Map<const Eigen::Vector4d>(x);
+      plusFrom(flipped.data(), delta, x_plus_delta);
     } else {
-      out = cheiralBoxplus(start, d);
+      plusFrom(x, delta, x_plus_delta);
     }
     return true;
   }
@@ -156,6 +149,24 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public Ch
   }
 
  private:
+  // Plus from a start with b >= 0; x_plus_delta may alias start.
+  void plusFrom(const double* start, const double* delta, double* x_plus_delta) const {
+    const Eigen::Map<const Eigen::Vector4d> x(start);
+    const Eigen::Map<const Eigen::Vector3d> d(delta);
+    Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
+    if (held(start)) {
+      // Held: only the direction moves (the component along v, which changes b, is dropped
+      // as in Ceres' model, whose PlusJacobian has no b row here).
+      const Eigen::Vector3d along = d - d.dot(x.head<3>()) * x.head<3>();
+      Eigen::Vector4d r = boxplusCoeffs(x, along);
+      r(3) = 0.0;  // exactly: the point stays held
+      out << r.head<3>().normalized(), 0.0;
+    } else {
+      const Eigen::Vector4d r = cheiralBoxplus(x, d);
+      out = r;
+    }
+  }
+
   FeatureQuaternionManifold base_;
 };
 
