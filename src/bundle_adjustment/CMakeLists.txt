@@ -14,7 +14,7 @@ target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE BZip2::BZip2)
 quatfeat_add_dev_target(quatfeat_bal)
 
 add_library(quatfeat_bundle_adjustment STATIC
-  benchmark.cpp bundle_adjuster.cpp triangulate.cpp
+  benchmark.cpp bundle_adjuster.cpp iteration_cost.cpp triangulate.cpp
   bundle_adjust_app.cpp ba_benchmark_app.cpp)
 target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bundle_adjustment

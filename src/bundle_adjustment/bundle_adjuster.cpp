@@ -337,6 +337,11 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
     solver_options.linear_solver_ordering = ordering;
   }
   solver_options.max_num_iterations = options.max_iterations;
+  if (options.run_all_iterations) {
+    solver_options.function_tolerance = 0.0;
+    solver_options.gradient_tolerance = 0.0;
+    solver_options.parameter_tolerance = 0.0;
+  }
   solver_options.num_threads = options.threads;
   solver_options.minimizer_progress_to_stdout = options.verbose;
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;

@@ -53,6 +53,9 @@ struct SolveOptions {
   bool structure_first = true;
   bool fix_cameras = false;
   int max_iterations = 50;
+  /// Joint solves: Ceres' function, gradient and parameter tolerances set to 0, so that
+  /// the solve runs all max_iterations (measureIterationCost compares models so).
+  bool run_all_iterations = false;
   int threads = 1;
   std::string linear_solver = "sparse_schur";
   std::string loss = "none";  // none, huber, cauchy, soft_l1
