@@ -124,7 +124,7 @@ EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplu
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
   using Scalar = typename DerivedX::Scalar;
   const Scalar pi = Scalar(kPi<double>);
-  const Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
+  Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
   const Scalar theta2 = d.squaredNorm();
   // Two zeros of b(s) are pi apart: a step shorter than pi that ends at b >= 0 never left
   // the hemisphere.

@@ -40,7 +40,7 @@ IterationCostReport measureIterationCost(const BalProblem& problem,
   report.iterations = options.iterations;
   report.repetitions = options.repetitions;
   report.num_observations = problem.numObservations();
-  for (const PointModel model : points) report.models.push_back({model, {}, 0.0, 0.0, 0, 0.0});
+  for (const PointModel model : points) report.models.push_back({model, {}, 0.0, 0.0, 0, 0, 0.0});
 
   SolveOptions solve = options.solve;
   solve.max_iterations = options.iterations;
@@ -55,6 +55,9 @@ IterationCostReport measureIterationCost(const BalProblem& problem,
       m.cpu_seconds_per_iteration.push_back(s.cpu_seconds_per_iteration);
       if (r == 0) {
         m.iterations = s.iterations;
+        m.accepted_steps = static_cast<int>(std::count_if(
+            s.trace.begin(), s.trace.end(),
+            [](const IterationRecord& i) { return i.iteration > 0 && i.step_accepted; }));
         m.final_cost = s.final_cost;
       }
     }

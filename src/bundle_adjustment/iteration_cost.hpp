@@ -34,7 +34,11 @@ struct IterationCostModel {
   double median = 0.0;  // of cpu_seconds_per_iteration
   /// median / the reference model's median.
   double ratio = 0.0;
-  int iterations = 0;       // iterations the solves ran (the first repetition's)
+  int iterations = 0;  // iterations the solves ran (the first repetition's)
+  /// Of those, the accepted steps (the first repetition's). A rejected step costs a linear
+  /// solve and a cost evaluation but no Jacobian, so models whose solves accept different
+  /// numbers of steps do different work per iteration: compare ratios only where these agree.
+  int accepted_steps = 0;
   double final_cost = 0.0;  // the first repetition's final cost
 };
 

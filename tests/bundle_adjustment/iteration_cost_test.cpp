@@ -29,6 +29,8 @@ TEST(BundleAdjustmentIterationCost, EveryModelRunsTheIterationsAskedForEveryRepe
     EXPECT_EQ(c.model, o.points[m]);
     // Convergence tolerances are off: no solve stops before its budget.
     EXPECT_EQ(c.iterations, 4);
+    EXPECT_GE(c.accepted_steps, 1);
+    EXPECT_LE(c.accepted_steps, 4);
     ASSERT_EQ(c.cpu_seconds_per_iteration.size(), 3U);
     for (const double s : c.cpu_seconds_per_iteration) EXPECT_GE(s, 0.0);
     EXPECT_EQ(c.median, median(c.cpu_seconds_per_iteration));
@@ -78,6 +80,10 @@ TEST(BundleAdjustmentIterationCost, FixedIterationsDoNotChangeTheSolve) {
   o.repetitions = 1;
   const IterationCostReport r = measureIterationCost(problem, o);
   EXPECT_EQ(r.models[0].final_cost, ordinary.final_cost);
+  int accepted = 0;
+  for (const IterationRecord& i : ordinary.trace)
+    accepted += i.iteration > 0 && i.step_accepted ? 1 : 0;
+  EXPECT_EQ(r.models[0].accepted_steps, accepted);
   EXPECT_EQ(r.models[0].ratio > 0.0 || r.models[0].median == 0.0, true);
 }
 
