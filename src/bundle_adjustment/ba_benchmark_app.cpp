@@ -1,8 +1,10 @@
 #include "bundle_adjustment/ba_benchmark_app.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <ostream>
 #include <stdexcept>
 
@@ -10,6 +12,7 @@
 
 #include "bundle_adjustment/bal_problem.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
+#include "bundle_adjustment/iteration_cost.hpp"
 #include "common/cli.hpp"
 #include "common/output.hpp"
 #include "common/plot.hpp"
@@ -88,6 +91,15 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--loss-scale", o->benchmark.loss_scale, "scale of the robust loss (pixels)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--iteration-cost", o->flags.iteration_cost,
+                 "also measure the CPU time of one iteration of every model at this many "
+                 "iterations of full BA, convergence tests off (0: not measured)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  app.add_option("--iteration-repetitions", o->flags.iteration_repetitions,
+                 "solves per model for --iteration-cost, models alternating")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   app.add_option("--json", o->flags.json, "write the results as JSON to this path");
   app.add_option("--csv", o->flags.csv, "write the table as CSV to this path");
   app.add_option("--plot", o->flags.plot,
@@ -143,12 +155,29 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
   const ba::BenchmarkOptions& options = o.benchmark;
   std::vector<ba::BenchmarkProblem> problems;
   ba::BenchmarkResults results;
+  std::vector<ba::IterationCostReport> iteration_costs;
   try {
     for (const std::string& path : f.bal) problems.push_back({path, ba::readBalFile(path)});
     const int solves = ba::benchmarkSolveCount(static_cast<int>(problems.size()), options);
     Progress progress("ba benchmark", static_cast<std::size_t>(solves), !f.quiet);
     results = ba::runBenchmark(problems, options, [&progress] { progress.advance(); });
     progress.finish();
+    if (f.iteration_cost > 0) {
+      ba::IterationCostOptions ic;
+      ic.points = options.points;
+      const bool has_cartesian = std::find(ic.points.begin(), ic.points.end(),
+                                           ba::PointModel::kCartesian) != ic.points.end();
+      ic.reference = has_cartesian ? ba::PointModel::kCartesian : ic.points.front();
+      ic.iterations = f.iteration_cost;
+      ic.repetitions = f.iteration_repetitions;
+      ic.solve = ba::benchmarkSolveOptions(options, ic.points.front(), ba::BenchmarkMode::kFull);
+      Progress timing("iteration cost", problems.size(), !f.quiet);
+      for (const ba::BenchmarkProblem& p : problems) {
+        iteration_costs.push_back(ba::measureIterationCost(p.problem, ic));
+        timing.advance();
+      }
+      timing.finish();
+    }
   } catch (const std::exception& e) {
     return reportError(kName, e, err);
   }
@@ -178,8 +207,38 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
     }
   }
 
+  if (!iteration_costs.empty()) {
+    out << format(
+        "\ncost of one iteration: full BA, %d iterations each (convergence tests off), "
+        "%d solves per model alternating, %d thread(s), CPU seconds\n",
+        f.iteration_cost, f.iteration_repetitions, options.threads);
+    out << format("  %-52s %-14s %12s %8s %9s\n", "bal", "points", "median s/it.", "ratio",
+                  "accepted");
+    for (std::size_t i = 0; i < problems.size(); ++i) {
+      for (const ba::IterationCostModel& m : iteration_costs[i].models) {
+        out << format("  %-52s %-14s %12.4e %8.3f %5d/%d\n",
+                      std::filesystem::path(problems[i].name).filename().string().c_str(),
+                      ba::toString(m.model), m.median, m.ratio, m.accepted_steps, m.iterations);
+      }
+    }
+  }
   try {
-    const nlohmann::json j = ba::toJson(results);
+    nlohmann::json j = ba::toJson(results);
+    if (!iteration_costs.empty()) {
+      j["iteration_cost"] = nlohmann::json::array();
+      for (std::size_t i = 0; i < problems.size(); ++i) {
+        for (const ba::IterationCostModel& m : iteration_costs[i].models) {
+          j["iteration_cost"].push_back({{"bal", problems[i].name},
+                                         {"points", ba::toString(m.model)},
+                                         {"iterations", m.iterations},
+                                         {"accepted_steps", m.accepted_steps},
+                                         {"cpu_seconds_per_iteration", m.cpu_seconds_per_iteration},
+                                         {"median_cpu_seconds_per_iteration", m.median},
+                                         {"ratio", m.ratio},
+                                         {"final_cost", m.final_cost}});
+        }
+      }
+    }
     if (report != nullptr) *report = j;
     if (!f.json.empty()) output::writeJson(j, f.json);
     if (!f.csv.empty()) {

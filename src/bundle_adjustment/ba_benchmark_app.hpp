@@ -32,6 +32,10 @@ struct Options {
     std::string csv;
     std::string plot;
     bool quiet = false;
+    /// > 0: also the cost of one iteration, every model at this many iterations of full
+    /// bundle adjustment (measureIterationCost), `iteration_repetitions` times each.
+    int iteration_cost = 0;
+    int iteration_repetitions = 3;
   } flags;
   bundle_adjustment::BenchmarkOptions benchmark;
 };

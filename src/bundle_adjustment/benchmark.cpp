@@ -1,5 +1,7 @@
 #include "bundle_adjustment/benchmark.hpp"
 
+#include "bundle_adjustment/iteration_cost.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,12 +20,6 @@ void checkList(const std::vector<T>& list, const char* name) {
       throw std::invalid_argument(std::string(name) + ": an entry is repeated");
     }
   }
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 template <typename F>

@@ -6,8 +6,8 @@ endif()
 find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
-  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp stress_problem_test.cpp
-          triangulate_test.cpp
+  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp iteration_cost_test.cpp
+          stress_problem_test.cpp triangulate_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.
@@ -72,6 +72,14 @@ if(TARGET quatfeat-ba-benchmark)
                    ${app} --quiet --bal ${sample} --points quaternion --perturb-depth 10
                    --seeds 1 --modes structure --max-iterations 5 --structure-first off
                    --hold-at-infinity off --keep-in-front off --loss huber)
+  add_test(NAME BundleAdjustmentBenchmarkApp.IterationCost
+           COMMAND ${expect} 0 "^  dubrovnik-3-7-pre.txt.bz2 +quaternion +[0-9.e+-]+ +[0-9.]+ +[0-9]+/4 *$"
+                   ${app} --quiet --bal ${sample} --points cartesian quaternion --perturb-depth 1
+                   --modes structure --max-iterations 5 --iteration-cost 4
+                   --iteration-repetitions 2)
+  add_test(NAME BundleAdjustmentBenchmarkApp.IterationCostOutOfRange
+           COMMAND ${expect} 2 "--iteration-cost"
+                   ${app} --quiet --bal ${sample} --iteration-cost 5000)
   add_test(NAME BundleAdjustmentBenchmarkApp.MedianSecondsColumn
            COMMAND ${expect} 0 "^bal .* CPU s/it\\. +median s$"
                    ${app} --quiet --bal ${sample} --points quaternion --perturb-depth 1
