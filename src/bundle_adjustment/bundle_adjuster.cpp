@@ -505,7 +505,9 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   const std::vector<bool> front_before = observationsInFront(*problem);
   report.initial_rms = rmsReprojectionError(*problem);
   report.behind_camera_initial = countBehindCamera(*problem);
-  if (options.structure_first) report.points_retriangulated = retriangulatePoints(problem);
+  if (options.structure_first) {
+    report.points_retriangulated = retriangulatePoints(problem, loss.get());
+  }
   PointBlocks points = toPointBlocks(problem, options.points);
 
   if (options.fix_cameras && options.structure_solver == StructureSolver::kPerPoint) {

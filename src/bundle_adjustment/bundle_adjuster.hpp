@@ -54,8 +54,9 @@ struct SolveOptions {
   /// point can still jump a principal plane in one step.
   bool keep_in_front = true;
   /// Structure-first pass before the solve: every point re-triangulated linearly from its
-  /// observations with the cameras as given, kept when it lowers the point's cost and keeps
-  /// its side of its first camera (retriangulatePoints).
+  /// observations with the cameras as given, kept when it lowers the point's cost (with the
+  /// robust loss, when there is one) and turns it behind no camera that has it in front
+  /// (retriangulatePoints).
   bool structure_first = true;
   bool fix_cameras = false;
   int max_iterations = 50;

@@ -13,13 +13,15 @@ namespace {
 // 0.5 sum |r|^2 of one point over the given observations, with X in place of its position;
 // +infinity when an observation cannot be projected.
 double pointCost(const BalProblem& problem, const std::vector<int>& observations,
-                 const Eigen::Vector4d& X) {
+                 const Eigen::Vector4d& X, const ceres::LossFunction* loss) {
   double cost = 0.0;
   for (const int k : observations) {
     const std::optional<double> e2 =
         squaredReprojectionError(problem, problem.observations[static_cast<std::size_t>(k)], X);
     if (!e2) return std::numeric_limits<double>::infinity();
-    cost += 0.5 * *e2;
+    double rho[3] = {*e2, 1.0, 0.0};
+    if (loss != nullptr) loss->Evaluate(*e2, rho);
+    cost += 0.5 * rho[0];
   }
   return cost;
 }
@@ -81,7 +83,7 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
   return X;
 }
 
-int retriangulatePoints(BalProblem* problem) {
+int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
     observations_of[static_cast<std::size_t>(
@@ -96,7 +98,7 @@ int retriangulatePoints(BalProblem* problem) {
     const Eigen::Vector4d& start = problem->points[j];
     const std::optional<Eigen::Vector4d> X = triangulateBal(*problem, obs, anchor, start);
     if (!X || turnsAnyBehind(*problem, obs, start, *X)) continue;
-    if (pointCost(*problem, obs, *X) < pointCost(*problem, obs, start)) {
+    if (pointCost(*problem, obs, *X, loss) < pointCost(*problem, obs, start, loss)) {
       problem->points[j] = *X;
       ++replaced;
     }

@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <ceres/loss_function.h>
+
 #include "bundle_adjustment/bal_problem.hpp"
 
 namespace quatfeat::bundle_adjustment {
@@ -27,7 +29,8 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
 /// The structure-first pass: for every point with two or more observations, the
 /// triangulated candidate replaces the start when it lowers the point's reprojection cost
 /// (0.5 sum |r|^2) and puts the point behind none of the cameras that observe it in front
-/// (it may bring it in front of one it was behind). Returns the number of points replaced.
-int retriangulatePoints(BalProblem* problem);
+/// (it may bring it in front of one it was behind). With a `loss` the cost is the robust one
+/// the solver minimizes, 0.5 sum rho(|r|^2). Returns the number of points replaced.
+int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr);
 
 }  // namespace quatfeat::bundle_adjustment
