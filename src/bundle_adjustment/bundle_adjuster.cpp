@@ -79,12 +79,17 @@ ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObse
   return new BalHomogeneousAnalyticCost(o.x, o.y, side);
 }
 
-// Whether the solve keeps every observation that starts in front of its camera in front
-// (docs/cheirality.md section 7): with cheirality enforced, for the point models whose
-// manifold keeps the point on its side of infinity.
-bool keepsObservationsInFront(const SolveOptions& options) {
-  return options.keep_in_front && options.cheirality == Cheirality::kEnforce &&
+// Whether the points get a cheiral manifold: cheirality enforced on quaternion or
+// inverse-depth points (sphere and Cartesian points are left as plain Ceres has them).
+bool cheiralPoints(const SolveOptions& options) {
+  return options.cheirality == Cheirality::kEnforce &&
          (options.points == PointModel::kQuaternion || options.points == PointModel::kInverseDepth);
+}
+
+// Whether the solve keeps every observation that starts in front of its camera in front
+// (docs/cheirality.md section 7): for the cheiral point models, unless switched off.
+bool keepsObservationsInFront(const SolveOptions& options) {
+  return options.keep_in_front && cheiralPoints(options);
 }
 
 }  // namespace
@@ -247,9 +252,7 @@ class PointManifolds {
  public:
   explicit PointManifolds(const SolveOptions& options)
       : options_(options),
-        cheiral_(options.cheirality == Cheirality::kEnforce &&
-                 (options.points == PointModel::kQuaternion ||
-                  options.points == PointModel::kInverseDepth)),
+        cheiral_(cheiralPoints(options)),
         active_set_(cheiral_ && options.hold_at_infinity) {}
 
   /// Problem options for a problem whose points this object will manage.
