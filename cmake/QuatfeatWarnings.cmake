@@ -8,7 +8,10 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(quatfeat_dev_flags INTERFACE -Werror)
   endif()
   if(QUATFEAT_SANITIZE)
-    target_compile_options(quatfeat_dev_flags INTERFACE
+    # -O1 -g1 (line tables only, after the build type's flags, so they win): reports keep
+    # file:line, and GCC's variable tracking at -O2 -g, which took 15 of the 50 minutes of
+    # the sanitized build on bundle_adjuster.cpp alone (53 s at -O1 -g1), is skipped.
+    target_compile_options(quatfeat_dev_flags INTERFACE -O1 -g1
       -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     target_link_options(quatfeat_dev_flags INTERFACE -fsanitize=address,undefined)
   endif()
