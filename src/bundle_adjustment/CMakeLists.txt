@@ -1,3 +1,10 @@
+# quatfeat_colmap: COLMAP sparse models read and written (text and binary); Eigen only, so
+# it is built with or without Ceres.
+add_library(quatfeat_colmap STATIC colmap_model.cpp)
+target_include_directories(quatfeat_colmap PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(quatfeat_colmap PUBLIC quatfeat::quatfeat PRIVATE quatfeat_common)
+quatfeat_add_dev_target(quatfeat_colmap)
+
 # quatfeat_bundle_adjustment: BAL problems (reader, writer, synthetic and stress problems,
 # depth perturbation) and their Ceres bundle adjustment; the apps are thin mains over it.
 if(NOT QUATFEAT_HAVE_CERES)

@@ -97,9 +97,13 @@ struct RigSensor {
   std::optional<Rigid3> sensor_from_rig;  // empty when COLMAP has no pose for it
 };
 
+/// The ref_sensor type of a rig without sensors (COLMAP writes such a rig as NUM_SENSORS 0,
+/// with no reference sensor); its id is then 0.
+inline constexpr int kNoSensorType = -1;
+
 struct Rig {
   std::uint32_t id = 0;
-  SensorId ref_sensor;
+  SensorId ref_sensor;             // type kNoSensorType for a rig without sensors
   std::vector<RigSensor> sensors;  // the non-reference sensors
 };
 
@@ -162,10 +166,19 @@ void parseModelFile(std::string_view kind, const std::string& content, const std
 void validateModel(const Model& model, const std::string& dir);
 
 /// Writes the model into `dir` (which must exist) in `format`: cameras, images, points3D,
-/// and rigs and frames when model.has_rigs_and_frames. Text numbers carry 17 significant
-/// digits, so readModel gives back the model bit for bit. Throws std::invalid_argument for a
-/// model validateModel rejects or a non-finite number, std::runtime_error naming the file
-/// when it cannot be written.
+/// and rigs and frames when model.has_rigs_and_frames (otherwise rigs and frames files of
+/// that format already in `dir` are removed, so that readModel does not pick them up). Text
+/// numbers carry 17 significant digits, so readModel gives back the model bit for bit. Throws
+/// std::invalid_argument for a model validateModel rejects or a non-finite number (and, in
+/// text, an image name formatModelFile rejects), std::runtime_error naming the file when it
+/// cannot be written.
 void writeModel(const Model& model, const std::string& dir, Format format);
+
+/// The content writeModel gives the file of `kind` (as for parseModelFile), without the
+/// cross-file checks: parseModelFile(kind, formatModelFile(kind, model, format), ...) gives
+/// back that part of the model bit for bit. Throws std::invalid_argument for a record the
+/// format cannot hold (a non-finite number, a wrong parameter count, an unknown sensor type,
+/// in text an image name that is empty, has a line break or starts or ends with whitespace).
+std::string formatModelFile(std::string_view kind, const Model& model, Format format);
 
 }  // namespace quatfeat::bundle_adjustment::colmap
