@@ -1,5 +1,10 @@
 # Tests of src/bundle_adjustment and the quatfeat-bundle-adjust, quatfeat-ba-benchmark and
 # quatfeat-ba-generate apps; suites are named BundleAdjustment*.
+# The COLMAP model reader and writer (no Ceres needed).
+if(TARGET quatfeat_colmap)
+  quatfeat_add_test(quatfeat_colmap_test SOURCES colmap_model_test.cpp LIBS quatfeat_colmap)
+endif()
+
 if(NOT TARGET quatfeat_bundle_adjustment)
   return()
 endif()
