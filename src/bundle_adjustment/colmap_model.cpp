@@ -11,6 +11,7 @@
 #include <new>
 #include <sstream>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "common/output.hpp"
 
@@ -387,8 +388,8 @@ class BinarySource {
   CameraModel cameraModel() {
     const auto id = static_cast<std::int32_t>(unsignedLe<std::uint32_t>("the camera model id"));
     if (const auto m = cameraModelFromId(id)) return *m;
-    const int other = id - static_cast<int>(kModels.size());
-    fail(unsupportedModel(other >= 0 && other < static_cast<int>(kOtherColmapModels.size())
+    const std::int64_t other = std::int64_t{id} - static_cast<std::int64_t>(kModels.size());
+    fail(unsupportedModel(other >= 0 && other < static_cast<std::int64_t>(kOtherColmapModels.size())
                               ? std::string(kOtherColmapModels[static_cast<std::size_t>(other)]) +
                                     " (id " + std::to_string(id) + ")"
                               : "id " + std::to_string(id) + " (not a COLMAP model)"));
@@ -472,6 +473,7 @@ template <class Source>
 Rigid3 readRigid(Source& src) {
   Rigid3 r;
   for (int i = 0; i < 4; ++i) r.q_wxyz(i) = src.real("a quaternion coefficient");
+  if (r.q_wxyz.cwiseAbs().maxCoeff() == 0.0) src.fail("the quaternion is zero (no rotation)");
   for (int i = 0; i < 3; ++i) r.t(i) = src.real("a translation coefficient");
   return r;
 }
@@ -736,12 +738,12 @@ std::unordered_map<Id, std::size_t> indexIds(const std::vector<Record>& records,
   std::unordered_map<Id, std::size_t> index;
   for (std::size_t i = 0; i < records.size(); ++i) {
     const Id id = records[i].id;
-    const std::string name = std::string(what) + " " + std::to_string(id);
-    if (id == invalid) at.fail(kind, i, name + ": the id is COLMAP's invalid id");
+    const auto fail = [&](const std::string& problem) {
+      at.fail(kind, i, std::string(what) + " " + std::to_string(id) + ": " + problem);
+    };
+    if (id == invalid) fail("the id is COLMAP's invalid id");
     const auto [it, inserted] = index.emplace(id, i);
-    if (!inserted) {
-      at.fail(kind, i, name + ": the id is used twice (also at " + at.at(kind, it->second) + ")");
-    }
+    if (!inserted) fail("the id is used twice (also at " + at.at(kind, it->second) + ")");
   }
   return index;
 }
@@ -754,26 +756,28 @@ void checkPointsAgree(const Model& m, const std::unordered_map<std::uint32_t, st
   for (std::size_t i = 0; i < m.images.size(); ++i) claimed[i].resize(m.images[i].points2d.size());
   for (std::size_t j = 0; j < m.points.size(); ++j) {
     const Point3D& p = m.points[j];
-    const std::string name = "3D point " + std::to_string(p.id) + ": track element (image ";
     for (const TrackElement& e : p.track) {
-      const std::string elem =
-          name + std::to_string(e.image_id) + ", 2D point " + std::to_string(e.point2d_idx) + ")";
+      // The message is built only when one is needed (tracks are long).
+      const auto fail = [&](const std::string& what) {
+        at.fail(Kind::kPoints, j,
+                "3D point " + std::to_string(p.id) + ": track element (image " +
+                    std::to_string(e.image_id) + ", 2D point " + std::to_string(e.point2d_idx) +
+                    "): " + what);
+      };
       const auto it = images.find(e.image_id);
-      if (it == images.end()) at.fail(Kind::kPoints, j, elem + ": the image does not exist");
+      if (it == images.end()) fail("the image does not exist");
       const Image& im = m.images[it->second];
       if (e.point2d_idx >= im.points2d.size()) {
-        at.fail(Kind::kPoints, j,
-                elem + ": the image has " + std::to_string(im.points2d.size()) + " 2D points");
+        fail("the image has " + std::to_string(im.points2d.size()) + " 2D points");
       }
       const std::uint64_t seen = im.points2d[e.point2d_idx].point3d_id;
       if (seen != p.id) {
-        at.fail(Kind::kPoints, j,
-                elem + ": the 2D point refers to " +
-                    (seen == kInvalidPoint3DId ? std::string("no 3D point")
-                                               : "3D point " + std::to_string(seen)));
+        fail("the 2D point refers to " + (seen == kInvalidPoint3DId
+                                              ? std::string("no 3D point")
+                                              : "3D point " + std::to_string(seen)));
       }
       std::vector<bool>::reference c = claimed[it->second][e.point2d_idx];
-      if (c) at.fail(Kind::kPoints, j, elem + ": listed twice");
+      if (c) fail("listed twice");
       c = true;
     }
   }
@@ -807,21 +811,21 @@ void checkRigsAndFrames(const Model& m,
   const auto sensorKey = [](const SensorId& s) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(s.type)) << 32) | s.id;
   };
+  std::vector<std::unordered_set<std::uint64_t>> rig_sensors(m.rigs.size());
   for (std::size_t i = 0; i < m.rigs.size(); ++i) {
     const Rig& r = m.rigs[i];
     if (r.ref_sensor.type == kNoSensorType) continue;
     std::vector<SensorId> all{r.ref_sensor};
     for (const RigSensor& s : r.sensors) all.push_back(s.sensor);
-    std::vector<std::uint64_t> keys;
+    std::unordered_set<std::uint64_t>& keys = rig_sensors[i];
     for (const SensorId& s : all) {
       const std::string name = "rig " + std::to_string(r.id) + ": " + sensorText(s);
       if (s.type == kCameraSensor && cameras.count(s.id) == 0) {
         at.fail(Kind::kRigs, i, name + ": the camera does not exist");
       }
-      if (std::find(keys.begin(), keys.end(), sensorKey(s)) != keys.end()) {
+      if (!keys.insert(sensorKey(s)).second) {
         at.fail(Kind::kRigs, i, name + ": the sensor is listed twice");
       }
-      keys.push_back(sensorKey(s));
     }
   }
   std::unordered_map<std::uint32_t, std::uint32_t> frame_of_image;
@@ -834,27 +838,23 @@ void checkRigsAndFrames(const Model& m,
     }
     const Rig& r = m.rigs[rig->second];
     for (const FrameData& d : f.data) {
-      const std::string data = name + sensorText(d.sensor) + " data " + std::to_string(d.data_id);
-      const bool in_rig = (r.ref_sensor.type == d.sensor.type && r.ref_sensor.id == d.sensor.id) ||
-                          std::any_of(r.sensors.begin(), r.sensors.end(), [&d](const RigSensor& s) {
-                            return s.sensor.type == d.sensor.type && s.sensor.id == d.sensor.id;
-                          });
-      if (!in_rig)
-        at.fail(Kind::kFrames, i, data + ": the sensor is not in rig " + std::to_string(r.id));
+      const auto fail = [&](const std::string& what) {
+        at.fail(Kind::kFrames, i,
+                name + sensorText(d.sensor) + " data " + std::to_string(d.data_id) + ": " + what);
+      };
+      if (rig_sensors[rig->second].count(sensorKey(d.sensor)) == 0) {
+        fail("the sensor is not in rig " + std::to_string(r.id));
+      }
       if (d.sensor.type != kCameraSensor) continue;
       const auto im = d.data_id <= UINT32_MAX ? images.find(static_cast<std::uint32_t>(d.data_id))
                                               : images.end();
-      if (im == images.end()) at.fail(Kind::kFrames, i, data + ": the image does not exist");
+      if (im == images.end()) fail("the image does not exist");
       const Image& image = m.images[im->second];
       if (image.camera_id != d.sensor.id) {
-        at.fail(Kind::kFrames, i,
-                data + ": the image's camera is " + std::to_string(image.camera_id));
+        fail("the image's camera is " + std::to_string(image.camera_id));
       }
       const auto [it, inserted] = frame_of_image.emplace(image.id, f.id);
-      if (!inserted) {
-        at.fail(Kind::kFrames, i,
-                data + ": the image is also in frame " + std::to_string(it->second));
-      }
+      if (!inserted) fail("the image is also in frame " + std::to_string(it->second));
     }
   }
 }

@@ -452,7 +452,12 @@ TEST(BundleAdjustmentColmapBadInput, UnsupportedCameraModel) {
   bin[12] = 6;
   EXPECT_EQ(parseError("cameras", bin, Format::kBinary),
             "cameras.bin: byte 12: camera model FULL_OPENCV (id 6) is not supported" + accepted);
-  bin[12] = 99;
+  std::memcpy(&bin[12], "\0\0\0\x80", 4);  // INT32_MIN
+  EXPECT_EQ(parseError("cameras", bin, Format::kBinary),
+            "cameras.bin: byte 12: camera model id -2147483648 (not a COLMAP model) is not "
+            "supported" +
+                accepted);
+  std::memcpy(&bin[12], "\x63\0\0\0", 4);
   EXPECT_EQ(
       parseError("cameras", bin, Format::kBinary),
       "cameras.bin: byte 12: camera model id 99 (not a COLMAP model) is not supported" + accepted);
@@ -465,6 +470,7 @@ TEST(BundleAdjustmentColmapBadInput, NonFiniteNumbers) {
        "points3D.txt:1: a coordinate is not finite: '1e999'"},
       {"points3D", "1 0 x 0 1 2 3 0.5\n",
        "points3D.txt:1: expected a coordinate (a number), found 'x'"},
+      {"frames", "1 1 0 -0 0 0 0 0 0 0\n", "frames.txt:1: the quaternion is zero (no rotation)"},
   });
   std::string bin = readFile(fixture("rig2", Format::kBinary) + "/frames.bin");
   const double inf = std::numeric_limits<double>::infinity();
