@@ -25,6 +25,7 @@ else()
   message(STATUS "quatfeat: the BAL and core fuzzers need Ceres: skipped")
 endif()
 quatfeat_add_fuzzer(vio-config SOURCES vio_config_fuzzer.cpp LIBS quatfeat_vio_config)
+quatfeat_add_fuzzer(colmap SOURCES colmap_fuzzer.cpp LIBS quatfeat_colmap)
 # Every app's parse(): links the app modules (the libraries of src/).
 if(TARGET quatfeat_bundle_adjustment)
   quatfeat_add_fuzzer(cli-all SOURCES cli_fuzzer.cpp
@@ -32,7 +33,7 @@ if(TARGET quatfeat_bundle_adjustment)
 endif()
 
 # quatfeat-fuzzers: every fuzz target and only what they link (scripts/fuzz.sh builds it).
-set(_quatfeat_fuzzers quatfeat-fuzz-vio-config)
+set(_quatfeat_fuzzers quatfeat-fuzz-vio-config quatfeat-fuzz-colmap)
 if(QUATFEAT_HAVE_CERES)
   list(APPEND _quatfeat_fuzzers quatfeat-fuzz-bal quatfeat-fuzz-core-double quatfeat-fuzz-core-float
        quatfeat-fuzz-cli-all)
