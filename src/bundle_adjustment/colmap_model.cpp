@@ -194,14 +194,21 @@ class TextSource {
     return id64(what);
   }
 
+  // std::from_chars: locale-independent and correctly rounded, so %.17g text reads back bit
+  // for bit. A leading '+' (which from_chars does not take) is accepted as strtod would.
   double real(const char* what) {
-    const std::string t(token(what));
-    char* stop = nullptr;
-    const double v = std::strtod(t.c_str(), &stop);
-    if (stop == t.c_str() || *stop != '\0') {
-      fail(std::string("expected ") + what + " (a number), found '" + t + "'");
+    const std::string_view t = token(what);
+    const bool plus = t.size() > 1 && t[0] == '+' && t[1] != '-' && t[1] != '+';
+    double v = 0.0;
+    const auto [stop, ec] = std::from_chars(t.data() + (plus ? 1 : 0), t.data() + t.size(), v);
+    if ((ec != std::errc() && ec != std::errc::result_out_of_range) ||
+        stop != t.data() + t.size()) {
+      fail(std::string("expected ") + what + " (a number), found '" + std::string(t) + "'");
     }
-    if (!std::isfinite(v)) fail(std::string(what) + " is not finite: '" + t + "'");
+    if (ec == std::errc::result_out_of_range) {
+      fail(std::string(what) + " is out of the range of a double: '" + std::string(t) + "'");
+    }
+    if (!std::isfinite(v)) fail(std::string(what) + " is not finite: '" + std::string(t) + "'");
     return v;
   }
 

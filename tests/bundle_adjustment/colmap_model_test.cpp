@@ -467,7 +467,10 @@ TEST(BundleAdjustmentColmapBadInput, NonFiniteNumbers) {
   expectTextErrors({
       {"points3D", "1 0 nan 0 1 2 3 0.5\n", "points3D.txt:1: a coordinate is not finite: 'nan'"},
       {"points3D", "1 0 1e999 0 1 2 3 0.5\n",
-       "points3D.txt:1: a coordinate is not finite: '1e999'"},
+       "points3D.txt:1: a coordinate is out of the range of a double: '1e999'"},
+      {"points3D", "1 0 0 0 1 2 3 -inf\n", "points3D.txt:1: the error is not finite: '-inf'"},
+      {"points3D", "1 0 0 0 1 2 3 0x10\n",
+       "points3D.txt:1: expected the error (a number), found '0x10'"},
       {"points3D", "1 0 x 0 1 2 3 0.5\n",
        "points3D.txt:1: expected a coordinate (a number), found 'x'"},
       {"frames", "1 1 0 -0 0 0 0 0 0 0\n", "frames.txt:1: the quaternion is zero (no rotation)"},
