@@ -1,14 +1,18 @@
 #include "bundle_adjustment/bundle_adjust_app.hpp"
 
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <ostream>
 #include <stdexcept>
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include "bundle_adjustment/bal_problem.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
+#include "bundle_adjustment/colmap_bal.hpp"
+#include "bundle_adjustment/colmap_model.hpp"
 #include "common/cli.hpp"
 #include "common/output.hpp"
 #include "common/plot.hpp"
@@ -40,8 +44,91 @@ ba::SolveOptions solveOptions(const Options& f) {
   return o;
 }
 
+namespace fs = std::filesystem;
+
+// The COLMAP side of a run: the model read from --colmap, its mapping to the BalProblem and,
+// after the solve, the adjusted model written to --output.
+struct ColmapRun {
+  ba::colmap::Model model;
+  ba::colmap::Format format = ba::colmap::Format::kText;
+  ba::colmap::BalMapping mapping;
+  std::vector<std::uint64_t> points_at_infinity;
+};
+
+// The folder `dir` names, absolute and without a trailing separator.
+fs::path folderPath(const std::string& dir) {
+  fs::path p = fs::absolute(dir).lexically_normal();
+  return p.has_filename() ? p : p.parent_path();
+}
+
+// --output's folder must not hold anything (the input included) unless --overwrite.
+void checkColmapOutput(const Options& f) {
+  std::error_code ec;
+  if (fs::exists(f.output, ec) && !fs::is_directory(f.output, ec)) {
+    throw std::invalid_argument("--output " + f.output + " is a file, not a folder");
+  }
+  const bool same = fs::exists(f.output, ec) && fs::equivalent(f.output, f.colmap, ec);
+  if (same && !f.overwrite) {
+    throw std::invalid_argument("--output " + f.output +
+                                " is the input model; give --overwrite to replace it");
+  }
+  if (!f.overwrite && fs::is_directory(f.output, ec) && !fs::is_empty(f.output, ec)) {
+    throw std::invalid_argument("--output " + f.output +
+                                " is a folder that is not empty; give --overwrite to replace it");
+  }
+  const fs::path parent = folderPath(f.output).parent_path();
+  if (!fs::is_directory(parent, ec)) {
+    throw std::invalid_argument("--output " + f.output + ": the folder " + parent.string() +
+                                " does not exist");
+  }
+}
+
+// Writes the model into a new folder beside `dir`, with copies of everything else dir holds,
+// then puts it in dir's place: a run that fails or is interrupted leaves dir as it was (and
+// at worst a hidden .quatfeat-tmp-* folder beside it).
+void replaceModelFolder(const ba::colmap::Model& model, const std::string& dir,
+                        ba::colmap::Format format) {
+  const fs::path target = folderPath(dir);
+  const std::string stem = target.filename().string();
+  const fs::path parent = target.parent_path();
+  const std::string tag = std::to_string(static_cast<long long>(::getpid()));
+  const fs::path tmp = parent / ("." + stem + ".quatfeat-tmp-" + tag);
+  const fs::path old = parent / ("." + stem + ".quatfeat-old-" + tag);
+  fs::remove_all(tmp);
+  fs::create_directory(tmp);
+  try {
+    ba::colmap::writeModel(model, tmp.string(), format);
+    // Whatever else the folder holds (a project file, the other format's model) stays.
+    if (fs::is_directory(target)) {
+      for (const fs::directory_entry& e : fs::directory_iterator(target)) {
+        if (!fs::exists(tmp / e.path().filename()))
+          fs::copy(e.path(), tmp / e.path().filename(), fs::copy_options::recursive);
+      }
+    }
+    const bool existed = fs::exists(target);
+    if (existed) fs::rename(target, old);
+    fs::rename(tmp, target);
+    if (existed) fs::remove_all(old);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
 void addFlags(CLI::App& app, Options* o) {
   app.add_option("--bal", o->bal, "BAL problem file (plain text or .bz2)");
+  app.add_option("--colmap", o->colmap,
+                 "COLMAP sparse model folder (cameras, images, points3D; text or binary) "
+                 "instead of --bal");
+  app.add_option("--output", o->output,
+                 "with --colmap: write the adjusted model to this folder, in the input's format "
+                 "(a new folder, or with --overwrite an existing one)");
+  app.add_flag("--overwrite", o->overwrite,
+               "let --output replace an existing folder, the input model included");
+  app.add_flag("--refine-intrinsics", o->refine_intrinsics,
+               "with --colmap: refine the focal length and radial distortion of every camera "
+               "(shared by its images); otherwise they are held, as is the principal point");
   app.add_option("--points", o->points, "point parameterization")
       ->check(CLI::IsMember(ba::pointModelNames()))
       ->capture_default_str();
@@ -162,16 +249,27 @@ void writePointsCsv(const std::string& path, const ba::BalProblem& start,
 std::optional<int> parse(const std::vector<std::string>& args, Options* options, std::ostream& out,
                          std::ostream& err) {
   CLI::App app(
-      "Bundle adjustment of a BAL problem with the points as Cartesian, inverse-depth, feature "
-      "quaternion or SphereManifold<4> parameters (Ceres). Without --bal it solves a "
-      "synthetic problem with far and at-infinity points.",
+      "Bundle adjustment of a BAL problem or a COLMAP model with the points as Cartesian, "
+      "inverse-depth, feature quaternion or SphereManifold<4> parameters (Ceres). Without --bal "
+      "or --colmap it solves a synthetic problem with far and at-infinity points.",
       kName);
   addFlags(app, options);
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
+  const auto refuse = [&err](const std::string& why) {
+    err << kName << ": " << why << "\n";
+    return std::optional<int>(kExitBadInput);
+  };
   if (options->compare_unperturbed && !options->perturb_depth) {
-    err << kName << ": --compare-unperturbed needs --perturb-depth\n";
-    return kExitBadInput;
+    return refuse("--compare-unperturbed needs --perturb-depth");
   }
+  if (!options->colmap.empty() && !options->bal.empty()) {
+    return refuse("--colmap and --bal are two inputs: give one");
+  }
+  if (options->colmap.empty() && (!options->output.empty() || options->refine_intrinsics)) {
+    return refuse(!options->output.empty() ? "--output needs --colmap"
+                                           : "--refine-intrinsics needs --colmap");
+  }
+  if (options->overwrite && options->output.empty()) return refuse("--overwrite needs --output");
   return std::nullopt;
 }
 
@@ -183,8 +281,17 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
   ba::SolveReport r;
   double fraction = -1.0;
   std::string csv = f.csv;
+  std::optional<ColmapRun> colmap;
   try {
-    if (!f.bal.empty()) {
+    if (!f.output.empty()) checkColmapOutput(f);  // before any work
+    if (!f.colmap.empty()) {
+      colmap.emplace();
+      colmap->format = ba::colmap::detectFormat(f.colmap);
+      colmap->model = ba::colmap::readModel(f.colmap, colmap->format);
+      problem = ba::colmap::toBalProblem(colmap->model, f.refine_intrinsics, &colmap->mapping);
+      source = "COLMAP model " + f.colmap + " (" +
+               (colmap->format == ba::colmap::Format::kText ? "text" : "binary") + ")";
+    } else if (!f.bal.empty()) {
       problem = ba::readBalFile(f.bal);
       source = f.bal;
     } else {
@@ -192,7 +299,11 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
       source = "synthetic (" + std::to_string(f.synthetic_cameras) + " cameras, " +
                std::to_string(f.synthetic_points) + " points, a tenth far, a tenth at infinity)";
     }
-    const ba::SolveOptions options = solveOptions(f);
+    ba::SolveOptions options = solveOptions(f);
+    if (colmap) {
+      options.intrinsics_group = colmap->mapping.intrinsics_group;
+      options.refined_intrinsics = colmap->mapping.refined_intrinsics;
+    }
     if (f.perturb_depth) {
       if (f.compare_unperturbed) {
         reference = problem;
@@ -208,6 +319,11 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     solve.on_progress = [&progress](int, double) { progress.advance(); };
     r = ba::solveBundleAdjustment(&problem, solve);
     progress.finish();
+    if (colmap) {
+      ba::colmap::fromBalProblem(problem, colmap->mapping, &colmap->model,
+                                 &colmap->points_at_infinity);
+      if (!f.output.empty()) replaceModelFolder(colmap->model, f.output, colmap->format);
+    }
 
     out << kName << ": " << source << "\n";
     out << format(
@@ -253,10 +369,25 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
       printRow(out, "unperturbed optimum: final cost", num(reference_report->final_cost));
       printRow(out, "points back at it (1e-3 rel.)", num(100.0 * fraction, "%.2f%%"));
     }
+    if (colmap) {
+      printRow(out, "intrinsics", f.refine_intrinsics ? "refined (f, radial)" : "held");
+      printRow(out, "points written at infinity",
+               std::to_string(colmap->points_at_infinity.size()));
+      if (!f.output.empty()) printRow(out, "adjusted model written to", f.output);
+    }
     if (r.termination == "FAILURE") out << "  Ceres: " << r.message << "\n";
 
     nlohmann::json j;
     j["bal"] = f.bal.empty() ? nlohmann::json() : nlohmann::json(f.bal);
+    j["colmap"] = f.colmap.empty() ? nlohmann::json() : nlohmann::json(f.colmap);
+    j["output"] = f.output.empty() ? nlohmann::json() : nlohmann::json(f.output);
+    if (colmap) {
+      j["refine_intrinsics"] = f.refine_intrinsics;
+      j["colmap_format"] = colmap->format == ba::colmap::Format::kText ? "text" : "binary";
+      // Ids of the points written kColmapInfinityDistance along their direction.
+      j["points_written_at_infinity"] = colmap->points_at_infinity;
+      j["infinity_distance"] = ba::colmap::kColmapInfinityDistance;
+    }
     j["points"] = f.points;
     j["jacobians"] = f.jacobians;
     j["cheirality"] = f.cheirality;

@@ -1,5 +1,5 @@
-// quatfeat-bundle-adjust as a library: bundle adjustment of a BAL problem (or a synthetic
-// one) with the points as Cartesian, inverse-depth, feature-quaternion or
+// quatfeat-bundle-adjust as a library: bundle adjustment of a BAL problem, a COLMAP model (or
+// a synthetic problem) with the points as Cartesian, inverse-depth, feature-quaternion or
 // SphereManifold<4> parameters. apps/bundle_adjust's main() and the Python package's
 // bundle_adjust() both run it (the conventions are in common/cli.hpp).
 #pragma once
@@ -20,6 +20,10 @@ inline constexpr const char* kName = "quatfeat-bundle-adjust";
 /// Every flag's value; the defaults are the flags' defaults.
 struct Options {
   std::string bal;
+  std::string colmap;  // a COLMAP sparse model folder (text or binary) instead of --bal
+  std::string output;  // with --colmap: the folder the adjusted model is written to
+  bool overwrite = false;
+  bool refine_intrinsics = false;
   std::string points = "quaternion";
   std::string jacobians = "analytic";
   std::string cheirality = "enforce";

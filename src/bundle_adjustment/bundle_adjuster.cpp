@@ -3,6 +3,7 @@
 #include "bundle_adjustment/triangulate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -212,6 +213,141 @@ void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
   }
 }
 
+// A BAL cost whose cameras are given as two blocks each, the pose [angle-axis, t] (6) and
+// the intrinsics [f, k1, k2] (3), so that cameras can share intrinsics: the inner cost (its
+// camera blocks first, the point last, as makeCost's costs) sees each camera as one block of
+// kBalCameraSize, and its Jacobians are split column-wise between the two.
+class SplitCameraCost final : public ceres::CostFunction {
+ public:
+  static constexpr int kPoseSize = 6;
+  static constexpr int kIntrinsicsSize = kBalCameraSize - kPoseSize;
+
+  explicit SplitCameraCost(ceres::CostFunction* inner)
+      : inner_(inner), cameras_(static_cast<int>(inner->parameter_block_sizes().size()) - 1) {
+    set_num_residuals(inner->num_residuals());
+    for (int c = 0; c < cameras_; ++c) {
+      mutable_parameter_block_sizes()->push_back(kPoseSize);
+      mutable_parameter_block_sizes()->push_back(kIntrinsicsSize);
+    }
+    mutable_parameter_block_sizes()->push_back(inner->parameter_block_sizes().back());
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    std::array<std::array<double, kBalCameraSize>, 2> cameras{};
+    std::array<const double*, 3> inner_parameters{};
+    for (int c = 0; c < cameras_; ++c) {
+      auto& camera = cameras[static_cast<std::size_t>(c)];
+      std::copy_n(parameters[2 * c], kPoseSize, camera.begin());
+      std::copy_n(parameters[2 * c + 1], kIntrinsicsSize, camera.begin() + kPoseSize);
+      inner_parameters[static_cast<std::size_t>(c)] = camera.data();
+    }
+    inner_parameters[static_cast<std::size_t>(cameras_)] = parameters[2 * cameras_];
+    if (jacobians == nullptr) return inner_->Evaluate(inner_parameters.data(), residuals, nullptr);
+    const int rows = num_residuals();
+    std::array<std::array<double, 2 * kBalCameraSize>, 2> camera_jacobians{};
+    std::array<double*, 3> inner_jacobians{};
+    for (int c = 0; c < cameras_; ++c) {
+      if (jacobians[2 * c] != nullptr || jacobians[2 * c + 1] != nullptr)
+        inner_jacobians[static_cast<std::size_t>(c)] =
+            camera_jacobians[static_cast<std::size_t>(c)].data();
+    }
+    inner_jacobians[static_cast<std::size_t>(cameras_)] = jacobians[2 * cameras_];
+    if (!inner_->Evaluate(inner_parameters.data(), residuals, inner_jacobians.data())) return false;
+    for (int c = 0; c < cameras_; ++c) {
+      const double* J = camera_jacobians[static_cast<std::size_t>(c)].data();
+      for (int r = 0; r < rows; ++r) {
+        if (jacobians[2 * c] != nullptr)
+          std::copy_n(J + r * kBalCameraSize, kPoseSize, jacobians[2 * c] + r * kPoseSize);
+        if (jacobians[2 * c + 1] != nullptr)
+          std::copy_n(J + r * kBalCameraSize + kPoseSize, kIntrinsicsSize,
+                      jacobians[2 * c + 1] + r * kIntrinsicsSize);
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  int cameras_;
+};
+
+// The intrinsics blocks of SolveOptions::intrinsics_group: one [f, k1, k2] per group, taken
+// from the group's first camera, held or partly refined as refined_intrinsics says, and
+// written back into every camera of the group after the solve. Inactive (BAL's own
+// per-camera intrinsics) when intrinsics_group is empty.
+class SharedIntrinsics {
+ public:
+  SharedIntrinsics(const BalProblem& problem, const SolveOptions& options)
+      : cameras_(problem.cameras.data()),
+        groups_(options.intrinsics_group),
+        refined_(options.refined_intrinsics),
+        values_(options.refined_intrinsics.size()) {
+    for (std::size_t i = groups_.size(); i-- > 0;) {  // the first camera of each group wins
+      std::copy_n(problem.camera(static_cast<int>(i)) + SplitCameraCost::kPoseSize,
+                  SplitCameraCost::kIntrinsicsSize,
+                  values_[static_cast<std::size_t>(groups_[i])].begin());
+    }
+  }
+  bool active() const { return !groups_.empty(); }
+
+  /// The intrinsics block of the camera block `camera` (a pointer into problem.cameras).
+  double* of(const double* camera) {
+    const auto i = static_cast<std::size_t>((camera - cameras_) / kBalCameraSize);
+    return values_[static_cast<std::size_t>(groups_[i])].data();
+  }
+
+  /// Wraps a cost made for 9-parameter cameras and splits its camera blocks.
+  void split(std::unique_ptr<ceres::CostFunction>* cost, std::vector<double*>* blocks) {
+    std::vector<double*> split_blocks;
+    for (std::size_t b = 0; b + 1 < blocks->size(); ++b) {
+      split_blocks.push_back((*blocks)[b]);
+      split_blocks.push_back(of((*blocks)[b]));
+    }
+    split_blocks.push_back(blocks->back());
+    *blocks = std::move(split_blocks);
+    cost->reset(new SplitCameraCost(cost->release()));
+  }
+
+  /// Holds each group's block constant, or its held entries through a SubsetManifold.
+  void configure(ceres::Problem* problem, bool hold_all) {
+    for (std::size_t g = 0; g < values_.size(); ++g) {
+      double* block = values_[g].data();
+      if (!problem->HasParameterBlock(block)) continue;
+      std::vector<int> held;
+      for (int k = 0; k < SplitCameraCost::kIntrinsicsSize; ++k)
+        if (hold_all || !refined_[g][static_cast<std::size_t>(k)]) held.push_back(k);
+      if (held.size() == static_cast<std::size_t>(SplitCameraCost::kIntrinsicsSize)) {
+        problem->SetParameterBlockConstant(block);
+      } else if (!held.empty()) {
+        problem->SetManifold(block, &subsets_.emplace_back(SplitCameraCost::kIntrinsicsSize, held));
+      }
+    }
+  }
+
+  std::vector<double*> blocks() {
+    std::vector<double*> out;
+    for (auto& v : values_) out.push_back(v.data());
+    return out;
+  }
+
+  void writeBack(BalProblem* problem) const {
+    for (std::size_t i = 0; i < groups_.size(); ++i) {
+      std::copy_n(values_[static_cast<std::size_t>(groups_[i])].begin(),
+                  SplitCameraCost::kIntrinsicsSize,
+                  problem->camera(static_cast<int>(i)) + SplitCameraCost::kPoseSize);
+    }
+  }
+
+ private:
+  const double* cameras_;
+  std::vector<int> groups_;
+  std::vector<std::array<bool, 3>> refined_;
+  // Deques: the blocks' and manifolds' addresses must not move.
+  std::deque<std::array<double, SplitCameraCost::kIntrinsicsSize>> values_;
+  std::deque<ceres::SubsetManifold> subsets_;
+};
+
 // Adds the residual of observation o to `problem`: the point block and the observing camera,
 // and for an inverse-depth point observed by another camera also the anchor camera. With
 // keepsObservationsInFront(options) an observation whose point is in front of its camera
@@ -220,8 +356,8 @@ void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
 // at the start) keep the cost that projects from either side. Returns whether o is kept in
 // front.
 bool addObservation(ceres::Problem* problem, const SolveOptions& options, const BalObservation& o,
-                    ceres::LossFunction* loss, double* camera, double* anchor_camera,
-                    double* point) {
+                    ceres::LossFunction* loss, double* camera, double* anchor_camera, double* point,
+                    SharedIntrinsics* intrinsics = nullptr) {
   const bool anchored = camera == anchor_camera;
   const bool three_blocks = options.points == PointModel::kInverseDepth && !anchored;
   std::vector<double*> blocks = {camera, point};
@@ -235,6 +371,7 @@ bool addObservation(ceres::Problem* problem, const SolveOptions& options, const 
   }
   if (!in_front)
     cost.reset(makeCost(options.points, options.jacobians, o, anchored, BalSide::kAny));
+  if (intrinsics != nullptr && intrinsics->active()) intrinsics->split(&cost, &blocks);
   problem->AddResidualBlock(cost.release(), loss, blocks);
   return in_front;
 }
@@ -322,11 +459,12 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
                 ceres::LossFunction* loss, SolveReport* report) {
   const ceres::LinearSolverType linear_solver = parseLinearSolver(options.linear_solver);
   PointManifolds manifolds(options);
+  SharedIntrinsics intrinsics(*problem, options);
   ceres::Problem ceres_problem(manifolds.problemOptions());
   for (const auto& o : problem->observations) {
     const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
     if (addObservation(&ceres_problem, options, o, loss, problem->camera(o.camera),
-                       problem->camera(anchor), points->point(o.point))) {
+                       problem->camera(anchor), points->point(o.point), &intrinsics)) {
       ++report->observations_kept_in_front;
     }
   }
@@ -342,6 +480,11 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
     if (!ceres_problem.HasParameterBlock(c)) continue;
     ordering->AddElementToGroup(c, 1);
     if (options.fix_cameras) ceres_problem.SetParameterBlockConstant(c);
+  }
+  if (intrinsics.active()) {
+    intrinsics.configure(&ceres_problem, options.fix_cameras);
+    for (double* block : intrinsics.blocks())
+      if (ceres_problem.HasParameterBlock(block)) ordering->AddElementToGroup(block, 1);
   }
 
   ceres::Solver::Options solver_options;
@@ -381,6 +524,7 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
                                           : 0.0;
   report->termination = ceres::TerminationTypeToString(summary.termination_type);
   report->message = summary.message;
+  if (intrinsics.active()) intrinsics.writeBack(problem);
 }
 
 // Structure only: with the cameras constant every point is its own 3-dof problem, so
@@ -484,6 +628,27 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
                     " points hit the iteration limit, " + std::to_string(all.failed) + " failed";
 }
 
+void validateIntrinsicsGroups(const BalProblem& problem, const SolveOptions& options) {
+  const auto& groups = options.intrinsics_group;
+  if (groups.empty()) return;
+  if (groups.size() != static_cast<std::size_t>(problem.numCameras()))
+    throw std::invalid_argument("intrinsics_group needs one entry per camera");
+  const auto num_groups = static_cast<int>(options.refined_intrinsics.size());
+  std::vector<int> first(options.refined_intrinsics.size(), -1);
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    const int g = groups[i];
+    if (g < 0 || g >= num_groups)
+      throw std::invalid_argument("intrinsics_group of camera " + std::to_string(i) +
+                                  " is not a group of refined_intrinsics");
+    int& f = first[static_cast<std::size_t>(g)];
+    if (f < 0) f = static_cast<int>(i);
+    if (!std::equal(problem.camera(f) + 6, problem.camera(f) + kBalCameraSize,
+                    problem.camera(static_cast<int>(i)) + 6))
+      throw std::invalid_argument("cameras " + std::to_string(f) + " and " + std::to_string(i) +
+                                  " share intrinsics but start with different ones");
+  }
+}
+
 }  // namespace
 
 int progressUnits(const BalProblem& problem, const SolveOptions& options) {
@@ -499,6 +664,7 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
     throw std::invalid_argument("loss_scale must be finite and > 0");
   }
   parseLinearSolver(options.linear_solver);  // validates before any work
+  validateIntrinsicsGroups(*problem, options);
   std::unique_ptr<ceres::LossFunction> loss = makeLoss(options.loss, options.loss_scale);
 
   SolveReport report;

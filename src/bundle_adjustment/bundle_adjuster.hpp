@@ -3,6 +3,7 @@
 // ceres::SphereManifold<4>.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -59,6 +60,13 @@ struct SolveOptions {
   /// (retriangulatePoints).
   bool structure_first = true;
   bool fix_cameras = false;
+  /// Intrinsics (f, k1, k2 of the camera blocks). Empty, BAL's convention: every camera
+  /// refines its own. Otherwise one entry per camera, the index of its intrinsics group:
+  /// the cameras of a group share one set of intrinsics (they must start equal, as the
+  /// images of one COLMAP camera do), and refined_intrinsics[g] says which of f, k1, k2
+  /// group g refines (none: held). Joint solves only; structure-only solves hold them anyway.
+  std::vector<int> intrinsics_group;
+  std::vector<std::array<bool, 3>> refined_intrinsics;
   int max_iterations = 50;
   /// Joint solves: Ceres' function, gradient and parameter tolerances set to 0, so that
   /// the solve runs all max_iterations (measureIterationCost compares models so).

@@ -12,7 +12,7 @@ find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
   SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp iteration_cost_test.cpp
-          stress_problem_test.cpp triangulate_test.cpp
+          stress_problem_test.cpp triangulate_test.cpp colmap_bal_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.
@@ -37,6 +37,22 @@ if(TARGET quatfeat-bundle-adjust)
            COMMAND ${expect} 2 "/nonexistent/x.txt: cannot open" ${app} --quiet --bal /nonexistent/x.txt)
   add_test(NAME BundleAdjustmentApp.OutOfRangeFlag
            COMMAND ${expect} 2 "threads" ${app} --threads 0)
+  # COLMAP models (docs/colmap.md): adjusted and written back, refused with a reason.
+  set(colmap ${PROJECT_SOURCE_DIR}/tests/data/colmap)
+  add_test(NAME BundleAdjustmentApp.ColmapAdjustedAndWritten
+           COMMAND ${expect} 0 "adjusted model written to" ${app} --quiet
+                   --colmap ${colmap}/simple_radial/bin
+                   --output ${CMAKE_CURRENT_BINARY_DIR}/colmap-adjusted --overwrite)
+  add_test(NAME BundleAdjustmentApp.ColmapOutputIsTheInput
+           COMMAND ${expect} 2 "is the input model; give --overwrite" ${app} --quiet
+                   --colmap ${colmap}/radial/txt --output ${colmap}/radial/txt)
+  add_test(NAME BundleAdjustmentApp.ColmapOpenCvRefusedByName
+           COMMAND ${expect} 2 "camera [0-9]+ is OPENCV" ${app} --quiet
+                   --colmap ${colmap}/opencv/txt)
+  add_test(NAME BundleAdjustmentApp.ColmapMissingModel
+           COMMAND ${expect} 2 "/nonexistent: no COLMAP model" ${app} --quiet --colmap /nonexistent)
+  add_test(NAME BundleAdjustmentApp.OutputNeedsColmap
+           COMMAND ${expect} 2 "--output needs --colmap" ${app} --quiet --output x)
   add_test(NAME BundleAdjustmentApp.SyntheticSolves
            COMMAND ${expect} 0 "termination +CONVERGENCE" ${app} --quiet --points quaternion
                    --synthetic-points 60 --max-iterations 30
