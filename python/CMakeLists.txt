@@ -18,7 +18,7 @@ nanobind_add_module(_quatfeat NB_STATIC
   src/batch.cpp
   src/apps.cpp)
 # The apps' modules (src/): triangulation and init-bound always, bundle adjustment with Ceres.
-target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat quatfeat_triangulation)
+target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat quatfeat_triangulation quatfeat_colmap)
 if(TARGET quatfeat_bundle_adjustment)
   target_link_libraries(_quatfeat PRIVATE quatfeat_bundle_adjustment)
   target_compile_definitions(_quatfeat PRIVATE QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST=1)

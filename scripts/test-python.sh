@@ -16,11 +16,12 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 py="$venv/bin/python"
 # The build requirements from pyproject.toml, installed once into the venv so that pip
-# builds without an isolated environment (no second download), plus the test runner.
+# builds without an isolated environment (no second download), plus the test runner and
+# pycolmap (the independent COLMAP reader, writer and bundle adjuster of test_colmap.py).
 mapfile -t requires < <("$py" -c 'import tomllib, sys
 print("\n".join(tomllib.load(open(sys.argv[1], "rb"))["build-system"]["requires"]))' \
   "$root/pyproject.toml")
-"$py" -m pip install -q --disable-pip-version-check "${requires[@]}" numpy pytest
+"$py" -m pip install -q --disable-pip-version-check "${requires[@]}" numpy pytest pycolmap
 
 start=$(date +%s)
 CMAKE_GENERATOR=Ninja CMAKE_BUILD_PARALLEL_LEVEL=2 \

@@ -2,7 +2,8 @@
 
 The classes and functions are those of the C++ library (include/quatfeat/), bound with
 nanobind; quatfeat.batch works on arrays of features. bundle_adjust (with Ceres),
-triangulation_experiment and init_bound run the apps. See docs/python.md.
+triangulation_experiment and init_bound run the apps; copy_colmap_model reads and writes
+COLMAP models. See docs/python.md.
 """
 
 from . import _quatfeat
@@ -11,6 +12,7 @@ from ._quatfeat import (
     FeatureQuaternion,
     __version__,
     batch,
+    copy_colmap_model,
     initial_covariance,
     project,
     transform,
@@ -21,6 +23,7 @@ __all__ = [
     "__version__",
     "batch",
     "bundle_adjust",
+    "copy_colmap_model",
     "init_bound",
     "initial_covariance",
     "project",

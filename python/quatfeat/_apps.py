@@ -65,14 +65,17 @@ def _run(app: str, options: Dict[str, Any]) -> Dict[str, Any]:
     return json.loads(report)
 
 
-def bundle_adjust(bal_path: "str | os.PathLike[str]", points: str = "quaternion",
+def bundle_adjust(bal_path: "str | os.PathLike[str] | None" = None, points: str = "quaternion",
                   **options: Any) -> Dict[str, Any]:
-    """Bundle adjustment of the BAL problem at bal_path (quatfeat-bundle-adjust --bal
-    bal_path --points points): the dict of its --json document (costs, RMS errors,
-    iterations, timings, cheirality counts). Options are the app's flags, e.g.
-    max_iterations=20, solver="dense_schur", perturb_depth=0.5, fix_cameras=True; files
-    (json=, csv=, points_csv=, plot=) are written only when asked for. Needs a quatfeat
-    built with Ceres."""
+    """Bundle adjustment (quatfeat-bundle-adjust) of the BAL problem at bal_path, or of a
+    COLMAP model with colmap=DIR (text or binary; output=DIR writes the adjusted model there
+    in the same format, overwrite=True lets it replace an existing folder, the input
+    included, refine_intrinsics=True refines focal lengths and radial distortion), or of the
+    synthetic problem when neither is given: the dict of the app's --json document (costs,
+    RMS errors, iterations, timings, cheirality counts; for COLMAP also the ids of the points
+    written at infinity). Options are the app's flags, e.g. max_iterations=20,
+    solver="dense_schur", perturb_depth=0.5, fix_cameras=True; files (json=, csv=,
+    points_csv=, plot=) are written only when asked for. Needs a quatfeat built with Ceres."""
     if "bundle_adjust" not in _quatfeat._apps:
         raise RuntimeError("this quatfeat was built without Ceres: bundle_adjust is not available")
     return _run("bundle_adjust", {"bal": bal_path, "points": points, **options})

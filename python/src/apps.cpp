@@ -1,6 +1,7 @@
 // The apps from Python: _run_app(name, args) parses the flags and runs the app's module in
 // src/ exactly as its main() does, with the output captured and the JSON report returned.
 // python/quatfeat/_apps.py turns keyword arguments into the flags and the result into a dict.
+#include <filesystem>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -8,11 +9,14 @@
 #include <vector>
 
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/filesystem.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 #include <nlohmann/json.hpp>
 
+#include "bundle_adjustment/colmap_model.hpp"
 #include "module.hpp"
 #include "triangulation/init_bound_app.hpp"
 #include "triangulation/triangulation_app.hpp"
@@ -63,6 +67,33 @@ AppResult runByName(const std::string& name, const std::vector<std::string>& arg
   throw nb::value_error(("unknown app " + name).c_str());
 }
 
+// Reads the COLMAP model in `source` and writes it to `destination` (created when missing,
+// otherwise an empty folder) in `format` ("text", "binary", or the source's when empty).
+std::string copyColmapModel(const std::filesystem::path& source_path,
+                            const std::filesystem::path& destination_path,
+                            const std::optional<std::string>& format) {
+  const std::string source = source_path.string();
+  const std::string destination = destination_path.string();
+  namespace colmap = bundle_adjustment::colmap;
+  if (format && *format != "text" && *format != "binary") {
+    throw std::invalid_argument("format must be \"text\" or \"binary\", not \"" + *format + "\"");
+  }
+  nb::gil_scoped_release release;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(destination, ec) &&
+      !(fs::is_directory(destination, ec) && fs::is_empty(destination, ec))) {
+    throw std::invalid_argument(destination + " exists and is not an empty folder");
+  }
+  const colmap::Format in = colmap::detectFormat(source);
+  const colmap::Model model = colmap::readModel(source, in);
+  const colmap::Format out =
+      !format ? in : (*format == "text" ? colmap::Format::kText : colmap::Format::kBinary);
+  fs::create_directories(destination);
+  colmap::writeModel(model, destination, out);
+  return out == colmap::Format::kText ? "text" : "binary";
+}
+
 }  // namespace
 
 void bindApps(nb::module_& m) {
@@ -71,6 +102,13 @@ void bindApps(nb::module_& m) {
   names.push_back("bundle_adjust");
 #endif
   m.attr("_apps") = nb::cast(names);
+  m.def("copy_colmap_model", &copyColmapModel, "source"_a, "destination"_a, "format"_a = nb::none(),
+        "Reads the COLMAP sparse model in source (text or binary, with rigs and frames when "
+        "present; the camera models SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL and OPENCV) "
+        "and writes it to destination, a new or empty folder, in format (\"text\" or "
+        "\"binary\"; None: the source's). Every number is written so that it reads back bit "
+        "for bit. Returns the format written. Raises ValueError naming the file and line or "
+        "byte offset for a malformed model.");
   m.def("_run_app", &runByName, "name"_a, "args"_a,
         "Runs an app (one of _apps) with its flags: (stage, exit code, JSON report, out, err). "
         "The public functions are quatfeat.bundle_adjust, triangulation_experiment and "
