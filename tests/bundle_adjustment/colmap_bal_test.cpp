@@ -55,8 +55,8 @@ Model makeModel(std::uint32_t seed) {
     image.id = 10 + i;
     image.camera_id = m.cameras[i % 3].id;
     image.name = "image" + std::to_string(i) + ".png";
-    const Eigen::Quaterniond q(
-        Eigen::AngleAxisd(0.05 * uniform(rng), Eigen::Vector3d(uniform(rng), uniform(rng), 1.0).normalized()));
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(
+        0.05 * uniform(rng), Eigen::Vector3d(uniform(rng), uniform(rng), 1.0).normalized()));
     image.cam_from_world.q_wxyz = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
     image.cam_from_world.t = Eigen::Vector3d(-0.3 * i, 0.05 * uniform(rng), 0.1 * uniform(rng));
     m.images.push_back(image);
@@ -66,7 +66,7 @@ Model makeModel(std::uint32_t seed) {
     point.id = 100 + 2 * j;
     point.xyz = Eigen::Vector3d(3.0 * uniform(rng), 2.0 * uniform(rng), 8.0 + 4.0 * uniform(rng));
     for (Image& image : m.images) {
-      const Camera& camera = image.camera_id == 7 ? m.cameras[0]
+      const Camera& camera = image.camera_id == 7   ? m.cameras[0]
                              : image.camera_id == 3 ? m.cameras[1]
                                                     : m.cameras[2];
       const Eigen::Vector2d uv = colmapProject(camera, image.cam_from_world, point.xyz) +
@@ -97,8 +97,8 @@ TEST(BundleAdjustmentColmap, BalResidualIsColmapsReprojectionError) {
     const Point3D& point = m.points[mapping.point[static_cast<std::size_t>(o.point)]];
     const Eigen::Vector2d predicted =
         colmapProject(cameraOf(m, image), image.cam_from_world, point.xyz);
-    const Eigen::Vector2d observed = image.points2d[point.track[static_cast<std::size_t>(
-                                                         o.camera)].point2d_idx].xy;
+    const Eigen::Vector2d observed =
+        image.points2d[point.track[static_cast<std::size_t>(o.camera)].point2d_idx].xy;
     const std::optional<double> e2 =
         squaredReprojectionError(p, o, p.points[static_cast<std::size_t>(o.point)]);
     ASSERT_TRUE(e2.has_value());
