@@ -31,7 +31,6 @@ import argparse
 import csv
 import json
 import math
-import os
 import pathlib
 import shutil
 import statistics
