@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-pycolmap = pytest.importorskip("pycolmap")
+import pycolmap  # scripts/test-python.sh installs it: never skipped
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("ba_accuracy",
