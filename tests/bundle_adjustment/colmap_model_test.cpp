@@ -527,7 +527,8 @@ TEST(BundleAdjustmentColmapBadInput, DuplicateIds) {
                                 "/cameras.txt:1)");
   const std::string bin = copyOf("rig2", Format::kBinary);
   std::string images = readFile(bin + "/images.bin");
-  const Image& first = readModel(bin).images[0];
+  const Model model = readModel(bin);
+  const Image& first = model.images[0];
   const std::size_t at = 8 + 4 + 7 * 8 + 4 + first.name.size() + 1 + 8 + 24 * first.points2d.size();
   ASSERT_EQ(images[at], 2);  // image 2's id
   images[at] = 1;
