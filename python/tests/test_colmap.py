@@ -129,7 +129,7 @@ def test_copy_of_a_malformed_model_names_the_file_and_line(tmp_path):
 
 
 @pytest.mark.parametrize("fmt", ["text", "binary"])
-@pytest.mark.parametrize("points", ["quaternion", "cartesian"])
+@pytest.mark.parametrize("points", ["quaternion", "inverse_depth", "cartesian"])
 def test_adjusted_model_reads_back_in_pycolmap(tmp_path, fmt, points):
     start = _synthesize(tmp_path / "in", fmt, seed=3)
     report = quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out",

@@ -216,52 +216,72 @@ void fromPointBlocks(PointBlocks& blocks, BalProblem* problem) {
 // A BAL cost whose cameras are given as two blocks each, the pose [angle-axis, t] (6) and
 // the intrinsics [f, k1, k2] (3), so that cameras can share intrinsics: the inner cost (its
 // camera blocks first, the point last, as makeCost's costs) sees each camera as one block of
-// kBalCameraSize, and its Jacobians are split column-wise between the two.
+// kBalCameraSize, and its Jacobians are split column-wise between the two. Two cameras of
+// one residual (an inverse-depth point and its anchor) that share their intrinsics get one
+// intrinsics block, whose Jacobian is the sum of both cameras' columns (the chain rule).
 class SplitCameraCost final : public ceres::CostFunction {
  public:
   static constexpr int kPoseSize = 6;
   static constexpr int kIntrinsicsSize = kBalCameraSize - kPoseSize;
 
-  explicit SplitCameraCost(ceres::CostFunction* inner)
+  /// The outer blocks: the pose of camera 0, its intrinsics, the pose of camera 1, its
+  /// intrinsics unless `shared` (camera 1's are camera 0's), the point.
+  SplitCameraCost(ceres::CostFunction* inner, bool shared)
       : inner_(inner), cameras_(static_cast<int>(inner->parameter_block_sizes().size()) - 1) {
+    if (cameras_ < 1 || cameras_ > 2) throw std::logic_error("SplitCameraCost: 1 or 2 cameras");
     set_num_residuals(inner->num_residuals());
+    int next = 0;
     for (int c = 0; c < cameras_; ++c) {
+      pose_[static_cast<std::size_t>(c)] = next++;
       mutable_parameter_block_sizes()->push_back(kPoseSize);
-      mutable_parameter_block_sizes()->push_back(kIntrinsicsSize);
+      if (c == 1 && shared) {
+        intrinsics_[1] = intrinsics_[0];
+      } else {
+        intrinsics_[static_cast<std::size_t>(c)] = next++;
+        mutable_parameter_block_sizes()->push_back(kIntrinsicsSize);
+      }
     }
+    point_ = next;
     mutable_parameter_block_sizes()->push_back(inner->parameter_block_sizes().back());
   }
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
+    const auto n = static_cast<std::size_t>(cameras_);
     std::array<std::array<double, kBalCameraSize>, 2> cameras{};
     std::array<const double*, 3> inner_parameters{};
-    for (int c = 0; c < cameras_; ++c) {
-      auto& camera = cameras[static_cast<std::size_t>(c)];
-      std::copy_n(parameters[2 * c], kPoseSize, camera.begin());
-      std::copy_n(parameters[2 * c + 1], kIntrinsicsSize, camera.begin() + kPoseSize);
-      inner_parameters[static_cast<std::size_t>(c)] = camera.data();
+    for (std::size_t c = 0; c < 2 && c < n; ++c) {
+      std::copy_n(parameters[pose_[c]], kPoseSize, cameras[c].begin());
+      std::copy_n(parameters[intrinsics_[c]], kIntrinsicsSize, cameras[c].begin() + kPoseSize);
+      inner_parameters[c] = cameras[c].data();
     }
-    inner_parameters[static_cast<std::size_t>(cameras_)] = parameters[2 * cameras_];
+    inner_parameters[n] = parameters[point_];
     if (jacobians == nullptr) return inner_->Evaluate(inner_parameters.data(), residuals, nullptr);
     const int rows = num_residuals();
     std::array<std::array<double, 2 * kBalCameraSize>, 2> camera_jacobians{};
     std::array<double*, 3> inner_jacobians{};
-    for (int c = 0; c < cameras_; ++c) {
-      if (jacobians[2 * c] != nullptr || jacobians[2 * c + 1] != nullptr)
-        inner_jacobians[static_cast<std::size_t>(c)] =
-            camera_jacobians[static_cast<std::size_t>(c)].data();
+    for (std::size_t c = 0; c < 2 && c < n; ++c) {
+      if (jacobians[pose_[c]] != nullptr || jacobians[intrinsics_[c]] != nullptr)
+        inner_jacobians[c] = camera_jacobians[c].data();
     }
-    inner_jacobians[static_cast<std::size_t>(cameras_)] = jacobians[2 * cameras_];
+    inner_jacobians[n] = jacobians[point_];
     if (!inner_->Evaluate(inner_parameters.data(), residuals, inner_jacobians.data())) return false;
-    for (int c = 0; c < cameras_; ++c) {
-      const double* J = camera_jacobians[static_cast<std::size_t>(c)].data();
+    for (std::size_t c = 0; c < 2 && c < n; ++c) {  // a shared block's Jacobian accumulates
+      double* J_k = jacobians[intrinsics_[c]];
+      if (J_k != nullptr && (c == 0 || intrinsics_[1] != intrinsics_[0]))
+        std::fill_n(J_k, rows * kIntrinsicsSize, 0.0);
+    }
+    for (std::size_t c = 0; c < 2 && c < n; ++c) {
+      const double* J = camera_jacobians[c].data();
+      double* J_pose = jacobians[pose_[c]];
+      double* J_k = jacobians[intrinsics_[c]];
       for (int r = 0; r < rows; ++r) {
-        if (jacobians[2 * c] != nullptr)
-          std::copy_n(J + r * kBalCameraSize, kPoseSize, jacobians[2 * c] + r * kPoseSize);
-        if (jacobians[2 * c + 1] != nullptr)
-          std::copy_n(J + r * kBalCameraSize + kPoseSize, kIntrinsicsSize,
-                      jacobians[2 * c + 1] + r * kIntrinsicsSize);
+        if (J_pose != nullptr)
+          std::copy_n(J + r * kBalCameraSize, kPoseSize, J_pose + r * kPoseSize);
+        if (J_k != nullptr) {
+          for (int k = 0; k < kIntrinsicsSize; ++k)
+            J_k[r * kIntrinsicsSize + k] += J[r * kBalCameraSize + kPoseSize + k];
+        }
       }
     }
     return true;
@@ -270,6 +290,9 @@ class SplitCameraCost final : public ceres::CostFunction {
  private:
   std::unique_ptr<ceres::CostFunction> inner_;
   int cameras_;
+  std::array<int, 2> pose_{};
+  std::array<int, 2> intrinsics_{};
+  int point_ = 0;
 };
 
 // The intrinsics blocks of SolveOptions::intrinsics_group: one [f, k1, k2] per group, taken
@@ -300,13 +323,14 @@ class SharedIntrinsics {
   /// Wraps a cost made for 9-parameter cameras and splits its camera blocks.
   void split(std::unique_ptr<ceres::CostFunction>* cost, std::vector<double*>* blocks) {
     std::vector<double*> split_blocks;
+    const bool shared = blocks->size() == 3 && of((*blocks)[0]) == of((*blocks)[1]);
     for (std::size_t b = 0; b + 1 < blocks->size(); ++b) {
       split_blocks.push_back((*blocks)[b]);
-      split_blocks.push_back(of((*blocks)[b]));
+      if (!(b == 1 && shared)) split_blocks.push_back(of((*blocks)[b]));
     }
     split_blocks.push_back(blocks->back());
     *blocks = std::move(split_blocks);
-    cost->reset(new SplitCameraCost(cost->release()));
+    cost->reset(new SplitCameraCost(cost->release(), shared));
   }
 
   /// Holds each group's block constant, or its held entries through a SubsetManifold.

@@ -216,6 +216,35 @@ TEST(BundleAdjustmentColmap, SharedIntrinsicsStayShared) {
   EXPECT_EQ(back.cameras[2].params[0], back.cameras[2].params[1]);  // fx == fy still
 }
 
+// Every point model minimizes the same objective: with the intrinsics shared and refined they
+// reach the same cost. Inverse-depth residuals whose camera and anchor share a camera's
+// intrinsics hold that block once, with both cameras' Jacobian columns summed (a wrong sum
+// would stop the solve elsewhere).
+TEST(BundleAdjustmentColmap, SharedIntrinsicsSameOptimumForEveryPointModel) {
+  Model m = makeModel(7);
+  for (Camera& c : m.cameras) {
+    c.params[0] *= 0.995;
+    if (c.model == CameraModel::kPinhole) c.params[1] = c.params[0];
+  }
+  BalMapping mapping;
+  const BalProblem start = toBalProblem(m, true, &mapping);
+  std::vector<double> costs;
+  for (const PointModel model :
+       {PointModel::kCartesian, PointModel::kInverseDepth, PointModel::kQuaternion}) {
+    BalProblem p = start;
+    SolveOptions options;
+    options.points = model;
+    options.intrinsics_group = mapping.intrinsics_group;
+    options.refined_intrinsics = mapping.refined_intrinsics;
+    options.max_iterations = 100;
+    const SolveReport r = solveBundleAdjustment(&p, options);
+    EXPECT_EQ(r.termination, "CONVERGENCE") << toString(model);
+    costs.push_back(r.final_cost);
+  }
+  EXPECT_NEAR(costs[1], costs[0], 1e-6 * costs[0]);
+  EXPECT_NEAR(costs[2], costs[0], 1e-6 * costs[0]);
+}
+
 TEST(BundleAdjustmentColmap, HeldIntrinsicsDoNotMove) {
   Model m = makeModel(6);
   BalMapping mapping;
