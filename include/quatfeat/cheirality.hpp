@@ -61,35 +61,40 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> cheiralRepresentative(
 namespace internal {
 
 /// cheiralBoxplus once the ordinary step r = boxplusCoeffs(x, d) (|d|^2 = theta2) has left
-/// the hemisphere or is longer than pi: the stopped or projected step. Kept out of line so
-/// that the common case inlines into its callers as boxplus plus one comparison.
+/// the hemisphere or is longer than pi, or x is held at infinity: the stopped or projected
+/// step. Kept out of line so that the common case inlines into its callers as boxplus plus
+/// one comparison.
 template <typename DerivedX, typename DerivedD>
 EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusStop(
     const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
-    const typename DerivedX::Scalar& theta2, Eigen::Matrix<typename DerivedX::Scalar, 4, 1> r) {
+    const typename DerivedX::Scalar& theta2, Eigen::Matrix<typename DerivedX::Scalar, 4, 1> r,
+    bool held) {
   using Scalar = typename DerivedX::Scalar;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   using std::atan2;
   using std::sqrt;
-  const Scalar theta = sqrt(theta2);
-  const Vector3 u = d / theta;
   const auto v = x.template head<3>();
-  const Scalar c = u.dot(v);
-  // At infinity a step with u . v >= 0 (+0 and -0 alike: exactly along the boundary) leaves
-  // at once: s* = 0.
-  const Scalar s_star = x(3) == Scalar(0) && !(c < Scalar(0)) ? Scalar(0) : atan2(x(3), c);
-  if (s_star > Scalar(0)) {
-    if (theta <= s_star) {  // the step ended at b < 0 only by rounding: onto the boundary
-      r(3) = Scalar(0);
+  // Held at infinity: every step moves along the plane at infinity (s* = 0).
+  bool along_infinity = held;
+  if (!held) {
+    const Scalar theta = sqrt(theta2);
+    const Vector3 u = d / theta;
+    const Scalar c = u.dot(v);
+    // At infinity a step with u . v >= 0 (+0 and -0 alike: exactly along the boundary)
+    // leaves at once: s* = 0.
+    const Scalar s_star = x(3) == Scalar(0) && !(c < Scalar(0)) ? Scalar(0) : atan2(x(3), c);
+    if (s_star > Scalar(0)) {
+      // theta <= s*: the step ended at b < 0 only by rounding; r goes onto the boundary.
+      if (theta > s_star) r = boxplusCoeffs(x, Vector3(s_star * u));
     } else {
-      r = boxplusCoeffs(x, Vector3(s_star * u));
-      r(3) = Scalar(0);
+      along_infinity = true;
     }
-  } else {
-    // At infinity, stepping outward or along it: move along the plane at infinity.
-    r = boxplusCoeffs(x, Vector3(d - d.dot(v) * v));
-    r(3) = Scalar(0);
   }
+  if (along_infinity) {
+    // The step's component along v, the only one that changes b to first order, dropped.
+    r = boxplusCoeffs(x, Vector3(d - d.dot(v) * v));
+  }
+  r(3) = Scalar(0);
   const Scalar n2 = r.template head<3>().squaredNorm();
   if (n2 > Scalar(0)) {
     r.template head<3>() /= sqrt(n2);
@@ -101,6 +106,11 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusS
 
 }  // namespace internal
 
+/// How cheiralBoxplus treats a point at infinity (b = 0): kFree, a step may take it back to
+/// finite depth; kHeld, it is held at infinity (CheiralityActiveSet decides when): every step
+/// moves it along the plane at infinity.
+enum class AtInfinity { kFree, kHeld };
+
 /// boxplus restricted to the closed hemisphere b >= 0: Exp(d) (x)JPL x, except that a step
 /// that would carry b through zero stops where it reaches infinity.
 ///
@@ -110,28 +120,41 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusS
 /// - |d| <= s*: the ordinary boxplus (b stays >= 0 all the way);
 /// - |d| > s* > 0: the point stops at q(s*) = [w; 0], the point at infinity the step
 ///   reached, on the side it came from (b set to exactly 0, w normalized);
-/// - s* = 0 (x at infinity and the step points outward, or along the boundary): the
-///   step's component along x_v, the only one that changes b to first order, is dropped and
-///   the point moves along the plane at infinity, b staying exactly 0.
+/// - s* = 0 (x at infinity and the step points outward, or along the boundary), or x at
+///   infinity and held (at_infinity = kHeld): the step's component along x_v, the only one
+///   that changes b to first order, is dropped and the point moves along the plane at
+///   infinity, b staying exactly 0. Held, this is the derivative-exact Plus of the model
+///   whose PlusJacobian has no b row (docs/cheirality.md, section 5).
 /// x must be unit with x_b >= 0 (see cheiralRepresentative). Sets *stopped (when given) to
-/// whether the step was shortened or projected. Costs one comparison more than boxplus
-/// unless the step ends at b < 0 or is longer than pi.
+/// whether the step was shortened or projected (always, for a held point at infinity).
+/// Costs one comparison more than boxplus unless the step ends at b < 0 or is longer than
+/// pi, or the point is held.
 template <typename DerivedX, typename DerivedD>
 EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(
     const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
-    bool* stopped = nullptr) {
+    AtInfinity at_infinity, bool* stopped = nullptr) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedX, 4);
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
   using Scalar = typename DerivedX::Scalar;
   const Scalar pi = Scalar(kPi<double>);
+  const bool held = at_infinity == AtInfinity::kHeld && x(3) == Scalar(0);
   Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
   const Scalar theta2 = d.squaredNorm();
   // Two zeros of b(s) are pi apart: a step shorter than pi that ends at b >= 0 never left
   // the hemisphere.
-  const bool inside = !(r(3) < Scalar(0)) && theta2 < pi * pi;
+  const bool inside = !held && !(r(3) < Scalar(0)) && theta2 < pi * pi;
   if (stopped != nullptr) *stopped = !inside;
   if (inside) return r;
-  return internal::cheiralBoxplusStop(x, d, theta2, r);
+  return internal::cheiralBoxplusStop(x, d, theta2, r, held);
+}
+
+/// cheiralBoxplus for a point that is not held: a point at infinity may step back to finite
+/// depth.
+template <typename DerivedX, typename DerivedD>
+EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
+    bool* stopped = nullptr) {
+  return cheiralBoxplus(x, d, AtInfinity::kFree, stopped);
 }
 
 }  // namespace quatfeat

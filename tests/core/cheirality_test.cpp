@@ -142,7 +142,7 @@ TYPED_TEST(CoreCheirality, NoStepEverEndsBeyondInfinity) {
   }
 }
 
-TYPED_TEST(CoreCheirality, PointAtInfinityMovesAlongThePlaneAtInfinityOrInward) {
+TYPED_TEST(CoreCheirality, PointAtInfinityMovesAlongThePlaneAtInfinityOrInwardUnlessHeld) {
   using Scalar = TypeParam;
   using V3 = typename TestFixture::V3;
   using V4 = typename TestFixture::V4;
@@ -164,6 +164,20 @@ TYPED_TEST(CoreCheirality, PointAtInfinityMovesAlongThePlaneAtInfinityOrInward) 
   EXPECT_FALSE(stopped);
   EXPECT_GT(in(3), Scalar(0.29));
   EXPECT_EQ(in, boxplusCoeffs(x, V3(Scalar(-0.3) * v)));
+  // Held (AtInfinity::kHeld): inward, outward or along, only along the plane at infinity.
+  for (const double along : {-0.3, 0.0, 0.3}) {
+    stopped = false;
+    const V4 held = cheiralBoxplus(x, V3(Scalar(along) * v + Scalar(0.2) * tangential),
+                                   AtInfinity::kHeld, &stopped);
+    EXPECT_TRUE(stopped);
+    EXPECT_EQ(held(3), Scalar(0));
+    EXPECT_LE((held - r).norm(), 10 * TestFixture::tol());  // r's v component was dropped alike
+  }
+  // Only a point at infinity is held: elsewhere kHeld is kFree.
+  const V4 finite = V4(Scalar(0.6), Scalar(0), Scalar(0.8), Scalar(0.1)).normalized();
+  const V3 d = Scalar(-0.3) * v + Scalar(0.2) * tangential;
+  EXPECT_EQ(cheiralBoxplus(finite, d, AtInfinity::kHeld), cheiralBoxplus(finite, d));
+  EXPECT_EQ(cheiralBoxplus(x, d, AtInfinity::kFree), cheiralBoxplus(x, d));
 }
 
 TYPED_TEST(CoreCheirality, StopIsContinuousInTheStep) {
