@@ -56,10 +56,10 @@ struct CheiralQuaternion {
     return std::make_unique<quatfeat::CheiralFeatureQuaternionManifold>();
   }
 };
-struct CheiralQuaternionTracking {  // as the bundle adjuster uses it, nothing held
+struct CheiralQuaternionHoldable {  // as CheiralityActiveSet makes it, nothing held
   static std::unique_ptr<ceres::Manifold> make() {
-    return std::make_unique<quatfeat::CheiralFeatureQuaternionManifold>(
-        quatfeat::CheiralBoundary::TrackBoundary{});
+    static const bool held = false;
+    return std::make_unique<quatfeat::CheiralFeatureQuaternionManifold>(&held);
   }
 };
 struct Sphere {
@@ -104,7 +104,7 @@ void BM_Manifold(benchmark::State& state) {
 #define QUATFEAT_BENCHMARK_MANIFOLDS(op)                          \
   BENCHMARK_TEMPLATE(BM_Manifold, Quaternion, op);                \
   BENCHMARK_TEMPLATE(BM_Manifold, CheiralQuaternion, op);         \
-  BENCHMARK_TEMPLATE(BM_Manifold, CheiralQuaternionTracking, op); \
+  BENCHMARK_TEMPLATE(BM_Manifold, CheiralQuaternionHoldable, op); \
   BENCHMARK_TEMPLATE(BM_Manifold, Sphere, op);                    \
   BENCHMARK_TEMPLATE(BM_Manifold, EigenQuaternion, op)
 QUATFEAT_BENCHMARK_MANIFOLDS(kPlus);

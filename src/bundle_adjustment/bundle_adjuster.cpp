@@ -382,23 +382,23 @@ bool addObservation(ceres::Problem* problem, const SolveOptions& options, const 
 //   side of its anchor the point starts on;
 // - sphere: ceres::SphereManifold<4>, plain Ceres (no cheirality);
 // - cartesian: Euclidean.
-// With cheirality enforced and hold_at_infinity every cheiral point gets its own tracking
-// manifold and CheiralityActiveSet holds points at infinity while their cost pushes outward
-// (docs/cheirality.md); otherwise the manifolds are shared, stateless objects.
+// With cheirality enforced and hold_at_infinity every cheiral point is added to one
+// CheiralityActiveSet, which gives it its own manifold and holds it at infinity while its
+// cost pushes outward (docs/cheirality.md); otherwise the manifolds are shared, stateless
+// objects.
 class PointManifolds {
  public:
   explicit PointManifolds(const SolveOptions& options)
       : options_(options),
         cheiral_(cheiralPoints(options)),
-        active_set_(cheiral_ && options.hold_at_infinity) {}
+        hold_at_infinity_(cheiral_ && options.hold_at_infinity) {}
 
   /// Problem options for a problem whose points this object will manage.
   ceres::Problem::Options problemOptions() {
     ceres::Problem::Options o;
     o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    if (active_set_) o.evaluation_callback = &held_;
-    return o;
+    return hold_at_infinity_ ? active_set_.problemOptions(o) : o;
   }
 
   /// Sets the manifold of point block p (already in *problem).
@@ -410,16 +410,11 @@ class PointManifolds {
     static ceres::SphereManifold<4> sphere;
     const bool quaternion_points = options_.points == PointModel::kQuaternion;
     const double side = !quaternion_points && p[2] < 0.0 ? -1.0 : 1.0;
-    if (active_set_) {
-      held_.watch(problem);
+    if (hold_at_infinity_) {
       if (quaternion_points) {
-        auto& m = quaternions_.emplace_back(CheiralBoundary::TrackBoundary{});
-        problem->SetManifold(p, &m);
-        held_.add(p, &m);
+        active_set_.addPoint(problem, p);
       } else {
-        auto& m = inverse_depths_.emplace_back(side, CheiralBoundary::TrackBoundary{});
-        problem->SetManifold(p, &m);
-        held_.add(p, &m);
+        active_set_.addInverseDepthPoint(problem, p, side);
       }
     } else if (quaternion_points) {
       problem->SetManifold(
@@ -434,11 +429,8 @@ class PointManifolds {
  private:
   const SolveOptions& options_;
   bool cheiral_;
-  bool active_set_;
-  CheiralityActiveSet held_;
-  // Deques: the manifolds' addresses must not move as points are added.
-  std::deque<CheiralFeatureQuaternionManifold> quaternions_;
-  std::deque<CheiralInverseDepthManifold> inverse_depths_;
+  bool hold_at_infinity_;
+  CheiralityActiveSet active_set_;  // owns the held points' manifolds
 };
 
 ceres::LinearSolverType parseLinearSolver(const std::string& name) {

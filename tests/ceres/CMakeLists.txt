@@ -19,3 +19,7 @@ quatfeat_add_test(quatfeat_ceres_cheiral_test
 quatfeat_add_test(quatfeat_ceres_cheiral_inverse_depth_test
   SOURCES cheiral_inverse_depth_test.cpp
   LIBS quatfeat::ceres GTest::gmock)
+
+quatfeat_add_test(quatfeat_ceres_active_set_test
+  SOURCES cheirality_active_set_test.cpp
+  LIBS quatfeat::ceres)

@@ -1,6 +1,6 @@
 // CheiralInverseDepthManifold and CheiralityActiveSet with anchored inverse-depth points
 // (bal_inverse_depth.hpp): Ceres' manifold invariants inside the half-space side * rho >= 0,
-// the clamp at rho = 0, tracking mode by its own tests, and small solves in which the
+// the clamp at rho = 0, holding at infinity by its own tests, and small solves in which the
 // Euclidean block sends a point through infinity.
 #include <cmath>
 #include <random>
@@ -31,7 +31,6 @@ using ceres::Vector;
 using ceres::XMinusXIsZeroAt;
 using ceres::XPlusZeroIsXAt;
 
-using Tracking = CheiralInverseDepthManifold::TrackBoundary;
 using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
 // [alpha, beta, rho] with alpha, beta ~ N(0, 0.5) and side * rho uniform in [lo, hi].
@@ -58,10 +57,13 @@ TEST(CeresCheiralInverseDepthManifold, InvariantsHoldInsideTheDomain) {
   test::Random rng(5);
   for (const double side : {1.0, -1.0}) {
     const CheiralInverseDepthManifold manifold(side);
+    // A manifold that can be held, held: inside the domain it is the same manifold.
+    const bool held = true;
+    const CheiralInverseDepthManifold holdable(side, &held);
     EXPECT_EQ(manifold.AmbientSize(), 3);
     EXPECT_EQ(manifold.TangentSize(), 3);
-    EXPECT_EQ(manifold.boundaryCoordinate(), 2);
-    EXPECT_EQ(manifold.boundarySign(), side);
+    EXPECT_EQ(manifold.side(), side);
+    EXPECT_EQ(holdable.side(), side);
     int checked = 0;
     while (checked < 300) {
       const Eigen::Vector3d x = randomPoint(rng, side, 0.1, 2.0);
@@ -72,6 +74,9 @@ TEST(CeresCheiralInverseDepthManifold, InvariantsHoldInsideTheDomain) {
       if (side * (x(2) + delta(2)) < 0.05 || side * (x(2) - delta(2)) < 0.05) continue;
       SCOPED_TRACE(side);
       EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, Vector(x), Vector(delta), Vector(y), 1e-9);
+      {  // the macro declares its locals: one scope each
+        EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(holdable, Vector(x), Vector(delta), Vector(y), 1e-9);
+      }
       ++checked;
     }
   }
@@ -108,7 +113,7 @@ TEST(CeresCheiralInverseDepthManifold, PlusIsEuclideanUnlessRhoWouldCross) {
     const Eigen::Vector3d at_infinity(0.1, -0.2, 0.0);
     EXPECT_EQ(plus(manifold, at_infinity, Eigen::Vector3d(0.0, 0.0, -side * 0.1))(2), 0.0);
     EXPECT_EQ(plus(manifold, at_infinity, Eigen::Vector3d(0.0, 0.0, side * 0.1))(2), side * 0.1);
-    // The Jacobians are the identity everywhere when not tracking.
+    // The Jacobians of the stateless manifold are the identity everywhere.
     EXPECT_EQ(plusJacobian(manifold, x), RowMajor3::Identity());
     EXPECT_EQ(plusJacobian(manifold, at_infinity), RowMajor3::Identity());
   }
@@ -120,14 +125,15 @@ TEST(CeresCheiralInverseDepthManifold, NeverLeavesTheDomain) {
   std::bernoulli_distribution on_boundary(0.2);
   for (const double side : {1.0, -1.0}) {
     const CheiralInverseDepthManifold manifold(side);
-    const CheiralInverseDepthManifold tracking(side, Tracking{});
+    const bool held = true;
+    const CheiralInverseDepthManifold holdable(side, &held);
     int clamped = 0;
     for (int i = 0; i < 5000; ++i) {
       Eigen::Vector3d x = randomPoint(rng, side, 0.0, 3.0);
       if (on_boundary(rng.engine())) x(2) = 0.0;
       const Eigen::Vector3d d =
           Eigen::Vector3d(std::pow(10.0, exponent(rng.engine())) * rng.gaussian3());
-      for (const CheiralInverseDepthManifold* m : {&manifold, &tracking}) {
+      for (const CheiralInverseDepthManifold* m : {&manifold, &holdable}) {
         const Eigen::Vector3d r = plus(*m, x, d);
         ASSERT_TRUE(r.allFinite()) << x.transpose() << " + " << d.transpose();
         ASSERT_GE(side * r(2), 0.0) << x.transpose() << " + " << d.transpose();
@@ -146,17 +152,15 @@ TEST(CeresCheiralInverseDepthManifold, NeverLeavesTheDomain) {
 TEST(CeresCheiralInverseDepthManifold, HeldPointKeepsRhoAtZero) {
   for (const double side : {1.0, -1.0}) {
     SCOPED_TRACE(side);
-    const CheiralInverseDepthManifold manifold(side, Tracking{});
-    EXPECT_TRUE(manifold.tracking());
+    bool held = false;
+    const CheiralInverseDepthManifold manifold(side, &held);
     const Eigen::Vector3d x(0.1, -0.2, 0.0);
     const Eigen::Vector3d inward(0.03, -0.04, side * 0.5);
-    // Not pinned: the identity, and a step inward reaches finite depth.
-    EXPECT_FALSE(manifold.pinned());
+    // Not held: the identity, and a step inward reaches finite depth.
     EXPECT_EQ(plusJacobian(manifold, x), RowMajor3::Identity());
     EXPECT_EQ(plus(manifold, x, inward), Eigen::Vector3d(x + inward));
 
-    manifold.setPinned(true);
-    EXPECT_TRUE(manifold.pinned());
+    held = true;
     RowMajor3 expected = RowMajor3::Identity();
     expected(2, 2) = 0.0;
     const RowMajor3 J = plusJacobian(manifold, x);
@@ -179,22 +183,19 @@ TEST(CeresCheiralInverseDepthManifold, HeldPointKeepsRhoAtZero) {
       EXPECT_EQ(r(1), x(1) + d(1));
       EXPECT_EQ(r(2), 0.0);
     }
-    // A point off the boundary is never held, pinned or not.
+    // A point off the boundary is never held.
     const Eigen::Vector3d finite(0.1, -0.2, side * 1e-3);
     EXPECT_EQ(plusJacobian(manifold, finite), RowMajor3::Identity());
     ASSERT_TRUE(manifold.RightMultiplyByPlusJacobian(finite.data(), 2, A.data(), AJ.data()));
     EXPECT_EQ(AJ, A);
     EXPECT_EQ(plus(manifold, finite, inward), Eigen::Vector3d(finite + inward));
     // Released: the identity again.
-    manifold.setPinned(false);
+    held = false;
     EXPECT_EQ(plusJacobian(manifold, x), RowMajor3::Identity());
     EXPECT_EQ(plus(manifold, x, inward), Eigen::Vector3d(x + inward));
   }
-  // A shared (non-tracking) manifold ignores setPinned.
+  // The stateless manifold is never held.
   const CheiralInverseDepthManifold shared(1.0);
-  EXPECT_FALSE(shared.tracking());
-  shared.setPinned(true);
-  EXPECT_FALSE(shared.pinned());
   const Eigen::Vector3d x(0.1, -0.2, 0.0);
   EXPECT_EQ(plusJacobian(shared, x), RowMajor3::Identity());
   EXPECT_EQ(plus(shared, x, Eigen::Vector3d(0.0, 0.0, 0.5))(2), 0.5);
@@ -223,13 +224,12 @@ struct TinyProblem {
     return r;
   }
 
-  // Solves with the given manifold (none: Euclidean) and active set, returns the summary.
-  ceres::Solver::Summary solve(CheiralInverseDepthManifold* manifold,
-                               CheiralityActiveSet* active_set) {
+  // Solves with the point added to the active set on `side`, or without one with a
+  // Euclidean block; returns the summary.
+  ceres::Solver::Summary solve(CheiralityActiveSet* active_set, double side = 1.0) {
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.evaluation_callback = active_set;
-    ceres::Problem problem(po);
+    ceres::Problem problem(active_set != nullptr ? active_set->problemOptions(po) : po);
     problem.AddResidualBlock(
         new BalInverseDepthAnchorAnalyticCost(observations[0].x(), observations[0].y()), nullptr,
         cameras[0].data(), q.data());
@@ -239,11 +239,7 @@ struct TinyProblem {
           cameras[i].data(), cameras[0].data(), q.data());
     }
     for (auto& c : cameras) problem.SetParameterBlockConstant(c.data());
-    if (manifold != nullptr) problem.SetManifold(q.data(), manifold);
-    if (active_set != nullptr) {
-      active_set->watch(&problem);
-      active_set->add(q.data(), manifold);
-    }
+    if (active_set != nullptr) active_set->addInverseDepthPoint(&problem, q.data(), side);
     return test::solveTinyProblem(&problem);
   }
 };
@@ -258,18 +254,17 @@ TEST(CeresCheiralInverseDepthManifold, EuclideanBlockCrossesInfinityButCheiralDo
   const Eigen::Vector3d start = plain_problem.q;
   const Eigen::Vector3d behind = plain_problem.inverseDepthOf(kBehind);
   ASSERT_LT(behind(2), 0.0);
-  const ceres::Solver::Summary plain_summary = plain_problem.solve(nullptr, nullptr);
+  const ceres::Solver::Summary plain_summary = plain_problem.solve(nullptr);
   EXPECT_LT(plain_problem.q(2), 0.0) << plain_problem.q.transpose();
   EXPECT_LT(plain_summary.final_cost, 1e-16) << plain_summary.message;
   EXPECT_LE((plain_problem.q - behind).norm(), 1e-9 * behind.norm()) << plain_problem.q.transpose();
 
   TinyProblem cheiral_problem(kBehind, start);
-  CheiralInverseDepthManifold tracking(1.0, Tracking{});
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = cheiral_problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = cheiral_problem.solve(&active_set);
   EXPECT_EQ(cheiral_problem.q(2), 0.0);  // stopped at infinity, exactly
-  EXPECT_EQ(active_set.held(), 1);
-  EXPECT_TRUE(tracking.pinned());
+  EXPECT_EQ(active_set.numHeld(), 1);
+  EXPECT_TRUE(active_set.isHeld(cheiral_problem.q.data()));
   EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
   // The constrained optimum: a point at infinity projects alike in these three cameras (pure
   // translations), at the anchor's normalized point [alpha, beta]; the best one is the mean
@@ -285,13 +280,12 @@ TEST(CeresCheiralInverseDepthManifold, PointAtInfinityComesBackToFiniteDepth) {
   const Eigen::Vector3d q_true = problem.inverseDepthOf(truth);
   ASSERT_GT(q_true(2), 0.0);
   problem.q << q_true(0), q_true(1), 0.0;
-  CheiralInverseDepthManifold tracking(1.0, Tracking{});
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = problem.solve(&active_set);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.message;
   EXPECT_LE((problem.q - q_true).norm(), 1e-8 * q_true.norm()) << problem.q.transpose();
-  EXPECT_EQ(active_set.held(), 0);
-  EXPECT_FALSE(tracking.pinned());
+  EXPECT_EQ(active_set.numHeld(), 0);
+  EXPECT_FALSE(active_set.isHeld(problem.q.data()));
 }
 
 TEST(CeresCheiralInverseDepthManifold, TruePointAtInfinityIsReachedFromFiniteDepth) {
@@ -299,9 +293,8 @@ TEST(CeresCheiralInverseDepthManifold, TruePointAtInfinityIsReachedFromFiniteDep
   TinyProblem problem(truth.normalized(), Eigen::Vector3d::Zero());
   problem.q = problem.inverseDepthOf(Eigen::Vector4d(0.1, 0.05, -1.0, 0.25));
   ASSERT_GT(problem.q(2), 0.0);
-  CheiralInverseDepthManifold tracking(1.0, Tracking{});
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = problem.solve(&active_set);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.message;
   EXPECT_GE(problem.q(2), 0.0);
   EXPECT_LT(problem.q(2), 1e-8);
@@ -317,11 +310,11 @@ TEST(CeresCheiralInverseDepthManifold, PointBehindItsAnchorStaysBehind) {
   TinyProblem problem(in_front, Eigen::Vector3d::Zero());
   problem.q = problem.inverseDepthOf(Eigen::Vector4d(0.3, 0.2, 400.0, 1.0));
   ASSERT_LT(problem.q(2), 0.0);
-  CheiralInverseDepthManifold tracking(-1.0, Tracking{});
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = problem.solve(&active_set, -1.0);
   EXPECT_EQ(problem.q(2), 0.0);
-  EXPECT_EQ(active_set.held(), 1);
+  EXPECT_EQ(active_set.numHeld(), 1);
+  EXPECT_TRUE(active_set.isHeld(problem.q.data()));
   EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
 }
 

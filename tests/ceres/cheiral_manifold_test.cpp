@@ -30,8 +30,6 @@ using ceres::Vector;
 using ceres::XMinusXIsZeroAt;
 using ceres::XPlusZeroIsXAt;
 
-using Tracking = CheiralFeatureQuaternionManifold::TrackBoundary;
-
 Eigen::Vector4d randomHemisphere(test::Random& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Eigen::Vector4d v(n(rng.engine()), n(rng.engine()), n(rng.engine()), n(rng.engine()));
@@ -40,6 +38,9 @@ Eigen::Vector4d randomHemisphere(test::Random& rng) {
 
 TEST(CeresCheiralManifold, InvariantsHoldInsideTheHemisphere) {
   const CheiralFeatureQuaternionManifold manifold;
+  // A manifold that can be held, held: inside the hemisphere it is the same manifold.
+  const bool held = true;
+  const CheiralFeatureQuaternionManifold holdable(&held);
   test::Random rng(5);
   int checked = 0;
   while (checked < 300) {
@@ -52,6 +53,9 @@ TEST(CeresCheiralManifold, InvariantsHoldInsideTheHemisphere) {
       continue;
     }
     EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, Vector(x), Vector(delta), Vector(y), 1e-9);
+    {  // the macro declares its locals: one scope each
+      EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(holdable, Vector(x), Vector(delta), Vector(y), 1e-9);
+    }
     ++checked;
   }
 }
@@ -93,7 +97,8 @@ TEST(CeresCheiralManifold, OutOfDomainPointIsTreatedAsItsRepresentative) {
 }
 
 TEST(CeresCheiralManifold, HeldPointMovesOnlyAlongThePlaneAtInfinity) {
-  const CheiralFeatureQuaternionManifold manifold{Tracking{}};
+  bool held = false;
+  const CheiralFeatureQuaternionManifold manifold(&held);
   const Eigen::Vector4d x(0.6, 0.0, 0.8, 0.0);
   double J[12];
   double F[12];
@@ -101,8 +106,11 @@ TEST(CeresCheiralManifold, HeldPointMovesOnlyAlongThePlaneAtInfinity) {
   // Not held: the full F, and a step inward reaches finite depth.
   manifold.PlusJacobian(x.data(), J);
   for (int k = 0; k < 12; ++k) EXPECT_EQ(J[k], F[k]);
-  manifold.setPinned(true);
-  EXPECT_TRUE(manifold.pinned());
+  const Eigen::Vector3d inward = -0.1 * x.head<3>();
+  Eigen::Vector4d r;
+  manifold.Plus(x.data(), inward.data(), r.data());
+  EXPECT_GT(r(3), 0.0);
+  held = true;
   manifold.PlusJacobian(x.data(), J);
   for (int k = 0; k < 9; ++k) EXPECT_EQ(J[k], F[k]);
   for (int k = 9; k < 12; ++k) EXPECT_EQ(J[k], 0.0);
@@ -113,27 +121,45 @@ TEST(CeresCheiralManifold, HeldPointMovesOnlyAlongThePlaneAtInfinity) {
   manifold.RightMultiplyByPlusJacobian(x.data(), 2, A.data(), AJ.data());
   const Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> Jm(J);
   EXPECT_LE((AJ - A * Jm).norm(), 1e-15);
-  // Plus keeps b exactly 0 whatever the step, and moves the direction by the tangential part.
+  // Ceres' own checks of the held Plus and its Jacobians (numeric derivatives of Plus).
+  EXPECT_THAT(manifold, XPlusZeroIsXAt(Vector(x), 1e-14));
+  EXPECT_THAT(manifold, HasCorrectPlusJacobianAt(Vector(x), 1e-9));
+  EXPECT_THAT(manifold, HasCorrectRightMultiplyByPlusJacobianAt(Vector(x), 1e-12));
+  // Plus keeps b exactly 0 whatever the step, and moves the direction by the tangential
+  // part: it is cheiralBoxplus of a held point, bit for bit.
   const Eigen::Vector3d v = x.head<3>();
   const Eigen::Vector3d t(0.8, 0.0, -0.6);
   for (const double along : {-0.5, 0.0, 0.5}) {
     const Eigen::Vector3d d = along * v + 0.1 * t;
-    Eigen::Vector4d r;
     manifold.Plus(x.data(), d.data(), r.data());
     EXPECT_EQ(r(3), 0.0);
     EXPECT_NEAR(r.norm(), 1.0, 1e-15);
     Eigen::Vector4d expected = boxplusCoeffs(x, Eigen::Vector3d(0.1 * t));
     EXPECT_LE((r.head<3>() - expected.head<3>().normalized()).norm(), 1e-15);
+    bool stopped = false;
+    EXPECT_EQ(r, cheiralBoxplus(x, d, AtInfinity::kHeld, &stopped));
+    EXPECT_TRUE(stopped);
   }
-  // A finite point is never held, pinned or not.
+  // A finite point is never held.
   const Eigen::Vector4d finite = Eigen::Vector4d(0.6, 0.0, 0.8, 1e-3).normalized();
   manifold.PlusJacobian(finite.data(), J);
   FeatureQuaternionManifold().PlusJacobian(finite.data(), F);
   for (int k = 0; k < 12; ++k) EXPECT_EQ(J[k], F[k]);
-  // A shared (non-tracking) manifold ignores setPinned.
-  const CheiralFeatureQuaternionManifold shared;
-  shared.setPinned(true);
-  EXPECT_FALSE(shared.pinned());
+  // Released: the full F again, and the inward step leaves.
+  held = false;
+  manifold.PlusJacobian(x.data(), J);
+  FeatureQuaternionManifold().PlusJacobian(x.data(), F);
+  for (int k = 0; k < 12; ++k) EXPECT_EQ(J[k], F[k]);
+  manifold.Plus(x.data(), inward.data(), r.data());
+  EXPECT_GT(r(3), 0.0);
+  // The stateless manifold is never held: its Plus is cheiralBoxplus of a free point.
+  const CheiralFeatureQuaternionManifold stateless;
+  stateless.PlusJacobian(x.data(), J);
+  for (int k = 0; k < 12; ++k) EXPECT_EQ(J[k], F[k]);
+  Eigen::Vector4d s;
+  stateless.Plus(x.data(), inward.data(), s.data());
+  EXPECT_EQ(s, r);
+  EXPECT_EQ(s, cheiralBoxplus(x, inward, AtInfinity::kFree));
 }
 
 // Three cameras on the x axis observing `truth` exactly; the point block starts at `start`.
@@ -151,22 +177,22 @@ struct TinyProblem {
     }
   }
 
-  // Solves with the given manifold (and active set when tracking), returns the summary.
+  // Solves with the given manifold, or with the point added to the active set; returns the
+  // summary.
   ceres::Solver::Summary solve(ceres::Manifold* manifold, CheiralityActiveSet* active_set) {
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.evaluation_callback = active_set;
-    ceres::Problem problem(po);
+    ceres::Problem problem(active_set != nullptr ? active_set->problemOptions(po) : po);
     for (std::size_t i = 0; i < cameras.size(); ++i) {
       problem.AddResidualBlock(
           new BalHomogeneousAnalyticCost(observations[i].x(), observations[i].y()), nullptr,
           cameras[i].data(), point.data());
       problem.SetParameterBlockConstant(cameras[i].data());
     }
-    problem.SetManifold(point.data(), manifold);
     if (active_set != nullptr) {
-      active_set->watch(&problem);
-      active_set->add(point.data(), static_cast<CheiralFeatureQuaternionManifold*>(manifold));
+      active_set->addPoint(&problem, point.data());
+    } else {
+      problem.SetManifold(point.data(), manifold);
     }
     return test::solveTinyProblem(&problem);
   }
@@ -189,13 +215,12 @@ TEST(CeresCheiralManifold, UnconstrainedManifoldCrossesInfinityButCheiralDoesNot
   EXPECT_EQ(sideIn(plain_problem.point), Side::kBehind);
 
   TinyProblem cheiral_problem(kBehind, kFarInFront);
-  CheiralFeatureQuaternionManifold tracking{Tracking{}};
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = cheiral_problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = cheiral_problem.solve(nullptr, &active_set);
   EXPECT_EQ(cheiral_problem.point(3), 0.0);  // stopped at infinity, exactly
   EXPECT_EQ(sideIn(cheiral_problem.point), Side::kInFront);
-  EXPECT_EQ(active_set.held(), 1);
-  EXPECT_TRUE(tracking.pinned());
+  EXPECT_EQ(active_set.numHeld(), 1);
+  EXPECT_TRUE(active_set.isHeld(cheiral_problem.point.data()));
   EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
   // The constrained optimum: a point at infinity projects alike in these three cameras (pure
   // translations), so the best direction fits the mean observation, -(0.3, 0.2)/400 in
@@ -211,21 +236,20 @@ TEST(CeresCheiralManifold, PointAtInfinityComesBackToFiniteDepth) {
   Eigen::Vector4d start;
   start << truth.head<3>().normalized(), 0.0;
   TinyProblem problem(truth, start);
-  CheiralFeatureQuaternionManifold tracking{Tracking{}};
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = problem.solve(nullptr, &active_set);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.message;
   EXPECT_LE((problem.point - truth).norm(), 1e-8) << problem.point.transpose();
-  EXPECT_EQ(active_set.held(), 0);
+  EXPECT_EQ(active_set.numHeld(), 0);
+  EXPECT_FALSE(active_set.isHeld(problem.point.data()));
 }
 
 TEST(CeresCheiralManifold, TruePointAtInfinityIsReachedFromFiniteDepth) {
   const Eigen::Vector4d truth(0.1, 0.05, -1.0, 0.0);
   const Eigen::Vector4d start = Eigen::Vector4d(0.1, 0.05, -1.0, 0.25).normalized();
   TinyProblem problem(truth.normalized(), start);
-  CheiralFeatureQuaternionManifold tracking{Tracking{}};
   CheiralityActiveSet active_set;
-  const ceres::Solver::Summary summary = problem.solve(&tracking, &active_set);
+  const ceres::Solver::Summary summary = problem.solve(nullptr, &active_set);
   EXPECT_LT(summary.final_cost, 1e-16) << summary.message;
   EXPECT_GE(problem.point(3), 0.0);
   EXPECT_LT(problem.point(3), 1e-8);

@@ -3,9 +3,11 @@
 // region healthy while points rest at infinity (docs/cheirality.md).
 #pragma once
 
-#include <atomic>
 #include <cstddef>
+#include <deque>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 #include <ceres/problem.h>
+#include <ceres/types.h>
 
 #include <Eigen/Core>
 
@@ -22,40 +25,6 @@
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat {
-
-/// What the cheiral manifolds share: the inequality sign * x[k] >= 0 on one ambient
-/// coordinate k (the quaternion's b, the inverse depth's rho), and, in tracking mode, the
-/// flag with which CheiralityActiveSet holds a point on the boundary x[k] = 0.
-class CheiralBoundary {
- public:
-  struct TrackBoundary {};
-
-  /// The constrained coordinate k and its sign: the domain is sign * x[k] >= 0.
-  int boundaryCoordinate() const { return coordinate_; }
-  double boundarySign() const { return sign_; }
-  /// Tracking mode only (one object per parameter block): whether the point is held while it
-  /// is on the boundary. A stateless (shared) object ignores setPinned.
-  bool tracking() const { return tracking_; }
-  bool pinned() const { return pinned_.load(std::memory_order_relaxed); }
-  void setPinned(bool pinned) const {
-    if (tracking_) pinned_.store(pinned, std::memory_order_relaxed);
-  }
-
- protected:
-  CheiralBoundary(int coordinate, double sign, bool tracking)
-      : coordinate_(coordinate), sign_(sign), tracking_(tracking) {}
-  ~CheiralBoundary() = default;
-  /// Held: tracking, pinned and exactly on the boundary.
-  bool held(const double* x) const {
-    return tracking_ && x[coordinate_] == 0.0 && pinned_.load(std::memory_order_relaxed);
-  }
-
- private:
-  int coordinate_;
-  double sign_;
-  bool tracking_;
-  mutable std::atomic<bool> pinned_{false};
-};
 
 /// FeatureQuaternionManifold restricted to the closed hemisphere b >= 0.
 ///
@@ -73,44 +42,48 @@ class CheiralBoundary {
 /// Plus never fails (a false from Plus makes Ceres reject the whole step). An x with b < 0
 /// (outside the domain) is treated as -x, the same point.
 ///
-/// Two modes:
-/// - Default (shareable, stateless): Minus, PlusJacobian and MinusJacobian are
-///   FeatureQuaternionManifold's. The tangent space at a point at infinity is the whole
-///   tangent space of S^3, so such a point can come back to finite depth in any step. But a
-///   point held at infinity whose cost still pushes it outward keeps asking for an outward
-///   step that Plus cannot take: Ceres' model then predicts decreases that never happen,
-///   the step quality ratio drops, and the trust region shrinks for every parameter.
-/// - Tracking (TrackBoundary{}; one object per point, used with CheiralityActiveSet): the
-///   active set marks a point at infinity whose cost pushes outward as held ("pinned").
-///   While pinned and at b = 0 the outward/inward direction +-v is taken out of the model:
-///   PlusJacobian's last row (d b) is zero, F = [[v x]; 0], and Plus drops the step's component
-///   along v, so the point moves only along the plane at infinity (its direction) and Ceres' model
-///   is exact for it again. CheiralityActiveSet releases the point as soon as its cost
-///   would decrease inward (toward finite depth). This is an active-set method for the
-///   one inequality b >= 0.
+/// Minus, PlusJacobian and MinusJacobian are FeatureQuaternionManifold's: the tangent space
+/// at a point at infinity is the whole tangent space of S^3, so such a point can come back
+/// to finite depth in any step. But a point at infinity whose cost still pushes it outward
+/// keeps asking for an outward step that Plus cannot take: Ceres' model then predicts
+/// decreases that never happen, the step quality ratio drops, and the trust region shrinks
+/// for every parameter. CheiralityActiveSet::addPoint gives such a point a manifold that can
+/// be *held at infinity*: while held and at b = 0 the outward/inward direction +-v is taken
+/// out of the model: PlusJacobian's last row (d b) is zero, F = [[v x]; 0], and Plus is
+/// cheiralBoxplus(x, d, AtInfinity::kHeld), which drops the step's component along v, so
+/// the point moves only along the plane at infinity (its direction) and Ceres' model is
+/// exact for it again. The active set releases the point as soon as its cost would
+/// decrease inward (toward finite depth): an active-set method for the one inequality
+/// b >= 0.
 ///
-/// Invariants inside the domain (not pinned): Plus(x, 0) = x; Plus(x, Minus(y, x)) = y for
+/// Invariants inside the domain (not held): Plus(x, 0) = x; Plus(x, Minus(y, x)) = y for
 /// every unit y with b_y >= 0 other than y = -x (|Minus| = pi: the geodesic may leave the
 /// hemisphere); Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
 /// b >= 0. For a stopped step Minus(Plus(x, d), x) is the step to the boundary point.
-class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public CheiralBoundary {
+class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
  public:
-  /// Stateless: may be shared by any number of parameter blocks.
-  CheiralFeatureQuaternionManifold() : CheiralBoundary(3, 1.0, false) {}
-  /// Can be held at infinity by CheiralityActiveSet: one object per parameter block.
-  explicit CheiralFeatureQuaternionManifold(TrackBoundary) : CheiralBoundary(3, 1.0, true) {}
+  /// Never held: may be shared by any number of parameter blocks.
+  CheiralFeatureQuaternionManifold() = default;
+  /// Held at infinity while *held is true and b = 0. *held belongs to one point and must
+  /// outlive this manifold's use; CheiralityActiveSet::addPoint makes such manifolds.
+  explicit CheiralFeatureQuaternionManifold(const bool* held) : held_(held) {}
+  CheiralFeatureQuaternionManifold(const CheiralFeatureQuaternionManifold&) = delete;
+  CheiralFeatureQuaternionManifold& operator=(const CheiralFeatureQuaternionManifold&) = delete;
 
   int AmbientSize() const override { return 4; }
   int TangentSize() const override { return 3; }
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    const Eigen::Map<const Eigen::Vector3d> d(delta);
+    Eigen::Map<Eigen::Vector4d> out(x_plus_delta);  // may alias x: the result is a temporary
     // From cheiralRepresentative(x): x itself unless b < 0 (a branch, not a select, so that
-    // the common case reads x in place).
+    // the common case reads x in place). A point with b < 0 is not at infinity: not held.
     if (x[3] < 0.0) {
       const Eigen::Vector4d flipped = -Eigen::Map<const Eigen::Vector4d>(x);
-      plusFrom(flipped.data(), delta, x_plus_delta);
+      out = cheiralBoxplus(flipped, d);
     } else {
-      plusFrom(x, delta, x_plus_delta);
+      out = cheiralBoxplus(Eigen::Map<const Eigen::Vector4d>(x), d,
+                           held(x) ? AtInfinity::kHeld : AtInfinity::kFree);
     }
     return true;
   }
@@ -149,24 +122,9 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public Ch
   }
 
  private:
-  // Plus from a start with b >= 0; x_plus_delta may alias start.
-  void plusFrom(const double* start, const double* delta, double* x_plus_delta) const {
-    const Eigen::Map<const Eigen::Vector4d> x(start);
-    const Eigen::Map<const Eigen::Vector3d> d(delta);
-    Eigen::Map<Eigen::Vector4d> out(x_plus_delta);
-    if (held(start)) {
-      // Held: only the direction moves (the component along v, which changes b, is dropped
-      // as in Ceres' model, whose PlusJacobian has no b row here).
-      const Eigen::Vector3d along = d - d.dot(x.head<3>()) * x.head<3>();
-      Eigen::Vector4d r = boxplusCoeffs(x, along);
-      r(3) = 0.0;  // exactly: the point stays held
-      out << r.head<3>().normalized(), 0.0;
-    } else {
-      const Eigen::Vector4d r = cheiralBoxplus(x, d);
-      out = r;
-    }
-  }
+  bool held(const double* x) const { return held_ != nullptr && x[3] == 0.0 && *held_; }
 
+  const bool* held_ = nullptr;
   FeatureQuaternionManifold base_;
 };
 
@@ -175,16 +133,24 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold, public Ch
 /// rho = 0 is the point at infinity along the anchor's ray [alpha, beta, -1]). The block is
 /// Euclidean; Plus(x, d) = x + d with rho clamped to 0 when the step would carry it past,
 /// so alpha and beta (the ray) take the whole step and the point stops at infinity on its
-/// ray. This is the projection Ceres' own bounds perform; in tracking mode the active set
-/// additionally holds rho = 0 (PlusJacobian's rho column zero, the step's rho dropped)
-/// while the cost pushes the point outward, which Ceres' bounds cannot do.
-class CheiralInverseDepthManifold final : public ceres::Manifold, public CheiralBoundary {
+/// ray. This is the projection Ceres' own bounds perform; made by
+/// CheiralityActiveSet::addInverseDepthPoint it can also be held at infinity (PlusJacobian's
+/// rho column zero, the step's rho dropped) while the cost pushes the point outward, which
+/// Ceres' bounds cannot do.
+class CheiralInverseDepthManifold final : public ceres::Manifold {
  public:
-  /// Stateless, for points with side * rho >= 0 (side +1 or -1).
-  explicit CheiralInverseDepthManifold(double side = 1.0)
-      : CheiralBoundary(2, side < 0.0 ? -1.0 : 1.0, false) {}
-  CheiralInverseDepthManifold(double side, TrackBoundary)
-      : CheiralBoundary(2, side < 0.0 ? -1.0 : 1.0, true) {}
+  /// Never held, for points with side * rho >= 0 (side +1 or -1): may be shared.
+  explicit CheiralInverseDepthManifold(double side = 1.0) : side_(side < 0.0 ? -1.0 : 1.0) {}
+  /// Held at infinity while *held is true and rho = 0. *held belongs to one point and must
+  /// outlive this manifold's use; CheiralityActiveSet::addInverseDepthPoint makes such
+  /// manifolds.
+  CheiralInverseDepthManifold(double side, const bool* held)
+      : side_(side < 0.0 ? -1.0 : 1.0), held_(held) {}
+  CheiralInverseDepthManifold(const CheiralInverseDepthManifold&) = delete;
+  CheiralInverseDepthManifold& operator=(const CheiralInverseDepthManifold&) = delete;
+
+  /// The side of the anchor the point is kept on: +1 or -1.
+  double side() const { return side_; }
 
   int AmbientSize() const override { return 3; }
   int TangentSize() const override { return 3; }
@@ -194,7 +160,7 @@ class CheiralInverseDepthManifold final : public ceres::Manifold, public Cheiral
     x_plus_delta[0] = x[0] + delta[0];
     x_plus_delta[1] = x[1] + delta[1];
     const double rho = hold ? 0.0 : x[2] + delta[2];
-    x_plus_delta[2] = boundarySign() * rho < 0.0 ? 0.0 : rho;
+    x_plus_delta[2] = side_ * rho < 0.0 ? 0.0 : rho;
     return true;
   }
   bool PlusJacobian(const double* x, double* jacobian) const override {
@@ -220,84 +186,184 @@ class CheiralInverseDepthManifold final : public ceres::Manifold, public Cheiral
     Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(jacobian).setIdentity();
     return true;
   }
+
+ private:
+  bool held(const double* x) const { return held_ != nullptr && x[2] == 0.0 && *held_; }
+
+  double side_;
+  const bool* held_ = nullptr;
 };
 
-/// Decides, before every Jacobian evaluation, which points at infinity are held there: a
-/// point with b = 0 is held while its cost would not decrease toward finite depth, and
-/// released as soon as it would (a ceres::EvaluationCallback, so the decision is made at
-/// the point being linearized and Ceres' model and Plus agree at every step).
+/// Holds points at infinity while their cost pushes them outward, and gives each of its
+/// points the manifold that obeys (docs/cheirality.md, sections 5 and 8). Before every
+/// Jacobian evaluation (a ceres::EvaluationCallback, so the decision is made at the point
+/// being linearized) a point on its boundary (b = 0, rho = 0) is held there while its cost
+/// would not decrease toward finite depth, and released as soon as it would.
 ///
-/// Use: give every point block its own tracking manifold (CheiralFeatureQuaternionManifold
-/// or CheiralInverseDepthManifold constructed with TrackBoundary{}), set
-/// Problem::Options::evaluation_callback to this object before constructing the problem,
-/// then watch(&problem) and add(block, manifold) for each point. For each point on its
-/// boundary (x[k] = 0) it computes the ambient gradient g of the point's cost (robust losses
-/// included) and holds the point when sign * g[k] >= 0, i.e. when moving inward would not
-/// lower the cost. For the quaternion (k = b) this is the tangent-space test g_t . v <= 0,
-/// the inward step being d = -v: F v = [0; -1] at b = 0, so g_t . v = -g[3]. The work is
-/// proportional to the observations of the points at infinity only. Not compatible with
+/// Use, one active set per problem:
+///
+///   quatfeat::CheiralityActiveSet active_set;
+///   ceres::Problem problem(active_set.problemOptions(options));  // options: your own, or {}
+///   ... problem.AddResidualBlock(...) for every observation ...
+///   for (double* f : points) active_set.addPoint(&problem, f);
+///   for (double* q : inverse_depth_points) active_set.addInverseDepthPoint(&problem, q, side);
+///
+/// addPoint creates the point's manifold and sets it (Problem::SetManifold). Who deletes it
+/// follows the options' manifold_ownership, which Ceres cannot report back from a problem
+/// (hence problemOptions): with DO_NOT_TAKE_OWNERSHIP the active set owns and deletes its
+/// manifolds; with TAKE_OWNERSHIP (Ceres' default) the problem does, with its other
+/// manifolds. Either way the active set must outlive every solve of the problem.
+///
+/// The decision: for each point on its boundary it computes the ambient gradient g of the
+/// point's cost (robust losses included) along the constrained coordinate k and holds the
+/// point when side * g[k] >= 0, i.e. when moving inward would not lower the cost. For the
+/// quaternion (k = b, side +1) this is the tangent-space test g_t . v <= 0, the inward step
+/// being d = -v: F v = [0; -1] at b = 0, so g_t . v = -g[3]. The work is proportional to the
+/// observations of the points at infinity only. The residual blocks of the points are
+/// indexed at the first decision, and again when points are added or the problem's number
+/// of residual blocks changes.
+///
+/// Threads: the held flags are plain bools written only here, in PrepareForEvaluation, which
+/// Ceres calls on the solving thread before it evaluates a point; the Plus and PlusJacobian
+/// calls (possibly from Ceres' worker threads) that read them never run at the same time, and
+/// the hand-off to the workers orders the write before the reads. Not compatible with
 /// Solver::Options::use_inner_iterations (Ceres forbids an evaluation callback there).
 class CheiralityActiveSet final : public ceres::EvaluationCallback {
  public:
-  /// The problem whose residual blocks are read; it must outlive the solve.
-  void watch(const ceres::Problem* problem) {
-    problem_ = problem;
-    indexed_ = false;
+  CheiralityActiveSet() = default;
+  CheiralityActiveSet(const CheiralityActiveSet&) = delete;
+  CheiralityActiveSet& operator=(const CheiralityActiveSet&) = delete;
+
+  /// `options` with this active set as the evaluation callback; build the problem from the
+  /// result before the first addPoint. Notes options.manifold_ownership (who deletes the
+  /// manifolds addPoint makes). Throws std::invalid_argument when `options` already has
+  /// another evaluation callback.
+  ceres::Problem::Options problemOptions(ceres::Problem::Options options = {}) {
+    if (options.evaluation_callback != nullptr && options.evaluation_callback != this) {
+      throw std::invalid_argument(
+          "CheiralityActiveSet::problemOptions: the options already have an evaluation "
+          "callback");
+    }
+    options.evaluation_callback = this;
+    problem_owns_manifolds_ = options.manifold_ownership == ceres::TAKE_OWNERSHIP;
+    options_given_ = true;
+    return options;
   }
 
-  /// Registers a point block and its (tracking) manifold; both must outlive the solve.
-  void add(double* point, const CheiralBoundary* manifold) {
-    points_.push_back({point, manifold, 0, {}});
-    indexed_ = false;
+  /// Gives the feature quaternion block `point` (unit [x y z w] with w >= 0, already in
+  /// *problem) a CheiralFeatureQuaternionManifold that this active set holds at infinity
+  /// while its cost pushes outward, and returns it. Throws std::logic_error before
+  /// problemOptions(), std::invalid_argument when `problem` is not the problem of the first
+  /// call, the block is not in it or has not 4 entries, or it was added before.
+  const CheiralFeatureQuaternionManifold& addPoint(ceres::Problem* problem, double* point) {
+    Point& p = newPoint(problem, point, 4, 3, 1.0, "addPoint");
+    auto manifold = std::make_unique<CheiralFeatureQuaternionManifold>(&p.held);
+    const CheiralFeatureQuaternionManifold& result = *manifold;
+    setManifold(point, std::move(manifold));
+    return result;
+  }
+
+  /// The same for the anchored inverse-depth block `point` = [alpha beta rho] (3 entries)
+  /// kept on side `side` of its anchor (side * rho >= 0; +1 in front, -1 behind).
+  const CheiralInverseDepthManifold& addInverseDepthPoint(ceres::Problem* problem, double* point,
+                                                          double side) {
+    const double sign = side < 0.0 ? -1.0 : 1.0;
+    Point& p = newPoint(problem, point, 3, 2, sign, "addInverseDepthPoint");
+    auto manifold = std::make_unique<CheiralInverseDepthManifold>(sign, &p.held);
+    const CheiralInverseDepthManifold& result = *manifold;
+    setManifold(point, std::move(manifold));
+    return result;
   }
 
   void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_evaluation_point*/) override {
     if (!evaluate_jacobians || problem_ == nullptr) return;
-    if (!indexed_) index();
-    held_ = 0;
+    if (!indexed_ || problem_->NumResidualBlocks() != indexed_residual_blocks_) index();
+    held_count_ = 0;
     for (Point& p : points_) {
-      if (p.block[p.manifold->boundaryCoordinate()] != 0.0) continue;  // inside: nothing to decide
-      const bool hold = !inwardLowersCost(p);
-      p.manifold->setPinned(hold);
-      held_ += hold ? 1 : 0;
+      if (p.block[p.coordinate] != 0.0) continue;  // inside: nothing to decide
+      p.held = !inwardLowersCost(p);
+      held_count_ += p.held ? 1 : 0;
     }
   }
 
   /// Points held at infinity at the last linearization.
-  int held() const { return held_; }
+  int numHeld() const { return held_count_; }
+  /// Whether the point block `point` (added here) was held at the last linearization.
+  /// Throws std::invalid_argument for a block that was not added.
+  bool isHeld(const double* point) const {
+    const auto it = index_of_.find(point);
+    if (it == index_of_.end()) {
+      throw std::invalid_argument("CheiralityActiveSet::isHeld: the block was not added");
+    }
+    return points_[it->second].held;
+  }
 
  private:
   struct Point {
     double* block;
-    const CheiralBoundary* manifold;
-    int size;  // ambient size of the block
+    int size;        // ambient size of the block
+    int coordinate;  // the constrained coordinate k
+    double side;     // the domain is side * block[k] >= 0
+    bool held;       // read by the point's manifold
     std::vector<ceres::ResidualBlockId> residuals;
   };
 
-  void index() {
-    std::unordered_map<const double*, std::size_t> of;
-    for (std::size_t k = 0; k < points_.size(); ++k) {
-      of[points_[k].block] = k;
-      points_[k].size = problem_->ParameterBlockSize(points_[k].block);
-      points_[k].residuals.clear();
+  Point& newPoint(ceres::Problem* problem, double* point, int size, int coordinate, double side,
+                  const char* caller) {
+    const std::string where = std::string("CheiralityActiveSet::") + caller + ": ";
+    if (!options_given_) {
+      throw std::logic_error(where + "build the problem from problemOptions() first");
     }
+    if (problem == nullptr || (problem_ != nullptr && problem != problem_)) {
+      throw std::invalid_argument(where + "every point must be in the same problem");
+    }
+    if (!problem->HasParameterBlock(point)) {
+      throw std::invalid_argument(where + "the block is not in the problem");
+    }
+    if (problem->ParameterBlockSize(point) != size) {
+      throw std::invalid_argument(where + "the block must have " + std::to_string(size) +
+                                  " entries");
+    }
+    if (index_of_.count(point) != 0) {
+      throw std::invalid_argument(where + "the block was added before");
+    }
+    problem_ = problem;
+    index_of_.emplace(point, points_.size());
+    indexed_ = false;
+    // A deque: a point stays where its manifold reads its flag.
+    points_.push_back({point, size, coordinate, side, false, {}});
+    return points_.back();
+  }
+
+  void setManifold(double* point, std::unique_ptr<ceres::Manifold> manifold) {
+    if (problem_owns_manifolds_) {
+      problem_->SetManifold(point, manifold.release());  // the problem deletes it
+    } else {
+      owned_.push_back(std::move(manifold));
+      problem_->SetManifold(point, owned_.back().get());
+    }
+  }
+
+  void index() {
+    for (Point& p : points_) p.residuals.clear();
     std::vector<ceres::ResidualBlockId> ids;
     problem_->GetResidualBlocks(&ids);
     std::vector<double*> blocks;
     for (ceres::ResidualBlockId id : ids) {
       problem_->GetParameterBlocksForResidualBlock(id, &blocks);
       for (double* b : blocks) {
-        const auto it = of.find(b);
-        if (it != of.end()) points_[it->second].residuals.push_back(id);
+        const auto it = index_of_.find(b);
+        if (it != index_of_.end()) points_[it->second].residuals.push_back(id);
       }
     }
+    indexed_residual_blocks_ = problem_->NumResidualBlocks();
     indexed_ = true;
   }
 
-  // sign * dC/dx[k] < 0: the derivative of the point's cost along its constrained
+  // side * dC/dx[k] < 0: the derivative of the point's cost along its constrained
   // coordinate, from each residual block's ambient Jacobian column k.
   bool inwardLowersCost(const Point& p) const {
-    const int k = p.manifold->boundaryCoordinate();
+    const int k = p.coordinate;
     double derivative = 0.0;
     std::vector<double*> blocks;
     std::vector<double*> jacobians;
@@ -329,13 +395,18 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
       }
       derivative += weight * column_dot_r;
     }
-    return p.manifold->boundarySign() * derivative < 0.0;
+    return p.side * derivative < 0.0;
   }
 
-  const ceres::Problem* problem_ = nullptr;
-  std::vector<Point> points_;
+  ceres::Problem* problem_ = nullptr;
+  bool options_given_ = false;
+  bool problem_owns_manifolds_ = false;
+  std::deque<Point> points_;
+  std::unordered_map<const double*, std::size_t> index_of_;
+  std::vector<std::unique_ptr<ceres::Manifold>> owned_;  // unless the problem owns them
   bool indexed_ = false;
-  int held_ = 0;
+  int indexed_residual_blocks_ = 0;
+  int held_count_ = 0;
 };
 
 }  // namespace quatfeat
