@@ -97,18 +97,35 @@ if(QUATFEAT_INSTALL)
   include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatInstall.cmake)
 endif()
 
-# The fuzzers need the code they reach built with libFuzzer's coverage and the sanitizers:
-# in a fuzz build every target of this project gets those flags.
+# The fuzzers need the code they reach built with the sanitizers (every target of a fuzz
+# build gets them) and the code they explore with libFuzzer's coverage hooks too.
 if(QUATFEAT_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR
       "quatfeat: QUATFEAT_BUILD_FUZZERS needs Clang (libFuzzer), the compiler is "
       "${CMAKE_CXX_COMPILER_ID}; configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh does)")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# quatfeat_fuzz_coverage(TARGETS <target>... SOURCES <file>...): in a fuzz build, libFuzzer's
+# coverage hooks for the code the fuzzers explore (the file readers, the flag parsers, the
+# fuzz targets themselves); the solvers and filters, which the sanitized unit tests of the
+# same build run for minutes, keep the sanitizers only. SOURCES are files of the calling
+# folder's targets.
+function(quatfeat_fuzz_coverage)
+  if(NOT QUATFEAT_BUILD_FUZZERS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "TARGETS;SOURCES" ${ARGN})
+  foreach(target IN LISTS ARG_TARGETS)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endforeach()
+  if(ARG_SOURCES)
+    set_source_files_properties(${ARG_SOURCES} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
 
 # The Python module links the apps' support libraries into a shared object.
 if(QUATFEAT_BUILD_PYTHON)

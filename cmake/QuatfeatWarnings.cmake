@@ -4,6 +4,11 @@
 add_library(quatfeat_dev_flags INTERFACE)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(quatfeat_dev_flags INTERFACE -Wall -Wextra -Wpedantic)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # GoogleTest's TYPED_TEST_SUITE(Name, Types) leaves its macro's "..." empty, which
+    # Clang's -Wpedantic reports at every use (GCC does not).
+    target_compile_options(quatfeat_dev_flags INTERFACE -Wno-gnu-zero-variadic-macro-arguments)
+  endif()
   if(QUATFEAT_WERROR)
     target_compile_options(quatfeat_dev_flags INTERFACE -Werror)
   endif()

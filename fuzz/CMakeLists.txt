@@ -1,7 +1,8 @@
 # libFuzzer targets (QUATFEAT_BUILD_FUZZERS, Clang): quatfeat-fuzz-<what>, each with its seed
 # corpus in corpus/<target>/ and, where useful, a dictionary <what>.dict. scripts/fuzz.sh
-# builds and runs them. The top-level CMakeLists.txt has added the coverage and sanitizer
-# compile flags to every target; the fuzz executables also link libFuzzer's main.
+# builds and runs them. The top-level CMakeLists.txt has added the sanitizer flags to every
+# target, and quatfeat_fuzz_coverage() the coverage hooks to the readers and flag parsers;
+# the fuzz executables get the hooks too and link libFuzzer's main.
 
 # quatfeat_add_fuzzer(<what> SOURCES ... LIBS ... [DEFINITIONS ...])
 function(quatfeat_add_fuzzer what)
@@ -12,6 +13,7 @@ function(quatfeat_add_fuzzer what)
   target_link_libraries(${target} PRIVATE quatfeat::quatfeat ${ARG_LIBS})
   target_compile_definitions(${target} PRIVATE ${ARG_DEFINITIONS})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  quatfeat_fuzz_coverage(TARGETS ${target})
   quatfeat_add_dev_target(${target})
 endfunction()
 

@@ -5,7 +5,8 @@
 # non-zero on any finding (crash, sanitizer report, leak, timeout, out-of-memory); the
 # input that caused it is kept and its path printed.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
-# Environment: QUATFEAT_FUZZ_BUILD (default build/fuzz), QUATFEAT_FUZZ_WORK (scratch
+# Environment: QUATFEAT_FUZZ_BUILD (default build/fuzz; a folder configured with
+# QUATFEAT_BUILD_FUZZERS=ON is reused without reconfiguring), QUATFEAT_FUZZ_WORK (scratch
 # folder, default a new temporary one), QUATFEAT_FUZZ_ARGS (more libFuzzer flags).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -16,10 +17,15 @@ esac
 build="${QUATFEAT_FUZZ_BUILD:-$root/build/fuzz}"
 "$root/scripts/install-deps.sh" clang libclang-rt-14-dev
 
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCMAKE_CXX_COMPILER=clang++ -DQUATFEAT_BUILD_FUZZERS=ON -DQUATFEAT_WERROR=ON \
-      -DQUATFEAT_BUILD_TESTS=OFF -DQUATFEAT_BUILD_APPS=OFF -DQUATFEAT_BUILD_BENCHMARKS=OFF \
-      -DQUATFEAT_INSTALL=OFF >/dev/null
+# A build folder already configured with QUATFEAT_BUILD_FUZZERS=ON (e.g. CI's sanitizer build
+# of the unit tests, whose libraries the fuzzers share) is reused as it is; otherwise the
+# folder is configured for the fuzz targets only.
+if ! grep -qs '^QUATFEAT_BUILD_FUZZERS:BOOL=ON$' "$build/CMakeCache.txt"; then
+  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        -DCMAKE_CXX_COMPILER=clang++ -DQUATFEAT_BUILD_FUZZERS=ON -DQUATFEAT_WERROR=ON \
+        -DQUATFEAT_BUILD_TESTS=OFF -DQUATFEAT_BUILD_APPS=OFF -DQUATFEAT_BUILD_BENCHMARKS=OFF \
+        -DQUATFEAT_INSTALL=OFF >/dev/null
+fi
 cmake --build "$build" --target quatfeat-fuzzers --parallel "$(nproc 2>/dev/null || echo 2)"
 
 work="${QUATFEAT_FUZZ_WORK:-$(mktemp -d "${TMPDIR:-/tmp}/quatfeat-fuzz.XXXXXX")}"

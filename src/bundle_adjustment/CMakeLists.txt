@@ -4,6 +4,7 @@ add_library(quatfeat_colmap STATIC colmap_model.cpp)
 target_include_directories(quatfeat_colmap PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_colmap PUBLIC quatfeat::quatfeat PRIVATE quatfeat_common)
 quatfeat_add_dev_target(quatfeat_colmap)
+quatfeat_fuzz_coverage(TARGETS quatfeat_colmap)
 
 # quatfeat_bundle_adjustment: BAL problems (reader, writer, synthetic and stress problems,
 # depth perturbation) and their Ceres bundle adjustment; the apps are thin mains over it.
@@ -19,6 +20,7 @@ add_library(quatfeat_bal STATIC bal_problem.cpp)
 target_include_directories(quatfeat_bal PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_bal PUBLIC quatfeat::ceres PRIVATE quatfeat_common BZip2::BZip2)
 quatfeat_add_dev_target(quatfeat_bal)
+quatfeat_fuzz_coverage(TARGETS quatfeat_bal)
 
 add_library(quatfeat_bundle_adjustment STATIC
   benchmark.cpp bundle_adjuster.cpp iteration_cost.cpp triangulate.cpp stress_problem.cpp
@@ -27,3 +29,4 @@ target_include_directories(quatfeat_bundle_adjustment PUBLIC ${PROJECT_SOURCE_DI
 target_link_libraries(quatfeat_bundle_adjustment
   PUBLIC quatfeat_bal quatfeat_colmap quatfeat::ceres quatfeat_common nlohmann_json::nlohmann_json)
 quatfeat_add_dev_target(quatfeat_bundle_adjustment)
+quatfeat_fuzz_coverage(SOURCES bundle_adjust_app.cpp ba_benchmark_app.cpp ba_generate_app.cpp)

@@ -5,3 +5,4 @@ target_include_directories(quatfeat_linearity PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_linearity PUBLIC quatfeat::quatfeat quatfeat_common
   nlohmann_json::nlohmann_json)
 quatfeat_add_dev_target(quatfeat_linearity)
+quatfeat_fuzz_coverage(SOURCES linearity_app.cpp)
