@@ -13,6 +13,7 @@
 #include "bundle_adjustment/bal_problem.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
 #include "bundle_adjustment/iteration_cost.hpp"
+#include "bundle_adjustment/solve_flags.hpp"
 #include "common/cli.hpp"
 #include "common/output.hpp"
 #include "common/plot.hpp"
@@ -41,18 +42,17 @@ const CLI::Validator kDepthFactor(
 
 void addFlags(CLI::App& app, Options* o) {
   app.add_option("--bal", o->flags.bal, "BAL problem files (plain text or .bz2)")->required();
-  app.add_option("--points", o->flags.points, "point parameterizations")
-      ->check(CLI::IsMember(ba::pointModelNames()))
-      ->capture_default_str();
-  app.add_option("--perturb-depth", o->benchmark.perturb_depths,
+  ba::BenchmarkOptions& b = o->benchmark;
+  addChoices(app, "--points", &b.points, ba::pointModelNames(), ba::parsePointModel, ba::toString,
+             "point parameterizations");
+  app.add_option("--perturb-depth", b.perturb_depths,
                  "depth factors K > 0: every point moved along the ray from its first camera to "
                  "about K times its distance (K = 1: the file's start, one run)")
       ->check(kDepthFactor)
       ->capture_default_str();
-  app.add_option("--modes", o->flags.modes,
-                 "full: cameras and points free; structure: cameras fixed, one joint solve")
-      ->check(CLI::IsMember(ba::benchmarkModeNames()))
-      ->capture_default_str();
+  addChoices(app, "--modes", &b.modes, ba::benchmarkModeNames(), ba::parseBenchmarkMode,
+             ba::toString,
+             "full: cameras and points free; structure: cameras fixed, one joint solve");
   app.add_option("--seeds", o->benchmark.seeds, "seeded perturbations per cell")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -61,36 +61,7 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--max-iterations", o->benchmark.max_iterations, "iteration budget of every solve")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  app.add_option("--threads", o->benchmark.threads, "Ceres threads")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
-  app.add_option("--cheirality", o->flags.cheirality,
-                 "enforce: homogeneous and inverse-depth points cannot pass through infinity "
-                 "to the far side of their cameras; ignore: unconstrained")
-      ->check(CLI::IsMember({"enforce", "ignore"}))
-      ->capture_default_str();
-  app.add_option("--structure-first", o->flags.structure_first,
-                 "before every solve, re-triangulate each point from its observations with the "
-                 "cameras as given, kept where that lowers its cost and keeps its side (on: "
-                 "most perturbed points are replaced so before the solve starts)")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  app.add_option("--keep-in-front", o->flags.keep_in_front,
-                 "with --cheirality enforce and quaternion or inverse-depth points: no step may "
-                 "put an observation that is in front of its camera at the start behind it")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  app.add_option("--hold-at-infinity", o->flags.hold_at_infinity,
-                 "with --cheirality enforce and quaternion points: hold points at infinity "
-                 "while their cost pushes outward (the active set)")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  app.add_option("--loss", o->benchmark.loss, "robust loss of every solve (problems with outliers)")
-      ->check(CLI::IsMember(ba::lossNames()))
-      ->capture_default_str();
-  app.add_option("--loss-scale", o->benchmark.loss_scale, "scale of the robust loss (pixels)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  ba::addSolveModeFlags(app, &b);
   app.add_option("--iteration-cost", o->flags.iteration_cost,
                  "also measure the CPU time of one iteration of every model at this many "
                  "iterations of full BA, convergence tests off (0: not measured)")
@@ -114,14 +85,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
                          std::ostream& err) {
   ba::BenchmarkOptions& b = options->benchmark;
   Options::Flags& f = options->flags;
-  f.points.clear();
-  f.modes.clear();
-  for (const ba::PointModel p : b.points) f.points.push_back(ba::toString(p));
-  for (const ba::BenchmarkMode m : b.modes) f.modes.push_back(ba::toString(m));
-  f.cheirality = ba::toString(b.cheirality);
-  f.structure_first = onOff(b.structure_first);
-  f.hold_at_infinity = onOff(b.hold_at_infinity);
-  f.keep_in_front = onOff(b.keep_in_front);
   CLI::App app(
       "Convergence of bundle adjustment with every point parameterization: each BAL "
       "problem solved from its own start and from seeded depth perturbations, in full "
@@ -131,14 +94,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
   addFlags(app, options);
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
   try {
-    b.points.clear();
-    for (const std::string& p : f.points) b.points.push_back(ba::parsePointModel(p));
-    b.modes.clear();
-    for (const std::string& m : f.modes) b.modes.push_back(ba::parseBenchmarkMode(m));
-    b.cheirality = ba::parseCheirality(f.cheirality);
-    b.structure_first = f.structure_first == "on";
-    b.hold_at_infinity = f.hold_at_infinity == "on";
-    b.keep_in_front = f.keep_in_front == "on";
     ba::validate(b);
     output::checkOutputFolder("--json", f.json);
     output::checkOutputFolder("--csv", f.csv);

@@ -18,16 +18,10 @@ namespace quatfeat::apps::ba_benchmark {
 
 inline constexpr const char* kName = "quatfeat-ba-benchmark";
 
-/// The flags kept as given, and the benchmark options they become.
+/// The benchmark options the flags set (typed, parsed by parse()), and the app's own flags.
 struct Options {
   struct Flags {
     std::vector<std::string> bal;
-    std::vector<std::string> points;
-    std::vector<std::string> modes;
-    std::string cheirality;
-    std::string structure_first;   // on, off
-    std::string hold_at_infinity;  // on, off
-    std::string keep_in_front;     // on, off
     std::string json;
     std::string csv;
     std::string plot;

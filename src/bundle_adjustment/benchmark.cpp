@@ -1,8 +1,10 @@
 #include "bundle_adjustment/benchmark.hpp"
 
 #include "bundle_adjustment/iteration_cost.hpp"
+#include "common/names.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -105,18 +107,19 @@ SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel p
   return o;
 }
 
-const char* toString(BenchmarkMode mode) {
-  return mode == BenchmarkMode::kFull ? "full" : "structure";
-}
+namespace {
+constexpr std::array<EnumName<BenchmarkMode>, 2> kBenchmarkModeNames{{
+    {BenchmarkMode::kFull, "full"},
+    {BenchmarkMode::kStructure, "structure"},
+}};
+}  // namespace
 
+const char* toString(BenchmarkMode mode) { return nameOf(kBenchmarkModeNames, mode); }
 BenchmarkMode parseBenchmarkMode(const std::string& name) {
-  if (name == "full") return BenchmarkMode::kFull;
-  if (name == "structure") return BenchmarkMode::kStructure;
-  throw std::invalid_argument("unknown benchmark mode '" + name + "' (full or structure)");
+  return valueNamed(kBenchmarkModeNames, name, "benchmark mode");
 }
-
 const std::vector<std::string>& benchmarkModeNames() {
-  static const std::vector<std::string> names = {"full", "structure"};
+  static const std::vector<std::string> names = namesOf(kBenchmarkModeNames);
   return names;
 }
 

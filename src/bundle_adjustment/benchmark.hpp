@@ -56,8 +56,8 @@ struct BenchmarkOptions {
   /// before the solve where that lowers its cost and keeps its side. A perturbed point is
   /// mostly replaced so, and the perturbed starts end up close to one another.
   bool structure_first = true;
-  /// SolveOptions::hold_at_infinity of every solve (quaternion points with cheirality
-  /// enforced: the active set at infinity).
+  /// SolveOptions::hold_at_infinity of every solve (quaternion and inverse-depth points with
+  /// cheirality enforced: the active set at infinity).
   bool hold_at_infinity = true;
   /// SolveOptions::keep_in_front of every solve (quaternion and inverse-depth points with
   /// cheirality enforced: no observation in front at the start ends behind its camera).

@@ -13,6 +13,7 @@
 #include "bundle_adjustment/bundle_adjuster.hpp"
 #include "bundle_adjustment/colmap_bal.hpp"
 #include "bundle_adjustment/colmap_model.hpp"
+#include "bundle_adjustment/solve_flags.hpp"
 #include "common/cli.hpp"
 #include "common/output.hpp"
 #include "common/plot.hpp"
@@ -23,26 +24,6 @@ namespace {
 
 namespace ba = quatfeat::bundle_adjustment;
 using output::format;
-
-ba::SolveOptions solveOptions(const Options& f) {
-  ba::SolveOptions o;
-  o.points = ba::parsePointModel(f.points);
-  o.jacobians = ba::parseJacobianMode(f.jacobians);
-  o.cheirality = ba::parseCheirality(f.cheirality);
-  o.structure_first = f.structure_first == "on";
-  o.hold_at_infinity = f.hold_at_infinity == "on";
-  o.keep_in_front = f.keep_in_front == "on";
-  o.fix_cameras = f.fix_cameras;
-  o.max_iterations = f.max_iterations;
-  o.threads = f.threads;
-  o.linear_solver = f.solver;
-  o.loss = f.loss;
-  o.loss_scale = f.loss_scale;
-  o.verbose = f.verbose;
-  o.structure_solver =
-      f.structure_solver == "joint" ? ba::StructureSolver::kJoint : ba::StructureSolver::kPerPoint;
-  return o;
-}
 
 namespace fs = std::filesystem;
 
@@ -129,59 +110,28 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_flag("--refine-intrinsics", o->refine_intrinsics,
                "with --colmap: refine the focal length and radial distortion of every camera "
                "(shared by its images); otherwise they are held, as is the principal point");
-  app.add_option("--points", o->points, "point parameterization")
-      ->check(CLI::IsMember(ba::pointModelNames()))
-      ->capture_default_str();
-  app.add_option("--cheirality", o->cheirality,
-                 "enforce: homogeneous and inverse-depth points stop at infinity instead of "
-                 "passing through it to the far side of their cameras; ignore: unconstrained")
-      ->check(CLI::IsMember({"enforce", "ignore"}))
-      ->capture_default_str();
-  app.add_option("--structure-first", o->structure_first,
-                 "before the solve, re-triangulate every point from its observations with the "
-                 "cameras held, keeping it where that lowers its cost and keeps its side")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  app.add_option("--keep-in-front", o->keep_in_front,
-                 "with --cheirality enforce and quaternion or inverse-depth points: no step may "
-                 "put an observation that is in front of its camera at the start behind it")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  app.add_option("--hold-at-infinity", o->hold_at_infinity,
-                 "with --cheirality enforce and quaternion or inverse-depth points: hold points at "
-                 "infinity "
-                 "while their cost pushes outward (the active set)")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  app.add_option("--jacobians", o->jacobians, "analytic cost functions or Ceres autodiff")
-      ->check(CLI::IsMember({"analytic", "autodiff"}))
-      ->capture_default_str();
+  ba::SolveOptions& solve = o->solve;
+  addChoice(app, "--points", &solve.points, ba::pointModelNames(), ba::parsePointModel,
+            ba::toString, "point parameterization");
+  ba::addSolveModeFlags(app, &solve);
+  addChoice(app, "--jacobians", &solve.jacobians, ba::jacobianModeNames(), ba::parseJacobianMode,
+            ba::toString, "analytic cost functions or Ceres autodiff");
   app.add_option("--perturb-depth", o->perturb_depth,
                  "move every point along the ray from its first camera to about K times its "
                  "distance (K > 0, factor K exp(0.2 N(0,1)) seeded by --seed)")
       ->check(CLI::PositiveNumber);
-  app.add_flag("--fix-cameras", o->fix_cameras, "hold the cameras constant (structure only)");
-  app.add_option("--structure-solver", o->structure_solver,
-                 "with --fix-cameras: an independent Levenberg-Marquardt run per point, or one "
-                 "joint run over all points")
-      ->check(CLI::IsMember({"per-point", "joint"}))
-      ->capture_default_str();
+  app.add_flag("--fix-cameras", solve.fix_cameras, "hold the cameras constant (structure only)");
+  addChoice(app, "--structure-solver", &solve.structure_solver, ba::structureSolverNames(),
+            ba::parseStructureSolver, ba::toString,
+            "with --fix-cameras: an independent Levenberg-Marquardt run per point, or one joint "
+            "run over all points");
   app.add_option("--seed", o->seed, "random seed (perturbation, synthetic problem)")
       ->capture_default_str();
-  app.add_option("--max-iterations", o->max_iterations, "iteration budget")
+  app.add_option("--max-iterations", solve.max_iterations, "iteration budget")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
-  app.add_option("--threads", o->threads, "Ceres threads")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
-  app.add_option("--solver", o->solver, "Ceres linear solver")
+  app.add_option("--solver", solve.linear_solver, "Ceres linear solver")
       ->check(CLI::IsMember(ba::linearSolverNames()))
-      ->capture_default_str();
-  app.add_option("--loss", o->loss, "robust loss")
-      ->check(CLI::IsMember(ba::lossNames()))
-      ->capture_default_str();
-  app.add_option("--loss-scale", o->loss_scale, "robust loss scale in pixels (> 0)")
-      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--json", o->json, "write the figures as JSON to this path");
   app.add_option("--csv", o->csv, "write the per-iteration trace as CSV to this path");
@@ -203,7 +153,7 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--plot", o->plot,
                  "draw the convergence (cost and gradient against iteration and time) to this "
                  "PNG; the trace goes to --csv, or beside the PNG");
-  app.add_flag("--verbose", o->verbose, "Ceres' per-iteration log");
+  app.add_flag("--verbose", solve.verbose, "Ceres' per-iteration log");
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
 }
 
@@ -270,6 +220,14 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
                                            : "--refine-intrinsics needs --colmap");
   }
   if (options->overwrite && options->output.empty()) return refuse("--overwrite needs --output");
+  try {  // the output folders exist before any work starts
+    output::checkOutputFolder("--json", options->json);
+    output::checkOutputFolder("--csv", options->csv);
+    output::checkOutputFolder("--points-csv", options->points_csv);
+    output::checkOutputFolder("--plot", options->plot);
+  } catch (const std::exception& e) {
+    return reportError(kName, e, err);
+  }
   return std::nullopt;
 }
 
@@ -299,7 +257,7 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
       source = "synthetic (" + std::to_string(f.synthetic_cameras) + " cameras, " +
                std::to_string(f.synthetic_points) + " points, a tenth far, a tenth at infinity)";
     }
-    ba::SolveOptions options = solveOptions(f);
+    ba::SolveOptions options = f.solve;
     if (colmap) {
       options.intrinsics_group = colmap->mapping.intrinsics_group;
       options.refined_intrinsics = colmap->mapping.refined_intrinsics;
@@ -315,7 +273,7 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     ba::SolveOptions solve = options;
     Progress progress("bundle adjustment",
                       static_cast<std::size_t>(ba::progressUnits(problem, solve)),
-                      !f.quiet && !f.verbose);
+                      !f.quiet && !f.solve.verbose);
     solve.on_progress = [&progress](int, double) { progress.advance(); };
     r = ba::solveBundleAdjustment(&problem, solve);
     progress.finish();
@@ -329,15 +287,15 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     out << format(
         "  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  "
         "max-iterations=%d\n",
-        f.points.c_str(), f.cheirality.c_str(), f.jacobians.c_str(), f.solver.c_str(), f.threads,
-        f.loss.c_str(), f.max_iterations);
+        ba::toString(f.solve.points), ba::toString(f.solve.cheirality),
+        ba::toString(f.solve.jacobians), f.solve.linear_solver.c_str(), f.solve.threads,
+        f.solve.loss.c_str(), f.solve.max_iterations);
     out << format("  cameras %d  points %d  observations %d  perturb-depth %s  fix-cameras %s\n\n",
                   r.num_cameras, r.num_points, r.num_observations,
                   f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
-                  f.fix_cameras ? "yes" : "no");
+                  f.solve.fix_cameras ? "yes" : "no");
     printRow(out, "quantity", "value");
-    printRow(out,
-             f.structure_first == "on" ? "initial cost (after structure-first)" : "initial cost",
+    printRow(out, f.solve.structure_first ? "initial cost (after structure-first)" : "initial cost",
              num(r.initial_cost));
     printRow(out, "final cost", num(r.final_cost));
     printRow(out, "initial RMS reprojection error [px]", num(r.initial_rms, "%.6f"));
@@ -388,18 +346,18 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
       j["points_written_at_infinity"] = colmap->points_at_infinity;
       j["infinity_distance"] = ba::colmap::kColmapInfinityDistance;
     }
-    j["points"] = f.points;
-    j["jacobians"] = f.jacobians;
-    j["cheirality"] = f.cheirality;
-    j["structure_first"] = f.structure_first == "on";
-    j["hold_at_infinity"] = f.hold_at_infinity == "on";
-    j["keep_in_front"] = f.keep_in_front == "on";
-    j["solver"] = f.solver;
-    j["threads"] = f.threads;
-    j["loss"] = f.loss;
-    j["max_iterations"] = f.max_iterations;
+    j["points"] = ba::toString(f.solve.points);
+    j["jacobians"] = ba::toString(f.solve.jacobians);
+    j["cheirality"] = ba::toString(f.solve.cheirality);
+    j["structure_first"] = f.solve.structure_first;
+    j["hold_at_infinity"] = f.solve.hold_at_infinity;
+    j["keep_in_front"] = f.solve.keep_in_front;
+    j["solver"] = f.solve.linear_solver;
+    j["threads"] = f.solve.threads;
+    j["loss"] = f.solve.loss;
+    j["max_iterations"] = f.solve.max_iterations;
     j["perturb_depth"] = f.perturb_depth ? nlohmann::json(*f.perturb_depth) : nlohmann::json();
-    j["fix_cameras"] = f.fix_cameras;
+    j["fix_cameras"] = f.solve.fix_cameras;
     j["seed"] = f.seed;
     j["num_cameras"] = r.num_cameras;
     j["num_points"] = r.num_points;
@@ -409,7 +367,9 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     j["initial_rms_reprojection_error"] = r.initial_rms;
     j["rms_reprojection_error"] = r.final_rms;
     j["iterations"] = r.iterations;
-    j["structure_solver"] = f.fix_cameras ? nlohmann::json(f.structure_solver) : nlohmann::json();
+    j["structure_solver"] = f.solve.fix_cameras
+                                ? nlohmann::json(ba::toString(f.solve.structure_solver))
+                                : nlohmann::json();
     if (r.mean_point_iterations > 0.0) j["mean_point_iterations"] = r.mean_point_iterations;
     j["solve_seconds"] = r.solve_seconds;
     j["seconds_per_iteration"] = r.seconds_per_iteration;
@@ -441,8 +401,8 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
   }
   if (!f.plot.empty()) {
     out.flush();  // the plot script shares stdout
-    if (!runPlotScript("bundle_adjust_plots.py",
-                       {"--out", f.plot, "--trace", csv, "--label", f.points})) {
+    if (!runPlotScript("bundle_adjust_plots.py", {"--out", f.plot, "--trace", csv, "--label",
+                                                  ba::toString(f.solve.points)})) {
       return kExitFailure;
     }
     out << "wrote " << f.plot << "\n";

@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bundle_adjustment/bundle_adjuster.hpp"
+
 namespace quatfeat::apps::bundle_adjust {
 
 inline constexpr const char* kName = "quatfeat-bundle-adjust";
@@ -24,30 +26,20 @@ struct Options {
   std::string output;  // with --colmap: the folder the adjusted model is written to
   bool overwrite = false;
   bool refine_intrinsics = false;
-  std::string points = "quaternion";
-  std::string jacobians = "analytic";
-  std::string cheirality = "enforce";
-  std::string structure_first = "on";
-  std::string hold_at_infinity = "on";
-  std::string keep_in_front = "on";
+  /// The solve (points, Jacobians, cheirality, structure-first, keep-in-front,
+  /// hold-at-infinity, fix-cameras, structure solver, iterations, threads, linear solver,
+  /// loss, verbose), typed; the flags' defaults are SolveOptions'.
+  bundle_adjustment::SolveOptions solve;
   std::optional<double> perturb_depth;
-  bool fix_cameras = false;
   std::uint32_t seed = 1;
-  int max_iterations = 50;
-  int threads = 1;
-  std::string solver = "sparse_schur";
-  std::string loss = "none";
-  double loss_scale = 1.0;
   std::string json;
   std::string csv;
   std::string points_csv;
   std::string plot;
   bool compare_unperturbed = false;
-  std::string structure_solver = "per-point";
   int synthetic_cameras = 8;
   int synthetic_points = 300;
   double noise = 0.5;
-  bool verbose = false;
   bool quiet = false;
 };
 

@@ -16,6 +16,7 @@
 
 #include <ceres/ceres.h>
 
+#include "common/names.hpp"
 #include "quatfeat/ceres.hpp"
 #include "quatfeat/ceres/bal_inverse_depth.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
@@ -95,52 +96,63 @@ bool keepsObservationsInFront(const SolveOptions& options) {
 
 }  // namespace
 
-const char* toString(PointModel model) {
-  switch (model) {
-    case PointModel::kCartesian:
-      return "cartesian";
-    case PointModel::kInverseDepth:
-      return "inverse_depth";
-    case PointModel::kQuaternion:
-      return "quaternion";
-    case PointModel::kSphere:
-      return "sphere";
-  }
-  return "?";
-}
+namespace {
 
+constexpr std::array<EnumName<PointModel>, 4> kPointModelNames{{
+    {PointModel::kCartesian, "cartesian"},
+    {PointModel::kInverseDepth, "inverse_depth"},
+    {PointModel::kQuaternion, "quaternion"},
+    {PointModel::kSphere, "sphere"},
+}};
+constexpr std::array<EnumName<Cheirality>, 2> kCheiralityNames{{
+    {Cheirality::kEnforce, "enforce"},
+    {Cheirality::kIgnore, "ignore"},
+}};
+constexpr std::array<EnumName<JacobianMode>, 2> kJacobianModeNames{{
+    {JacobianMode::kAnalytic, "analytic"},
+    {JacobianMode::kAutodiff, "autodiff"},
+}};
+constexpr std::array<EnumName<StructureSolver>, 2> kStructureSolverNames{{
+    {StructureSolver::kPerPoint, "per-point"},
+    {StructureSolver::kJoint, "joint"},
+}};
+
+}  // namespace
+
+const char* toString(PointModel model) { return nameOf(kPointModelNames, model); }
 PointModel parsePointModel(const std::string& name) {
-  if (name == "cartesian") return PointModel::kCartesian;
-  if (name == "inverse_depth") return PointModel::kInverseDepth;
-  if (name == "quaternion") return PointModel::kQuaternion;
-  if (name == "sphere") return PointModel::kSphere;
-  throw std::invalid_argument("unknown point model '" + name + "'");
+  return valueNamed(kPointModelNames, name, "point model");
 }
-
 const std::vector<std::string>& pointModelNames() {
-  static const std::vector<std::string> names = {"cartesian", "inverse_depth", "quaternion",
-                                                 "sphere"};
+  static const std::vector<std::string> names = namesOf(kPointModelNames);
   return names;
 }
 
-const char* toString(Cheirality cheirality) {
-  return cheirality == Cheirality::kEnforce ? "enforce" : "ignore";
-}
-
+const char* toString(Cheirality cheirality) { return nameOf(kCheiralityNames, cheirality); }
 Cheirality parseCheirality(const std::string& name) {
-  if (name == "enforce") return Cheirality::kEnforce;
-  if (name == "ignore") return Cheirality::kIgnore;
-  throw std::invalid_argument("unknown cheirality mode '" + name + "' (enforce or ignore)");
+  return valueNamed(kCheiralityNames, name, "cheirality mode");
+}
+const std::vector<std::string>& cheiralityNames() {
+  static const std::vector<std::string> names = namesOf(kCheiralityNames);
+  return names;
 }
 
-const char* toString(JacobianMode mode) {
-  return mode == JacobianMode::kAnalytic ? "analytic" : "autodiff";
-}
-
+const char* toString(JacobianMode mode) { return nameOf(kJacobianModeNames, mode); }
 JacobianMode parseJacobianMode(const std::string& name) {
-  if (name == "analytic") return JacobianMode::kAnalytic;
-  if (name == "autodiff") return JacobianMode::kAutodiff;
-  throw std::invalid_argument("unknown Jacobian mode '" + name + "'");
+  return valueNamed(kJacobianModeNames, name, "Jacobian mode");
+}
+const std::vector<std::string>& jacobianModeNames() {
+  static const std::vector<std::string> names = namesOf(kJacobianModeNames);
+  return names;
+}
+
+const char* toString(StructureSolver solver) { return nameOf(kStructureSolverNames, solver); }
+StructureSolver parseStructureSolver(const std::string& name) {
+  return valueNamed(kStructureSolverNames, name, "structure solver");
+}
+const std::vector<std::string>& structureSolverNames() {
+  static const std::vector<std::string> names = namesOf(kStructureSolverNames);
+  return names;
 }
 
 const std::vector<std::string>& linearSolverNames() {

@@ -25,16 +25,23 @@ enum class JacobianMode { kAnalytic, kAutodiff };
 /// shared trust region lets the slowest points hold back the rest).
 enum class StructureSolver { kPerPoint, kJoint };
 
-/// "cartesian", "inverse_depth", "quaternion", "sphere"; parse* throw std::invalid_argument.
+/// The names of the enums (one table each in bundle_adjuster.cpp, common/names.hpp), the
+/// flags' values and the reports' strings: PointModel "cartesian", "inverse_depth",
+/// "quaternion", "sphere"; Cheirality "enforce", "ignore"; JacobianMode "analytic",
+/// "autodiff"; StructureSolver "per-point", "joint". parse* throw std::invalid_argument
+/// naming the allowed names; *Names() list them in enum order.
 const char* toString(PointModel model);
 PointModel parsePointModel(const std::string& name);
-/// "analytic", "autodiff".
+const std::vector<std::string>& pointModelNames();
 const char* toString(Cheirality cheirality);
 Cheirality parseCheirality(const std::string& name);
-/// The names of every PointModel, in enum order.
-const std::vector<std::string>& pointModelNames();
+const std::vector<std::string>& cheiralityNames();
 const char* toString(JacobianMode mode);
 JacobianMode parseJacobianMode(const std::string& name);
+const std::vector<std::string>& jacobianModeNames();
+const char* toString(StructureSolver solver);
+StructureSolver parseStructureSolver(const std::string& name);
+const std::vector<std::string>& structureSolverNames();
 
 /// The linear solvers and robust losses the app accepts (lower case Ceres names).
 const std::vector<std::string>& linearSolverNames();

@@ -48,6 +48,15 @@ CLI::Validator finiteRange(double lo, double hi) {
           "in " + range.str()};
 }
 
+CLI::Option* addOnOff(CLI::App& app, const std::string& flag, bool* value,
+                      const std::string& help) {
+  return app
+      .add_option_function<std::string>(
+          flag, [value](const std::string& given) { *value = given == "on"; }, help)
+      ->check(CLI::IsMember({"on", "off"}))
+      ->default_str(*value ? "on" : "off");
+}
+
 int reportError(const std::string& name, const std::exception& e, std::ostream& err) {
   err << name << ": " << e.what() << "\n";
   return dynamic_cast<const std::invalid_argument*>(&e) != nullptr ? kExitBadInput : kExitFailure;

@@ -37,6 +37,42 @@ std::optional<int> parseArguments(CLI::App& app, const std::vector<std::string>&
 /// A CLI11 check that a number is finite and in [lo, hi] (CLI::Range lets nan through).
 CLI::Validator finiteRange(double lo, double hi);
 
+/// A flag whose value is one of `names` (an enum's name list, common/names.hpp), stored into
+/// *value by `parse` once CLI11 has checked it (so an unknown name is exit 2 with the allowed
+/// names listed); --help shows the current value, by `name`.
+template <typename E>
+CLI::Option* addChoice(CLI::App& app, const std::string& flag, E* value,
+                       const std::vector<std::string>& names, E (*parse)(const std::string&),
+                       const char* (*name)(E), const std::string& help) {
+  return app
+      .add_option_function<std::string>(
+          flag, [value, parse](const std::string& given) { *value = parse(given); }, help)
+      ->check(CLI::IsMember(names))
+      ->default_str(name(*value));
+}
+
+/// The list form of addChoice: one or more names, stored in the order given.
+template <typename E>
+CLI::Option* addChoices(CLI::App& app, const std::string& flag, std::vector<E>* values,
+                        const std::vector<std::string>& names, E (*parse)(const std::string&),
+                        const char* (*name)(E), const std::string& help) {
+  std::string shown;
+  for (const E v : *values) shown += (shown.empty() ? "" : " ") + std::string(name(v));
+  return app
+      .add_option_function<std::vector<std::string>>(
+          flag,
+          [values, parse](const std::vector<std::string>& given) {
+            values->clear();
+            for (const std::string& g : given) values->push_back(parse(g));
+          },
+          help)
+      ->check(CLI::IsMember(names))
+      ->default_str(shown);
+}
+
+/// A flag taking "on" or "off", stored into *value; --help shows the current value.
+CLI::Option* addOnOff(CLI::App& app, const std::string& flag, bool* value, const std::string& help);
+
 /// The exit code of an exception that ended a run: kExitBadInput for
 /// std::invalid_argument (and the input-file errors derived from it), kExitFailure
 /// otherwise; "<name>: <what>" goes to err.

@@ -37,6 +37,16 @@ if(TARGET quatfeat-bundle-adjust)
            COMMAND ${expect} 2 "/nonexistent/x.txt: cannot open" ${app} --quiet --bal /nonexistent/x.txt)
   add_test(NAME BundleAdjustmentApp.OutOfRangeFlag
            COMMAND ${expect} 2 "threads" ${app} --threads 0)
+  add_test(NAME BundleAdjustmentApp.UnknownStructureSolver
+           COMMAND ${expect} 2 "--structure-solver: bogus" ${app} --quiet --fix-cameras
+                   --structure-solver bogus)
+  # An output path in a missing folder is refused before the solve (exit 2, not 1 after it).
+  add_test(NAME BundleAdjustmentApp.OutputFolderCheckedFirst
+           COMMAND ${expect} 2 "--json: the folder /nonexistent does not exist" ${app} --quiet
+                   --json /nonexistent/x.json)
+  # The flags it shares with quatfeat-ba-benchmark show their defaults by name.
+  add_test(NAME BundleAdjustmentApp.HelpShowsTypedDefaults
+           COMMAND ${expect} 0 "--structure-solver.*\\[per-point\\]" ${app} --help)
   # COLMAP models (docs/colmap.md): adjusted and written back, refused with a reason.
   set(colmap ${PROJECT_SOURCE_DIR}/tests/data/colmap)
   add_test(NAME BundleAdjustmentApp.ColmapAdjustedAndWritten

@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <iterator>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -14,6 +17,28 @@ namespace {
 
 constexpr PointModel kModels[] = {PointModel::kCartesian, PointModel::kInverseDepth,
                                   PointModel::kQuaternion, PointModel::kSphere};
+
+// Every enum's names come from one table: each name parses to a value whose name it is, the
+// lists have one name per enumerator, and an unknown name is refused naming the allowed ones.
+TEST(BundleAdjustmentNames, EveryNameRoundTrips) {
+  const auto check = [](const std::vector<std::string>& names, std::size_t enumerators,
+                        auto parse) {
+    EXPECT_EQ(names.size(), enumerators);
+    for (const std::string& n : names) EXPECT_EQ(toString(parse(n)), n);
+  };
+  check(pointModelNames(), 4, parsePointModel);
+  check(cheiralityNames(), 2, parseCheirality);
+  check(jacobianModeNames(), 2, parseJacobianMode);
+  check(structureSolverNames(), 2, parseStructureSolver);
+  EXPECT_EQ(std::string(toString(StructureSolver::kJoint)), "joint");
+  EXPECT_EQ(std::string(toString(Cheirality::kIgnore)), "ignore");
+  try {
+    parseStructureSolver("per_point");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("(per-point or joint)"), std::string::npos) << e.what();
+  }
+}
 
 TEST(BundleAdjustmentSolve, DubrovnikDecreasesCostWithEveryModelAndJacobian) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");

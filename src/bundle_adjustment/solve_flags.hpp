@@ -1,0 +1,39 @@
+// The flags quatfeat-bundle-adjust and quatfeat-ba-benchmark share, each written once with
+// one help text: how the solves treat cheirality, the robust loss and the threads. Bound to
+// any options struct with those fields (SolveOptions, BenchmarkOptions), typed: the names
+// come from the enums' tables (bundle_adjuster.hpp).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "bundle_adjustment/bundle_adjuster.hpp"
+#include "common/cli.hpp"
+
+namespace quatfeat::bundle_adjustment {
+
+template <typename Options>
+void addSolveModeFlags(CLI::App& app, Options* o) {
+  apps::addChoice(app, "--cheirality", &o->cheirality, cheiralityNames(), parseCheirality, toString,
+                  "enforce: homogeneous and inverse-depth points stop at infinity instead of "
+                  "passing through it to the far side of their cameras; ignore: unconstrained");
+  apps::addOnOff(app, "--structure-first", &o->structure_first,
+                 "before each solve, re-triangulate every point from its observations with the "
+                 "cameras as given, keeping it where that lowers its cost and keeps its side");
+  apps::addOnOff(app, "--keep-in-front", &o->keep_in_front,
+                 "with --cheirality enforce and quaternion or inverse-depth points: no step may "
+                 "put an observation that is in front of its camera at the start behind it");
+  apps::addOnOff(app, "--hold-at-infinity", &o->hold_at_infinity,
+                 "with --cheirality enforce and quaternion or inverse-depth points: hold points "
+                 "at infinity while their cost pushes outward (the active set)");
+  app.add_option("--threads", o->threads, "Ceres threads")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--loss", o->loss, "robust loss (problems with outliers)")
+      ->check(CLI::IsMember(lossNames()))
+      ->capture_default_str();
+  app.add_option("--loss-scale", o->loss_scale, "scale of the robust loss in pixels (> 0)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
+}  // namespace quatfeat::bundle_adjustment
