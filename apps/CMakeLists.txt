@@ -20,6 +20,7 @@ if(QUATFEAT_BUILD_APPS)
   add_subdirectory(vio)
   add_subdirectory(numeric_edges)
   add_subdirectory(linearity)
+  add_subdirectory(observability)
   if(QUATFEAT_INSTALL)
     install(DIRECTORY plots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quatfeat/plots
             FILES_MATCHING PATTERN "*.py")

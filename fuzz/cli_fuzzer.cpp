@@ -18,6 +18,7 @@
 #include "linearity/linearity_app.hpp"
 #include "triangulation/init_bound_app.hpp"
 #include "triangulation/triangulation_app.hpp"
+#include "vio/observability_app.hpp"
 #include "vio/vio_app.hpp"
 
 namespace {
@@ -58,5 +59,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   checkParse<apps::init_bound::Options>(args, apps::init_bound::parse);
   checkParse<apps::vio::Options>(args, apps::vio::parse);
   checkParse<apps::linearity::Options>(args, apps::linearity::parse);
+  checkParse<apps::observability::Options>(args, apps::observability::parse);
   return 0;
 }

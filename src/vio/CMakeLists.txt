@@ -3,7 +3,8 @@
 set(QUATFEAT_VIO_FILTER_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/imu_state.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ekf.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/evaluation.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/evaluation.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/observability.cpp)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sim.cmake)
 # quatfeat_vio_config: the app's --config reader alone (what its fuzzer links).
 add_library(quatfeat_vio_config STATIC config_file.cpp)
@@ -13,7 +14,7 @@ target_compile_features(quatfeat_vio_config PUBLIC cxx_std_17)
 quatfeat_add_dev_target(quatfeat_vio_config)
 
 add_library(quatfeat_vio STATIC ${QUATFEAT_VIO_FILTER_SOURCES} ${QUATFEAT_VIO_SIM_SOURCES}
-  ${CMAKE_CURRENT_SOURCE_DIR}/vio_app.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/vio_app.cpp ${CMAKE_CURRENT_SOURCE_DIR}/observability_app.cpp)
 target_include_directories(quatfeat_vio PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_vio PUBLIC quatfeat::quatfeat quatfeat_common quatfeat_vio_config)
 quatfeat_add_dev_target(quatfeat_vio)

@@ -227,6 +227,9 @@ void Ekf<Model>::flushPropagation() {
   std::vector<Feature> moved(n0);
   std::vector<char> keep(n0, 1);
   bool all_kept = true;
+  std::vector<std::int64_t> ids_before;  // for the observer only
+  std::vector<int> kept;
+  if (observer_ != nullptr) ids_before = trackIds();
   for (int k = 0; k < n0; ++k) {
     if (!Model::move(tracks_[k].f, rel.R_KJ, rel.p_J_K, &moved[k], &J_f[k], &J_pose[k])) {
       keep[k] = 0;
@@ -237,6 +240,7 @@ void Ekf<Model>::flushPropagation() {
     int w = 0;
     for (int k = 0; k < n0; ++k) {
       if (!keep[k]) continue;
+      if (observer_ != nullptr) kept.push_back(k);
       moved[w] = moved[k];
       J_f[w] = J_f[k];
       J_pose[w] = J_pose[k];
@@ -290,6 +294,12 @@ void Ekf<Model>::flushPropagation() {
 
   for (int k = 0; k < n; ++k) tracks_[k].f = moved[k];
   x_anchor_ = x_;
+  if (observer_ != nullptr) {
+    if (all_kept) {
+      for (int k = 0; k < n; ++k) kept.push_back(k);
+    }
+    reportPropagation(C, rel.B, J_f, J_pose, kept, ids_before, Phi_acc_, Q_acc_);
+  }
   Phi_acc_.setIdentity();
   Q_acc_.setZero();
   pending_ = false;
@@ -339,6 +349,7 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     if (!gain.young_rows.empty()) {
       dx.noalias() += gain.Kt_young.transpose() * gain.r(gain.young_rows);
     }
+    if (observer_ != nullptr) reportUpdate(meas);
     covarianceUpdate(gain);
     correctState(dx);
     ++stats_.updates;
@@ -544,6 +555,64 @@ void Ekf<Model>::constrainYaw(const Eigen::VectorXd& u_prior) {
   for (Eigen::Index j = 0; j < P_.cols(); ++j) {
     P_.col(j) = ((P_.col(j) + d * Pw(j)) + Pw * d(j)) + wPw_d * d(j);
   }
+  if (observer_ != nullptr) {
+    Eigen::MatrixXd T = Eigen::MatrixXd::Identity(P_.rows(), P_.cols());
+    T.middleCols<3>(kTheta) += d * w.transpose();
+    const std::vector<std::int64_t> ids = trackIds();
+    observer_->onConstraint({T, ids});
+  }
+}
+
+template <typename Model>
+std::vector<std::int64_t> Ekf<Model>::trackIds() const {
+  std::vector<std::int64_t> ids;
+  ids.reserve(tracks_.size());
+  for (const Track& t : tracks_) ids.push_back(t.id);
+  return ids;
+}
+
+template <typename Model>
+void Ekf<Model>::reportPropagation(const Eigen::Matrix<double, 6, kImuDim>& C,
+                                   const Eigen::Matrix<double, 6, kImuDim>& B,
+                                   const std::vector<Eigen::Matrix3d>& J_f,
+                                   const std::vector<Eigen::Matrix<double, 3, 6>>& J_pose,
+                                   const std::vector<int>& kept,
+                                   const std::vector<std::int64_t>& ids_before, const Matrix15& Phi,
+                                   const Matrix15& Q) {
+  // x_j = Phi x_i + w and F_j = J_f F_i + J_pose (C x_i + B w) (flushPropagation()), so the
+  // whole map has the IMU rows [Phi, 0] and feature rows [J_pose C, J_f in the feature's
+  // old column], and the noise G Q G^T with G = [I; J_pose B].
+  const Eigen::Index n_after = static_cast<Eigen::Index>(kept.size());
+  const Eigen::Index n_before = static_cast<Eigen::Index>(ids_before.size());
+  Eigen::MatrixXd Phi_full = Eigen::MatrixXd::Zero(kImuDim + 3 * n_after, kImuDim + 3 * n_before);
+  Eigen::MatrixXd G(kImuDim + 3 * n_after, kImuDim);
+  Phi_full.topLeftCorner<kImuDim, kImuDim>() = Phi;
+  G.topRows<kImuDim>().setIdentity();
+  for (Eigen::Index k = 0; k < n_after; ++k) {
+    const Eigen::Index row = kImuDim + 3 * k;
+    Phi_full.block<3, kImuDim>(row, 0) = J_pose[k] * C;
+    Phi_full.block<3, 3>(row, kImuDim + 3 * kept[k]) = J_f[k];
+    G.middleRows<3>(row) = J_pose[k] * B;
+  }
+  const Eigen::MatrixXd Q_full = G * Q * G.transpose();
+  const std::vector<std::int64_t> ids_after = trackIds();
+  const Eigen::VectorXd yaw = yawDirection();
+  observer_->onPropagation({Phi_full, Q_full, ids_before, ids_after, P_, yaw});
+}
+
+template <typename Model>
+void Ekf<Model>::reportUpdate(const std::vector<Measurement>& meas) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(2 * static_cast<Eigen::Index>(meas.size()), P_.cols());
+  std::vector<std::int64_t> row_ids;
+  row_ids.reserve(meas.size());
+  for (std::size_t i = 0; i < meas.size(); ++i) {
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    H.block<2, 3>(row, kImuDim + 3 * meas[i].track) = meas[i].H_f;
+    if (Model::kGlobalAxes) H.block<2, 3>(row, kTheta) = meas[i].H_t;
+    row_ids.push_back(tracks_[meas[i].track].id);
+  }
+  const std::vector<std::int64_t> col_ids = trackIds();
+  observer_->onUpdate({H, row_ids, col_ids});
 }
 
 template <typename Model>

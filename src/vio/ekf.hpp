@@ -254,6 +254,53 @@ bool predictMeasurement(const typename Model::Feature& f, const ImuState& x,
   return true;
 }
 
+/// What the filter linearized, in its own error-state coordinates (IMU block first, then the
+/// features in track order), for analyses such as the local observability matrix
+/// (vio/observability.hpp). Set with VioFilter::setLinearizationObserver(); unset (the
+/// default) nothing is built. The callbacks only read: the filter's P and x are what they
+/// would be without an observer.
+class LinearizationObserver {
+ public:
+  /// One image interval (Ekf::flushPropagation()): the filter applied
+  /// P_after = Phi P_before Phi^T + Q, P_before over the tracks ids_before (P as held when
+  /// the image came, i.e. after the last observability constraint), P_after over ids_after
+  /// (ids_before less the features that could not be moved). Phi is the whole
+  /// (15 + 3 n_after) x (15 + 3 n_before) map, feature rows included; yaw is yawNullspace()
+  /// at the new prior (x, features after the move).
+  struct Propagation {
+    const Eigen::MatrixXd& Phi;
+    const Eigen::MatrixXd& Q;
+    const std::vector<std::int64_t>& ids_before;
+    const std::vector<std::int64_t>& ids_after;
+    const Eigen::MatrixXd& P_after;
+    const Eigen::VectorXd& yaw;
+  };
+  /// One batch update: H (2 m x (15 + 3 n)) stacked over the m measurements that passed
+  /// the gate, row pair i from the track row_ids[i], columns over the tracks col_ids.
+  struct Update {
+    const Eigen::MatrixXd& H;
+    const std::vector<std::int64_t>& row_ids;
+    const std::vector<std::int64_t>& col_ids;
+  };
+  /// The observability constraint after an update (EkfConfig::observability_constrained):
+  /// P <- T P T^T over the tracks ids. The transition the filter applies over the next
+  /// interval is therefore Phi T (Phi of the next Propagation, over the tracks still there).
+  struct Constraint {
+    const Eigen::MatrixXd& T;
+    const std::vector<std::int64_t>& ids;
+  };
+
+  LinearizationObserver() = default;
+  LinearizationObserver(const LinearizationObserver&) = default;
+  LinearizationObserver& operator=(const LinearizationObserver&) = default;
+  LinearizationObserver(LinearizationObserver&&) = default;
+  LinearizationObserver& operator=(LinearizationObserver&&) = default;
+  virtual ~LinearizationObserver() = default;
+  virtual void onPropagation(const Propagation& /*propagation*/) {}
+  virtual void onUpdate(const Update& /*update*/) {}
+  virtual void onConstraint(const Constraint& /*constraint*/) {}
+};
+
 /// The common interface of the filters (for apps choosing a variant by name).
 class VioFilter {
  public:
@@ -270,6 +317,9 @@ class VioFilter {
   virtual Matrix15 imuCovariance() = 0;
   virtual int numFeatures() const = 0;
   virtual const FilterStats& stats() const = 0;
+  /// Reports the filter's linearizations to observer (not owned; nullptr: none, the
+  /// default). The filter's results do not change.
+  virtual void setLinearizationObserver(LinearizationObserver* observer) = 0;
 };
 
 /// The filter core for a feature model (ekf_models.hpp). Instantiated in ekf.cpp for
@@ -296,6 +346,7 @@ class Ekf final : public VioFilter {
   Matrix15 imuCovariance() override;
   int numFeatures() const override { return static_cast<int>(tracks_.size()); }
   const FilterStats& stats() const override { return stats_; }
+  void setLinearizationObserver(LinearizationObserver* observer) override { observer_ = observer; }
 
   /// Replaces the whole state (IMU, features, joint covariance of size 15 + 3 n): for tests
   /// and for restarting. Throws std::invalid_argument on a size mismatch.
@@ -341,6 +392,16 @@ class Ekf final : public VioFilter {
   void addFeatures(const CameraFrame& frame, FrameReport* report);
   /// beyondDepth() for feature f with error covariance P_ff at the current attitude.
   bool beyondMaxDepth(const Feature& f, const Eigen::Matrix3d& P_ff) const;
+  std::vector<std::int64_t> trackIds() const;
+  /// The observer's view of one flushPropagation(): the whole Phi and Q from the interval's
+  /// pieces (kept[k]: the index among ids_before of the k-th feature after the move).
+  void reportPropagation(const Eigen::Matrix<double, 6, kImuDim>& C,
+                         const Eigen::Matrix<double, 6, kImuDim>& B,
+                         const std::vector<Eigen::Matrix3d>& J_f,
+                         const std::vector<Eigen::Matrix<double, 3, 6>>& J_pose,
+                         const std::vector<int>& kept, const std::vector<std::int64_t>& ids_before,
+                         const Matrix15& Phi, const Matrix15& Q);
+  void reportUpdate(const std::vector<Measurement>& meas);
 
   EkfConfig config_;
   SensorSetup sensors_;
@@ -355,6 +416,7 @@ class Ekf final : public VioFilter {
   std::unordered_set<std::int64_t> far_ids_;
   Eigen::MatrixXd P_;  // (15 + 3 n)^2, IMU block first, then features in track order
   FilterStats stats_;
+  LinearizationObserver* observer_ = nullptr;
 };
 
 using InverseDepthEkf = Ekf<InverseDepthCameraModel>;

@@ -85,6 +85,7 @@ RunResult runFilter(const SimRun& run, const std::string& filter, const EkfConfi
 
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
+  if (options.observer != nullptr) ekf->setLinearizationObserver(options.observer);
   ekf->initialize(initialEstimate(run, config, options.init_seed),
                   initialImuCovariance(config, sensors.imu.noise));
   std::size_t next_frame = 0;
@@ -96,8 +97,10 @@ RunResult runFilter(const SimRun& run, const std::string& filter, const EkfConfi
     while (next_frame < run.frames.size() && run.frames[next_frame].t < t - half_step) ++next_frame;
     if (next_frame < run.frames.size() && std::abs(run.frames[next_frame].t - t) <= half_step) {
       const FrameReport report = ekf->processFrame(run.frames[next_frame]);
-      EvalSample s = score(run.truth[k], ekf->imuState(), ekf->imuCovariance(), t);
+      const Matrix15 P = ekf->imuCovariance();
+      EvalSample s = score(run.truth[k], ekf->imuState(), P, t);
       s.features = report.tracked_after;
+      if (options.on_frame) options.on_frame(s, ekf->imuState(), P);
       result.samples.push_back(s);
       ++next_frame;
     }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,11 @@ struct RunOptions {
   /// Seed of the initial-state error (drawn from the initial covariance; the same for
   /// every filter given the same seed).
   std::uint64_t init_seed = 1;
+  /// When set, receives the filter's linearizations (VioFilter::setLinearizationObserver).
+  LinearizationObserver* observer = nullptr;
+  /// When set, called at every image after the filter's update and scoring, with the
+  /// sample, the estimate and the IMU block of P at that time.
+  std::function<void(const EvalSample&, const ImuState&, const Matrix15&)> on_frame;
 };
 
 /// The initial estimate: truth[0] with attitude, velocity and position errors drawn from

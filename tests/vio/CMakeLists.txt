@@ -9,6 +9,13 @@ quatfeat_add_test(vio_ekf_test
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_observability_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_update_test.cpp
   LIBS quatfeat_vio)
+# The linearization observer, the local observability matrix and quatfeat-observability's
+# parse() and run() (in process).
+quatfeat_add_test(vio_observability_test
+  SOURCES
+    ${CMAKE_CURRENT_SOURCE_DIR}/observability_test.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/observability_app_test.cpp
+  LIBS quatfeat_vio)
 quatfeat_add_test(vio_config_file_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/config_file_test.cpp
   LIBS quatfeat_vio)
