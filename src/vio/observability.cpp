@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
@@ -121,6 +122,11 @@ void ObservabilityRecorder::start(const Propagation& p) {
 }
 
 void ObservabilityRecorder::onPropagation(const Propagation& p) {
+  // The information along the yaw direction at the prior, u^T P^-1 u, as a sigma.
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(p.P_after);
+  const double info = ldlt.info() == Eigen::Success ? p.yaw.dot(ldlt.solve(p.yaw)) : 0.0;
+  yaw_information_sigma_.push_back(info > 0.0 ? 1.0 / std::sqrt(info)
+                                              : std::numeric_limits<double>::quiet_NaN());
   if (active_ && images_ >= window_) finish();
   if (!active_) {
     start(p);
@@ -280,6 +286,12 @@ ObservabilityResult analyseFlight(const SimRun& run, const std::string& name,
   recorder.finishRun();
   result.windows = recorder.windows();
   result.skipped_windows = recorder.skippedWindows();
+  // One propagation before every image but the first.
+  const std::vector<double>& info = recorder.yawInformationSigma();
+  if (info.size() + 1 == result.samples.size()) {
+    for (std::size_t i = 0; i < info.size(); ++i)
+      result.samples[i + 1].yaw_information_sigma = info[i];
+  }
   return result;
 }
 

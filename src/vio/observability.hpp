@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,11 @@ class ObservabilityRecorder final : public LinearizationObserver {
   /// Analyses the window in progress if it has its W images (call after the last image).
   void finishRun();
   const std::vector<ObservabilityWindow>& windows() const { return windows_; }
+  /// At every image-interval propagation, 1 / sqrt(u^T P^-1 u) for the yaw direction u
+  /// (yawNullspace(), attitude part of unit norm) and P at the new prior: the yaw sigma
+  /// with the rest of the state known. Updates cannot lower it (H u = 0), nor can a
+  /// transition that maps u to the next u; the standard linearization's can.
+  const std::vector<double>& yawInformationSigma() const { return yaw_information_sigma_; }
   /// Windows left out: O not finite (a diverged filter) or without rows.
   int skippedWindows() const { return skipped_; }
   /// The matrix O and the nullspace N of the window in progress, unscaled (for tests).
@@ -115,6 +121,7 @@ class ObservabilityRecorder final : public LinearizationObserver {
   std::vector<int> row_feature_;  // the feature of k0 of each row pair of rows_
   std::vector<ObservabilityWindow> windows_;
   int skipped_ = 0;
+  std::vector<double> yaw_information_sigma_;
 };
 
 /// What the filter believes along the unobservable directions at one image: the global
@@ -125,6 +132,9 @@ struct UnobservableSample {
   double yaw_sigma = 0.0;       ///< rad
   double yaw_error = 0.0;       ///< rad, truth minus estimate along psi
   double position_sigma = 0.0;  ///< m, RMS of the three axes
+  /// rad, ObservabilityRecorder::yawInformationSigma() at this image's prior (NaN at the
+  /// first image, which has no propagation before it)
+  double yaw_information_sigma = std::numeric_limits<double>::quiet_NaN();
 };
 
 UnobservableSample unobservableSample(const EvalSample& sample, const ImuState& x,

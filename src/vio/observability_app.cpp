@@ -41,6 +41,7 @@ struct Summary {
   double yaw_sigma_start = 0.0, yaw_sigma_end = 0.0;  // rad
   double yaw_nees = 0.0;                              // mean over images, 1 dof
   double position_sigma_end = 0.0;
+  double info_sigma_start = 0.0, info_sigma_end = 0.0;  // rad, yaw with the rest known
 };
 
 Summary summarize(const ObservabilityResult& r) {
@@ -71,6 +72,8 @@ Summary summarize(const ObservabilityResult& r) {
     s.yaw_sigma_start = r.samples.front().yaw_sigma;
     s.yaw_sigma_end = r.samples.back().yaw_sigma;
     s.position_sigma_end = r.samples.back().position_sigma;
+    if (r.samples.size() > 1) s.info_sigma_start = r.samples[1].yaw_information_sigma;
+    s.info_sigma_end = r.samples.back().yaw_information_sigma;
     double nees = 0.0;
     for (const UnobservableSample& u : r.samples) {
       nees += u.yaw_error * u.yaw_error / (u.yaw_sigma * u.yaw_sigma);
@@ -99,33 +102,41 @@ nlohmann::json resultJson(const ObservabilityResult& r, const Summary& s) {
                        {"residual_yaw", number(w.residual[3])}});
   }
   nlohmann::json t = nlohmann::json::array(), yaw = nlohmann::json::array(),
-                 yaw_err = nlohmann::json::array(), pos = nlohmann::json::array();
+                 yaw_err = nlohmann::json::array(), pos = nlohmann::json::array(),
+                 info = nlohmann::json::array();
   for (const UnobservableSample& u : r.samples) {
     t.push_back(number(u.t));
     yaw.push_back(number(u.yaw_sigma * kRadToDeg));
     yaw_err.push_back(number(u.yaw_error * kRadToDeg));
     pos.push_back(number(u.position_sigma));
+    info.push_back(number(u.yaw_information_sigma * kRadToDeg));
   }
-  return {
-      {"filter", r.filter},
-      {"linearization", r.linearization},
-      {"windows_analysed", s.windows},
-      {"windows_skipped", r.skipped_windows},
-      {"rank", {{"min", s.rank_min}, {"max", s.rank_max}}},
-      {"nullspace_dim", {{"min", s.null_min}, {"median", s.null_median}, {"max", s.null_max}}},
-      {"max_principal_angle_deg",
-       {{"median", number(s.angle_median_deg)}, {"max", number(s.angle_max_deg)}}},
-      {"residual_position_max", number(s.residual_position_max)},
-      {"residual_yaw",
-       {{"median", number(s.residual_yaw_median)}, {"max", number(s.residual_yaw_max)}}},
-      {"yaw_sigma_start_deg", number(s.yaw_sigma_start * kRadToDeg)},
-      {"yaw_sigma_end_deg", number(s.yaw_sigma_end * kRadToDeg)},
-      {"yaw_sigma_end_over_start", number(s.yaw_sigma_end / s.yaw_sigma_start)},
-      {"yaw_nees", number(s.yaw_nees)},
-      {"position_sigma_end_m", number(s.position_sigma_end)},
-      {"windows", windows},
-      {"series",
-       {{"t", t}, {"yaw_sigma_deg", yaw}, {"yaw_error_deg", yaw_err}, {"position_sigma_m", pos}}}};
+  return {{"filter", r.filter},
+          {"linearization", r.linearization},
+          {"windows_analysed", s.windows},
+          {"windows_skipped", r.skipped_windows},
+          {"rank", {{"min", s.rank_min}, {"max", s.rank_max}}},
+          {"nullspace_dim", {{"min", s.null_min}, {"median", s.null_median}, {"max", s.null_max}}},
+          {"max_principal_angle_deg",
+           {{"median", number(s.angle_median_deg)}, {"max", number(s.angle_max_deg)}}},
+          {"residual_position_max", number(s.residual_position_max)},
+          {"residual_yaw",
+           {{"median", number(s.residual_yaw_median)}, {"max", number(s.residual_yaw_max)}}},
+          {"yaw_sigma_start_deg", number(s.yaw_sigma_start * kRadToDeg)},
+          {"yaw_sigma_end_deg", number(s.yaw_sigma_end * kRadToDeg)},
+          {"yaw_sigma_end_over_start", number(s.yaw_sigma_end / s.yaw_sigma_start)},
+          {"yaw_nees", number(s.yaw_nees)},
+          {"position_sigma_end_m", number(s.position_sigma_end)},
+          {"yaw_information_sigma_start_deg", number(s.info_sigma_start * kRadToDeg)},
+          {"yaw_information_sigma_end_deg", number(s.info_sigma_end * kRadToDeg)},
+          {"yaw_information_sigma_end_over_start", number(s.info_sigma_end / s.info_sigma_start)},
+          {"windows", windows},
+          {"series",
+           {{"t", t},
+            {"yaw_sigma_deg", yaw},
+            {"yaw_error_deg", yaw_err},
+            {"position_sigma_m", pos},
+            {"yaw_information_sigma_deg", info}}}};
 }
 
 void printHeader(std::ostream& out, const Options& o) {
@@ -133,32 +144,34 @@ void printHeader(std::ostream& out, const Options& o) {
       "local observability: %.0f s flight (seed %llu), windows of %d images, rank at "
       "sigma_i / sigma_max > %.0e (columns scaled by their prior 1 sigma)\n\n",
       o.sim.duration, static_cast<unsigned long long>(o.seed), o.window, o.threshold);
-  out << format("%-18s %-8s %4s %9s %11s %11s %9s %9s %9s %9s %9s %6s %6s\n", "filter", "lin",
-                "win", "rank", "null dim", "angle deg", "|ON_p|", "|ON_yaw|", "|ON_yaw|", "yaw sd0",
-                "yaw sd1", "ratio", "NEES");
-  out << format("%-18s %-8s %4s %9s %11s %11s %9s %9s %9s %9s %9s %6s %6s\n", "", "", "", "min-max",
-                "min med max", "med (max)", "max", "median", "max", "deg", "deg", "end/0", "yaw");
+  const char* columns = "%-18s %-8s %4s %9s %11s %11s %9s %9s %9s %9s %9s %6s %6s %6s\n";
+  out << format(columns, "filter", "lin", "win", "rank", "null dim", "angle deg", "|ON_p|",
+                "|ON_yaw|", "|ON_yaw|", "yaw sd0", "yaw sd1", "ratio", "NEES", "info");
+  out << format(columns, "", "", "", "min-max", "min med max", "med (max)", "max", "median", "max",
+                "deg", "deg", "end/0", "yaw", "end/0");
 }
 
 void printRow(std::ostream& out, const ObservabilityResult& r, const Summary& s) {
   out << format(
       "%-18s %-8s %4d %4d-%-4d %3d %3.0f %3d %5.1f (%4.1f) %9.1e %9.1e %9.1e %9.4f "
-      "%9.4f %6.3f %6.2f\n",
+      "%9.4f %6.3f %6.2f %6.3f\n",
       r.filter.c_str(), r.linearization.c_str(), s.windows, s.rank_min, s.rank_max, s.null_min,
       s.null_median, s.null_max, s.angle_median_deg, s.angle_max_deg, s.residual_position_max,
       s.residual_yaw_median, s.residual_yaw_max, s.yaw_sigma_start * kRadToDeg,
-      s.yaw_sigma_end * kRadToDeg, s.yaw_sigma_end / s.yaw_sigma_start, s.yaw_nees);
+      s.yaw_sigma_end * kRadToDeg, s.yaw_sigma_end / s.yaw_sigma_start, s.yaw_nees,
+      s.info_sigma_end / s.info_sigma_start);
 }
 
 void writeCsv(const std::string& path, const std::vector<ObservabilityResult>& results) {
   std::ofstream f = output::openForWriting(path);
-  f << "filter,linearization,t,yaw_sigma_deg,yaw_error_deg,position_sigma_m\n";
+  f << "filter,linearization,t,yaw_sigma_deg,yaw_error_deg,position_sigma_m,"
+       "yaw_information_sigma_deg\n";
   for (const ObservabilityResult& r : results) {
     for (const UnobservableSample& u : r.samples) {
       f << r.filter << ',' << r.linearization << ',' << output::csvNumber(u.t) << ','
         << output::csvNumber(u.yaw_sigma * kRadToDeg) << ','
         << output::csvNumber(u.yaw_error * kRadToDeg) << ',' << output::csvNumber(u.position_sigma)
-        << '\n';
+        << ',' << output::csvNumber(u.yaw_information_sigma * kRadToDeg) << '\n';
     }
   }
   output::finishWriting(f, path);

@@ -60,7 +60,8 @@ TEST(VioObservabilityApp, JsonHasTheResultsKeys) {
     for (const char* key :
          {"filter", "linearization", "rank", "nullspace_dim", "max_principal_angle_deg",
           "residual_position_max", "residual_yaw", "yaw_sigma_start_deg", "yaw_sigma_end_deg",
-          "yaw_sigma_end_over_start", "yaw_nees", "windows", "series"}) {
+          "yaw_sigma_end_over_start", "yaw_nees", "yaw_information_sigma_end_over_start", "windows",
+          "series"}) {
       EXPECT_TRUE(r.contains(key)) << key;
     }
     EXPECT_EQ(r.at("filter"), "quaternion_camera");

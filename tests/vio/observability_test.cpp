@@ -6,6 +6,7 @@
 // nullspace while the standard filter's sees yaw.
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -188,6 +189,22 @@ TEST_P(VioObservabilityFlight, OcKeepsTheNullspaceStandardSeesYaw) {
     EXPECT_EQ(w.nullspace_dim, 3) << "window at " << w.t0;
   }
   ASSERT_EQ(oc.samples.size(), shortFlight().frames.size());
+  // The yaw sigma with the rest known (u^T P^-1 u at each prior): with the constraint no
+  // step lowers it; without, the global-axes filter's does (camera-frame ones did not on
+  // the flights measured, docs/observability.md).
+  int oc_decreases = 0, st_decreases = 0;
+  for (std::size_t i = 2; i < oc.samples.size(); ++i) {
+    oc_decreases += oc.samples[i].yaw_information_sigma <
+                    oc.samples[i - 1].yaw_information_sigma * (1.0 - 1e-9);
+    st_decreases += st.samples[i].yaw_information_sigma <
+                    st.samples[i - 1].yaw_information_sigma * (1.0 - 1e-9);
+  }
+  EXPECT_EQ(oc_decreases, 0);
+  if (std::string(GetParam()) == "quaternion_global") {
+    EXPECT_GT(st_decreases, 0);
+  }
+  EXPECT_TRUE(std::isnan(oc.samples[0].yaw_information_sigma));  // no propagation before it
+  EXPECT_GT(oc.samples[1].yaw_information_sigma, 0.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Filters, VioObservabilityFlight,
