@@ -45,10 +45,11 @@ TEST(VioObservabilityApp, BadFlagsExit2NamingTheFlag) {
 
 TEST(VioObservabilityApp, JsonHasTheResultsKeys) {
   const std::string path = ::testing::TempDir() + "/observability_app_test.json";
+  const std::string csv = ::testing::TempDir() + "/observability_app_test.csv";
   Options o;
   std::ostringstream out, err;
   ASSERT_FALSE(parse({"--duration", "2", "--filters", "quaternion_camera", "--window", "8",
-                      "--quiet", "--json", path},
+                      "--quiet", "--json", path, "--csv", csv},
                      &o, out, err))
       << err.str();
   ASSERT_EQ(run(o, out, nullptr, err), 0) << err.str();
@@ -71,6 +72,14 @@ TEST(VioObservabilityApp, JsonHasTheResultsKeys) {
   EXPECT_EQ(j.at("results")[0].at("linearization"), "oc");
   EXPECT_EQ(j.at("results")[1].at("linearization"), "standard");
   EXPECT_NE(out.str().find("quaternion_camera"), std::string::npos);  // the table
+  // The CSV: a header and one row per image and linearization.
+  std::ifstream c(csv);
+  std::string line;
+  ASSERT_TRUE(std::getline(c, line));
+  EXPECT_EQ(line.rfind("filter,linearization,t,yaw_sigma_deg", 0), 0u) << line;
+  std::size_t lines = 0;
+  while (std::getline(c, line)) ++lines;
+  EXPECT_EQ(lines, 2 * j.at("results")[0].at("series").at("t").size());
 }
 
 }  // namespace
