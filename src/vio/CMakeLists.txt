@@ -19,4 +19,4 @@ add_library(quatfeat_vio STATIC ${QUATFEAT_VIO_FILTER_SOURCES} ${QUATFEAT_VIO_SI
 target_include_directories(quatfeat_vio PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(quatfeat_vio PUBLIC quatfeat::quatfeat quatfeat_common quatfeat_vio_config)
 quatfeat_add_dev_target(quatfeat_vio)
-quatfeat_fuzz_coverage(SOURCES vio_app.cpp)
+quatfeat_fuzz_coverage(SOURCES vio_app.cpp observability_app.cpp)
