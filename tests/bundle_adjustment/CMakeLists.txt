@@ -46,7 +46,7 @@ if(TARGET quatfeat-bundle-adjust)
                    --json /nonexistent/x.json)
   # The flags it shares with quatfeat-ba-benchmark show their defaults by name.
   add_test(NAME BundleAdjustmentApp.HelpShowsTypedDefaults
-           COMMAND ${expect} 0 "--structure-solver.*\\[per-point\\]" ${app} --help)
+           COMMAND ${expect} 0 "--structure-solver TEXT:[^ ]*=per-point" ${app} --help)
   # COLMAP models (docs/colmap.md): adjusted and written back, refused with a reason.
   set(colmap ${PROJECT_SOURCE_DIR}/tests/data/colmap)
   add_test(NAME BundleAdjustmentApp.ColmapAdjustedAndWritten

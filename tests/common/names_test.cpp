@@ -81,9 +81,9 @@ TEST(CommonCli, DefaultsAreShownByNameAndKeptWhenNotGiven) {
   apps::addChoices(app, "--colours", &colours, namesOf(kColours), parseColour, toString, "colours");
   apps::addOnOff(app, "--flag", &flag, "on or off");
   const std::string help = app.help();
-  EXPECT_NE(help.find("[green]"), std::string::npos) << help;
-  EXPECT_NE(help.find("[red blue]"), std::string::npos) << help;
-  EXPECT_NE(help.find("[off]"), std::string::npos) << help;
+  EXPECT_NE(help.find("=green"), std::string::npos) << help;
+  EXPECT_NE(help.find("=red blue"), std::string::npos) << help;
+  EXPECT_NE(help.find("=off"), std::string::npos) << help;
   const Parsed p = parseWith(app, {});
   EXPECT_FALSE(p.code.has_value()) << p.err;
   EXPECT_EQ(colour, Colour::kGreen);
