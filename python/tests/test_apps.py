@@ -87,10 +87,16 @@ def test_bundle_adjust_missing_file_is_value_error(tmp_path):
         quatfeat.bundle_adjust(str(tmp_path / "missing.txt"))
 
 
-def test_bundle_adjust_unwritable_output_is_runtime_error(data_dir, tmp_path):
-    with pytest.raises(RuntimeError, match="cannot write"):
+def test_bundle_adjust_output_in_missing_folder_is_value_error_before_the_solve(data_dir, tmp_path):
+    with pytest.raises(ValueError, match="--json: the folder .* does not exist"):
         quatfeat.bundle_adjust(_bal(data_dir), max_iterations=1,
                                json=str(tmp_path / "no" / "such" / "dir.json"))
+
+
+def test_bundle_adjust_unwritable_output_is_runtime_error(data_dir, tmp_path):
+    # The folder exists, but the path is a folder itself: found when the file is written.
+    with pytest.raises(RuntimeError, match="cannot write"):
+        quatfeat.bundle_adjust(_bal(data_dir), max_iterations=1, json=str(tmp_path))
 
 
 def test_triangulation_matches_cli(apps_dir, tmp_path):
