@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs clang-tidy with the repository's .clang-tidy on every header (through the unit of
 # tests/headers that includes them all, so Eigen and Ceres are parsed once, not once per
-# header) and on every source file in src/; any warning is an error. Usage: scripts/check-tidy.sh [build-dir]   (default: build/tidy)
+# header) and on every source file in src/; any warning is an error.
+# Usage: scripts/check-tidy.sh [build-dir]   (default: build/tidy)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build/tidy}"
