@@ -18,6 +18,7 @@
 #include "quatfeat/constants.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -29,6 +30,7 @@
 
 #include <Eigen/Core>
 
+#include "common/names.hpp"
 #include "quatfeat/projection.hpp"
 #include "vio/ekf_models.hpp"
 #include "vio/imu_state.hpp"
@@ -73,6 +75,16 @@ struct EkfConfig {
 
   void validate() const;
 };
+
+/// The names of the two linearizations, EkfConfig::observability_constrained on and off: the
+/// apps' flag values and the reports' strings.
+inline constexpr std::array<EnumName<bool>, 2> kLinearizationNames{{
+    {true, "oc"},
+    {false, "standard"},
+}};
+inline const char* linearizationName(bool observability_constrained) {
+  return nameOf(kLinearizationNames, observability_constrained);
+}
 
 /// What the filter knows about its sensors.
 struct SensorSetup {

@@ -274,7 +274,7 @@ ObservabilityResult analyseFlight(const SimRun& run, const std::string& name,
   ObservabilityRecorder recorder(window, threshold);
   ObservabilityResult result;
   result.filter = name;
-  result.linearization = config.observability_constrained ? "oc" : "standard";
+  result.linearization = linearizationName(config.observability_constrained);
   RunOptions options;
   options.init_seed = init_seed;
   options.observer = &recorder;

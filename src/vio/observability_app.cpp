@@ -143,7 +143,7 @@ void printHeader(std::ostream& out, const Options& o) {
   out << format(
       "local observability: %.0f s flight (seed %llu), windows of %d images, rank at "
       "sigma_i / sigma_max > %.0e (columns scaled by their prior 1 sigma)\n\n",
-      o.sim.duration, static_cast<unsigned long long>(o.seed), o.window, o.threshold);
+      o.sim.duration, static_cast<unsigned long long>(o.sim.seed), o.window, o.threshold);
   const char* columns = "%-18s %-8s %4s %9s %11s %11s %9s %9s %9s %9s %9s %6s %6s %6s\n";
   out << format(columns, "filter", "lin", "win", "rank", "null dim", "angle deg", "|ON_p|",
                 "|ON_yaw|", "|ON_yaw|", "yaw sd0", "yaw sd1", "ratio", "NEES", "info");
@@ -194,12 +194,12 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
       ->capture_default_str();
   app.add_option("--linearizations", o->linearizations,
                  "oc (observability-constrained), standard, or both")
-      ->check(CLI::IsMember({"oc", "standard"}))
+      ->check(CLI::IsMember(namesOf(kLinearizationNames)))
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->expected(1, 2)
       ->capture_default_str();
-  app.add_option("--seed", o->seed, "seed of the simulated flight")->capture_default_str();
-  app.add_option("--duration", o->duration, "seconds of flight")
+  app.add_option("--seed", o->sim.seed, "seed of the simulated flight")->capture_default_str();
+  app.add_option("--duration", o->sim.duration, "seconds of flight")
       ->check(finiteRange(1.0, 600.0))
       ->capture_default_str();
   app.add_option("--window", o->window, "images per observability window (W)")
@@ -219,9 +219,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
                  "(writes the JSON beside it if --json is not given)");
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
-  o->sim.duration = o->duration;
-  o->sim.seed = o->seed;
-  o->sim.runs = 1;
   try {
     o->sim.validate();
     o->ekf.validate();
@@ -243,7 +240,7 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
     for (const std::string& name : o.filters) {
       for (const std::string& lin : o.linearizations) {
         EkfConfig config = o.ekf;
-        config.observability_constrained = lin == "oc";
+        config.observability_constrained = valueNamed(kLinearizationNames, lin, "linearization");
         results.push_back(analyseFlight(flight, name, config, runSeed(o.sim, 0) * 7919u + 17u,
                                         o.window, o.threshold));
         progress.advance();
@@ -258,7 +255,7 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
       printRow(out, r, s);
       j["results"].push_back(resultJson(r, s));
     }
-    j["config"] = {{"seed", o.seed},
+    j["config"] = {{"seed", o.sim.seed},
                    {"duration", o.sim.duration},
                    {"window", o.window},
                    {"threshold", o.threshold},

@@ -21,14 +21,18 @@ namespace quatfeat::apps::observability {
 inline constexpr const char* kName = "quatfeat-observability";
 
 struct Options {
-  quatfeat::vio::SimConfig sim;  ///< parse() sets duration 30 s and one run
+  /// The flight: --seed and --duration (default 30 s), one run.
+  quatfeat::vio::SimConfig sim = [] {
+    quatfeat::vio::SimConfig c;
+    c.duration = 30.0;
+    c.runs = 1;
+    return c;
+  }();
   quatfeat::vio::EkfConfig ekf;
   std::vector<std::string> filters = quatfeat::vio::filterNames();
-  std::vector<std::string> linearizations = {"oc", "standard"};
+  std::vector<std::string> linearizations = namesOf(quatfeat::vio::kLinearizationNames);
   int window = 20;           ///< images per window
   double threshold = 1e-12;  ///< relative singular-value threshold of the rank
-  std::uint64_t seed = quatfeat::vio::SimConfig().seed;
-  double duration = 30.0;
   std::string json_path;
   std::string csv_path;
   std::string plot_path;

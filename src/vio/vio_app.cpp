@@ -233,7 +233,7 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--linearization", o->linearization,
                  "oc: observability-constrained (the update does not add yaw information); "
                  "standard: plain EKF Jacobians")
-      ->check(CLI::IsMember({"oc", "standard"}))
+      ->check(CLI::IsMember(namesOf(kLinearizationNames)))
       ->capture_default_str();
   app.add_option("--mature-ratio", o->ekf.mature_ratio,
                  "young features (sigma(rho)/rho above this) correct only young features; 0: off "
@@ -267,7 +267,8 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
   o->sim.runs = o->runs;
   o->ekf.sigma_attitude0 = o->sigma_attitude0_deg * kDeg;
   if (o->max_feature_depth > 0.0) o->ekf.max_feature_depth = o->max_feature_depth;
-  o->ekf.observability_constrained = o->linearization == "oc";
+  o->ekf.observability_constrained =
+      valueNamed(kLinearizationNames, o->linearization, "linearization");
   o->ekf.init.quaternion_measured_bearing = o->quat_init == "measured";
   o->ekf.init.quaternion_chart =
       o->quat_chart == "vector" ? InitialErrorChart::kVectorPart : InitialErrorChart::kLogChart;
