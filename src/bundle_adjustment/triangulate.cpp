@@ -83,6 +83,22 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
   return X;
 }
 
+std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
+                                                   const std::vector<int>& observations) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const int k : observations) {
+    const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
+    const BalCamera camera(problem.camera(o.camera));
+    const std::optional<Eigen::Vector2d> p = camera.undistort({o.x, o.y});
+    if (!p) continue;
+    // The ray of p = -P_xy / P_z in the camera is P ~ (p, -1); in the world, R^T P.
+    sum += camera.rotation().transpose() * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized();
+  }
+  const double n = sum.norm();
+  if (!(n > 0.0) || !std::isfinite(n)) return std::nullopt;
+  return Eigen::Vector4d((sum / n).x(), (sum / n).y(), (sum / n).z(), 0.0);
+}
+
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
@@ -95,13 +111,21 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss) {
     const std::vector<int>& obs = observations_of[j];
     if (obs.size() < 2) continue;
     const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
-    const Eigen::Vector4d& start = problem->points[j];
-    const std::optional<Eigen::Vector4d> X = triangulateBal(*problem, obs, anchor, start);
-    if (!X || turnsAnyBehind(*problem, obs, start, *X)) continue;
-    if (pointCost(*problem, obs, *X, loss) < pointCost(*problem, obs, start, loss)) {
-      problem->points[j] = *X;
-      ++replaced;
+    const Eigen::Vector4d start = problem->points[j];
+    double best = pointCost(*problem, obs, start, loss);
+    // Two candidates: the linear triangulation, and the point at infinity along the mean
+    // observed ray (a far point whose triangulation the camera errors have thrown among the
+    // cameras fits its rays far better there, and the solve brings it in from infinity).
+    for (const std::optional<Eigen::Vector4d>& X :
+         {triangulateBal(*problem, obs, anchor, start), directionAtInfinity(*problem, obs)}) {
+      if (!X || turnsAnyBehind(*problem, obs, start, *X)) continue;
+      const double cost = pointCost(*problem, obs, *X, loss);
+      if (cost < best) {
+        best = cost;
+        problem->points[j] = *X;
+      }
     }
+    if (problem->points[j] != start) ++replaced;
   }
   return replaced;
 }

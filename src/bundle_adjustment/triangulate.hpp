@@ -26,11 +26,19 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
                                               const std::vector<int>& observations, int side_camera,
                                               const Eigen::Vector4d& side_of);
 
-/// The structure-first pass: for every point with two or more observations, the
-/// triangulated candidate replaces the start when it lowers the point's reprojection cost
-/// (0.5 sum |r|^2) and puts the point behind none of the cameras that observe it in front
-/// (it may bring it in front of one it was behind). With a `loss` the cost is the robust one
-/// the solver minimizes, 0.5 sum rho(|r|^2). Returns the number of points replaced.
+/// The point at infinity [d; 0] along the mean of the unit world rays of `observations`
+/// (one point's): the start of a point too far for its cameras' errors to triangulate.
+/// Empty when no observation undistorts or the rays cancel.
+std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
+                                                   const std::vector<int>& observations);
+
+/// The structure-first pass: for every point with two or more observations, two candidates
+/// (the triangulated point, and the point at infinity along the mean ray,
+/// directionAtInfinity) are compared with the start, and the one with the lowest
+/// reprojection cost 0.5 sum |r|^2 is kept. A candidate is discarded when it would put the
+/// point behind a camera that observes it in front (it may bring it in front of one it was
+/// behind). With a `loss` the cost is the robust one the solver minimizes,
+/// 0.5 sum rho(|r|^2). Returns the number of points replaced.
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr);
 
 }  // namespace quatfeat::bundle_adjustment

@@ -95,8 +95,11 @@ TEST(BundleAdjustmentBenchmark, SyntheticCellsReferencesAndSuccesses) {
     }
   }
 
-  // The two seeds start from different perturbations.
-  const BenchmarkCell& perturbed = results.cells[1];
+  // The two seeds start from different perturbations: without the structure-first pass
+  // (which re-triangulates both to the same start here) they end apart.
+  BenchmarkOptions unrepaired = options;
+  unrepaired.structure_first = false;
+  const BenchmarkCell perturbed = runBenchmark(syntheticProblems(), unrepaired).cells[1];
   ASSERT_EQ(perturbed.perturb_depth, 10.0);
   EXPECT_NE(perturbed.runs[0].final_cost, perturbed.runs[1].final_cost);
 }

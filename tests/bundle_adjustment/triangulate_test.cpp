@@ -298,6 +298,59 @@ TEST(BundleAdjustmentTriangulate, NeedsTwoUsableObservations) {
   EXPECT_FALSE(triangulateBal(problem, {0, 1}, 0, start).has_value());
 }
 
+TEST(BundleAdjustmentTriangulate, DirectionAtInfinityIsTheMeanObservedRay) {
+  int checked = 0;
+  for (const std::uint32_t seed : {3u, 5u}) {
+    const BalProblem problem = exactSyntheticProblem(seed);
+    const std::vector<std::vector<int>> obs = observationsOf(problem);
+    for (std::size_t j = 0; j < problem.points.size(); ++j) {
+      const Eigen::Vector4d& truth = problem.points[j];
+      if (truth(3) != 0.0 || obs[j].empty()) continue;
+      // Exact pixels of a point at infinity: every ray is its direction.
+      const std::optional<Eigen::Vector4d> X = directionAtInfinity(problem, obs[j]);
+      ASSERT_TRUE(X.has_value()) << "seed " << seed << " point " << j;
+      EXPECT_EQ((*X)(3), 0.0);
+      EXPECT_LE((X->head<3>() - truth.head<3>().normalized()).norm(), 1e-9);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 5);
+  // Nothing to average: no observation, or none that undistorts.
+  BalProblem problem;
+  const std::vector<double> c = balCamera({0.0, 0.0, 0.0}, 0.0, 0.0, 0.0);
+  problem.cameras = c;
+  problem.points = {Eigen::Vector4d(0.0, 0.0, -1.0, 0.0)};
+  problem.observations = {{0, 0, 10.0, 0.0}};
+  EXPECT_FALSE(directionAtInfinity(problem, {}).has_value());
+  EXPECT_FALSE(directionAtInfinity(problem, {0}).has_value());
+}
+
+TEST(BundleAdjustmentRetriangulate, StartsAFarPointWithDivergingRaysAtInfinity) {
+  // Two unrotated cameras 2 m apart looking down -z see a far point 2 px off centre, each
+  // outward: the rays diverge, so the linear triangulation lies behind both cameras (refused:
+  // the start is in front). The start, thrown among the cameras, fits badly; the point at
+  // infinity along the mean ray, -z, fits within the 2 px.
+  BalProblem problem;
+  for (const double x : {-1.0, 1.0}) {
+    const std::vector<double> c = balCamera({x, 0.0, 0.0}, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  problem.points = {Eigen::Vector4d(0.0, 0.0, -0.5, 1.0)};
+  problem.observations = {{0, 0, -2.0, 0.0}, {1, 0, 2.0, 0.0}};
+  const Eigen::Vector4d start = problem.points[0];
+  ASSERT_TRUE(inFront(problem.camera(0), start) && inFront(problem.camera(1), start));
+  EXPECT_FALSE(triangulateBal(problem, {0, 1}, 0, start).has_value());
+  const double cost_before = totalCost(problem);
+  EXPECT_GT(cost_before, 1e5);
+
+  EXPECT_EQ(retriangulatePoints(&problem), 1);
+  const Eigen::Vector4d& X = problem.points[0];
+  EXPECT_EQ(X(3), 0.0);
+  EXPECT_LE((X.head<3>() - Eigen::Vector3d(0.0, 0.0, -1.0)).norm(), 1e-15);
+  EXPECT_TRUE(inFront(problem.camera(0), X) && inFront(problem.camera(1), X));
+  EXPECT_NEAR(totalCost(problem), 0.5 * (4.0 + 4.0), 1e-9);
+}
+
 TEST(BundleAdjustmentRetriangulate, UndoesADepthPerturbation) {
   const BalProblem truth = exactSyntheticProblem(7);
   BalProblem problem = truth;
