@@ -704,7 +704,8 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.initial_rms = rmsReprojectionError(*problem);
   report.behind_camera_initial = countBehindCamera(*problem);
   if (options.structure_first) {
-    report.points_retriangulated = retriangulatePoints(problem, loss.get());
+    report.points_retriangulated =
+        retriangulatePoints(problem, loss.get(), options.points != PointModel::kCartesian);
   }
   PointBlocks points = toPointBlocks(problem, options.points);
 

@@ -10,6 +10,10 @@
 namespace quatfeat::bundle_adjustment {
 namespace {
 
+// The depth sweep's exponents: depth = baseline 10^(i/4), i in [kSweepFirst, kSweepLast].
+constexpr int kSweepFirst = -4;
+constexpr int kSweepLast = 20;
+
 // 0.5 sum |r|^2 of one point over the given observations, with X in place of its position;
 // +infinity when an observation cannot be projected.
 double pointCost(const BalProblem& problem, const std::vector<int>& observations,
@@ -35,6 +39,32 @@ bool turnsAnyBehind(const BalProblem& problem, const std::vector<int>& observati
         problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
     return camera.inFront(from) && !camera.inFront(to);
   });
+}
+
+// Candidates along the first observation's ray: depths from 0.1 to 1e5 times the widest
+// baseline among the observing cameras, four per decade (a far point's DLT can land at
+// any depth along its nearly parallel rays; one of these is near its basin).
+void depthSweep(const BalProblem& problem, const std::vector<int>& observations,
+                std::vector<std::optional<Eigen::Vector4d>>* candidates) {
+  const BalObservation& first =
+      problem.observations[static_cast<std::size_t>(observations.front())];
+  const BalCamera anchor(problem.camera(first.camera));
+  const std::optional<Eigen::Vector2d> p = anchor.undistort({first.x, first.y});
+  if (!p) return;
+  const Eigen::Vector3d c = anchor.centre();
+  double baseline = 0.0;
+  for (const int k : observations) {
+    const BalCamera camera(
+        problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
+    baseline = std::max(baseline, (camera.centre() - c).norm());
+  }
+  if (!(baseline > 0.0) || !std::isfinite(baseline)) return;
+  const Eigen::Vector3d ray =
+      anchor.rotation().transpose() * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized();
+  for (int i = kSweepFirst; i <= kSweepLast; ++i) {
+    const Eigen::Vector3d X = c + baseline * std::pow(10.0, 0.25 * i) * ray;
+    candidates->push_back(Eigen::Vector4d(X.x(), X.y(), X.z(), 1.0));
+  }
 }
 
 }  // namespace
@@ -99,7 +129,7 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
   return Eigen::Vector4d((sum / n).x(), (sum / n).y(), (sum / n).z(), 0.0);
 }
 
-int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss) {
+int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bool at_infinity) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
     observations_of[static_cast<std::size_t>(
@@ -107,17 +137,22 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss) {
         .push_back(k);
   }
   int replaced = 0;
+  std::vector<std::optional<Eigen::Vector4d>> candidates;
   for (std::size_t j = 0; j < problem->points.size(); ++j) {
     const std::vector<int>& obs = observations_of[j];
     if (obs.size() < 2) continue;
     const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
     const Eigen::Vector4d start = problem->points[j];
     double best = pointCost(*problem, obs, start, loss);
-    // Two candidates: the linear triangulation, and the point at infinity along the mean
+    // The candidates: the linear triangulation; the point at infinity along the mean
     // observed ray (a far point whose triangulation the camera errors have thrown among the
-    // cameras fits its rays far better there, and the solve brings it in from infinity).
-    for (const std::optional<Eigen::Vector4d>& X :
-         {triangulateBal(*problem, obs, anchor, start), directionAtInfinity(*problem, obs)}) {
+    // cameras fits its rays far better there, and the solve brings it in from infinity);
+    // the depth sweep along the first ray. (Not at infinity for a point model that cannot
+    // hold w = 0: a Cartesian point there starts from a far stand-in it barely leaves.)
+    candidates = {triangulateBal(*problem, obs, anchor, start)};
+    if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
+    depthSweep(*problem, obs, &candidates);
+    for (const std::optional<Eigen::Vector4d>& X : candidates) {
       if (!X || turnsAnyBehind(*problem, obs, start, *X)) continue;
       const double cost = pointCost(*problem, obs, *X, loss);
       if (cost < best) {

@@ -32,13 +32,18 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
 std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
                                                    const std::vector<int>& observations);
 
-/// The structure-first pass: for every point with two or more observations, two candidates
-/// (the triangulated point, and the point at infinity along the mean ray,
-/// directionAtInfinity) are compared with the start, and the one with the lowest
-/// reprojection cost 0.5 sum |r|^2 is kept. A candidate is discarded when it would put the
-/// point behind a camera that observes it in front (it may bring it in front of one it was
-/// behind). With a `loss` the cost is the robust one the solver minimizes,
-/// 0.5 sum rho(|r|^2). Returns the number of points replaced.
-int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr);
+/// The structure-first pass: for every point with two or more observations, candidates are
+/// compared with the start and the one with the lowest reprojection cost 0.5 sum |r|^2 is
+/// kept: the triangulated point, the point at infinity along the mean ray
+/// (directionAtInfinity), and points along the first observation's ray at depths
+/// b 10^(i/4), i = -4 .. 20, b the widest distance from that camera's centre to another
+/// observing camera's (a coarse search over the depth that a far point's DLT cannot make).
+/// A candidate is discarded when it would put the point behind a camera that observes it
+/// in front (it may bring it in front of one it was behind). With a `loss` the cost is the
+/// robust one the solver minimizes, 0.5 sum rho(|r|^2). With `at_infinity` false (for a
+/// point model that cannot hold w = 0, as Cartesian points) the candidate at infinity is
+/// not tried. Returns the number of points replaced.
+int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr,
+                        bool at_infinity = true);
 
 }  // namespace quatfeat::bundle_adjustment

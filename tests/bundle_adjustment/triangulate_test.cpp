@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include <ceres/loss_function.h>
 #include <gtest/gtest.h>
 
 #include "bal_test_data.hpp"
@@ -349,6 +350,62 @@ TEST(BundleAdjustmentRetriangulate, StartsAFarPointWithDivergingRaysAtInfinity) 
   EXPECT_LE((X.head<3>() - Eigen::Vector3d(0.0, 0.0, -1.0)).norm(), 1e-15);
   EXPECT_TRUE(inFront(problem.camera(0), X) && inFront(problem.camera(1), X));
   EXPECT_NEAR(totalCost(problem), 0.5 * (4.0 + 4.0), 1e-9);
+}
+
+// 0.5 sum rho(|r|^2) of point j at X over its observations (rho: Huber of scale 1 px).
+double huberCost(const BalProblem& problem, int j, const Eigen::Vector4d& X) {
+  const ceres::HuberLoss huber(1.0);
+  double cost = 0.0;
+  for (const BalObservation& o : problem.observations) {
+    if (o.point != j) continue;
+    const std::optional<double> e2 = squaredReprojectionError(problem, o, X);
+    if (!e2) return std::numeric_limits<double>::infinity();
+    double rho[3];
+    huber.Evaluate(*e2, rho);
+    cost += 0.5 * rho[0];
+  }
+  return cost;
+}
+
+TEST(BundleAdjustmentRetriangulate, KeepsTheBestDepthAlongTheFirstRayUnderAnOutlier) {
+  // Three unrotated cameras 1 m apart see a point 20 m ahead; the third pixel is an outlier
+  // 300 px off. The linear triangulation spreads the outlier over all three observations
+  // and the mean ray at infinity misses both inliers' parallax, while the first camera's ray
+  // at the right depth fits both inliers exactly: the depth sweep along that ray (depths
+  // baseline 10^(i/4), i = -4..20, baseline 2 m here) holds it, at i = 4.
+  BalProblem problem;
+  for (const double x : {-1.0, 0.0, 1.0}) {
+    const std::vector<double> c = balCamera({x, 0.0, 0.0}, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  const Eigen::Vector4d truth(0.0, 0.0, -std::sqrt(399.0), 1.0);  // 20 m from camera 0
+  problem.points = {truth};
+  problem.observations = {{0, 0, 0.0, 0.0}, {1, 0, 0.0, 0.0}, {2, 0, 0.0, 0.0}};
+  makeObservationsExact(&problem);
+  problem.observations[2].y += 300.0;
+  problem.points[0] = Eigen::Vector4d(0.0, 0.0, -0.2, 1.0);  // a bad start, in front of all
+  const Eigen::Vector4d start = problem.points[0];
+
+  const Eigen::Vector3d c0(-1.0, 0.0, 0.0);
+  const Eigen::Vector3d ray = (truth.head<3>() - c0).normalized();
+  double sweep_best = std::numeric_limits<double>::infinity();
+  for (int i = -4; i <= 20; ++i) {
+    const Eigen::Vector3d X = c0 + 2.0 * std::pow(10.0, 0.25 * i) * ray;
+    sweep_best = std::min(sweep_best, huberCost(problem, 0, X.homogeneous()));
+  }
+  // The scene is what it is meant to be: the sweep beats both other candidates.
+  const std::optional<Eigen::Vector4d> dlt = triangulateBal(problem, {0, 1, 2}, 0, start);
+  const std::optional<Eigen::Vector4d> at_infinity = directionAtInfinity(problem, {0, 1, 2});
+  ASSERT_TRUE(dlt.has_value() && at_infinity.has_value());
+  EXPECT_LT(sweep_best, 0.9 * huberCost(problem, 0, *dlt));
+  EXPECT_LT(sweep_best, 0.9 * huberCost(problem, 0, *at_infinity));
+  EXPECT_NEAR(sweep_best, huberCost(problem, 0, truth), 1e-9);
+
+  const ceres::HuberLoss huber(1.0);
+  EXPECT_EQ(retriangulatePoints(&problem, &huber), 1);
+  EXPECT_LE(huberCost(problem, 0, problem.points[0]), sweep_best + 1e-9);
+  const Eigen::Vector4d& X = problem.points[0];
+  EXPECT_LE((X.head<3>() / X(3) - truth.head<3>()).norm(), 1e-12 * 20.0);
 }
 
 TEST(BundleAdjustmentRetriangulate, UndoesADepthPerturbation) {
