@@ -17,9 +17,12 @@ nanobind_add_module(_quatfeat NB_STATIC
   src/arrays.cpp
   src/batch.cpp
   src/apps.cpp)
-# The apps through their registry (src/apps: every app the build has, the bundle-adjustment
-# ones with Ceres), and the COLMAP reader and writer for copy_colmap_model.
-target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat quatfeat_app_registry quatfeat_colmap)
+# The apps' modules (src/): triangulation and init-bound always, bundle adjustment with Ceres.
+target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat quatfeat_triangulation quatfeat_colmap)
+if(TARGET quatfeat_bundle_adjustment)
+  target_link_libraries(_quatfeat PRIVATE quatfeat_bundle_adjustment)
+  target_compile_definitions(_quatfeat PRIVATE QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST=1)
+endif()
 quatfeat_add_dev_target(_quatfeat)
 
 # The package is assembled in the build tree (quatfeat/ with the module beside __init__.py),

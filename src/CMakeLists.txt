@@ -10,4 +10,3 @@ add_subdirectory(bundle_adjustment)  # needs Ceres: returns early without it
 add_subdirectory(vio)
 add_subdirectory(numeric_edges)
 add_subdirectory(linearity)
-add_subdirectory(apps)           # the registry of the apps: after their modules
