@@ -16,6 +16,8 @@ option(QUATFEAT_WERROR "Treat warnings as errors in our own tests and apps" OFF)
 option(QUATFEAT_INSTALL "Generate the install and export rules" ${QUATFEAT_IS_TOP_LEVEL})
 option(QUATFEAT_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (Clang only)" OFF)
 option(QUATFEAT_BUILD_PYTHON "Build the Python extension module (pip install . sets it)" OFF)
+set(QUATFEAT_PREBUILT_LIBRARIES "" CACHE PATH
+    "With QUATFEAT_BUILD_PYTHON alone: a quatfeat build folder whose src/ libraries the module links instead of compiling them")
 
 # QUATFEAT_WITH_CERES: AUTO (default) provides quatfeat::ceres when Ceres 2.1+ is found, ON
 # requires it, OFF never looks for it. A value the parent project set before
@@ -127,11 +129,26 @@ function(quatfeat_fuzz_coverage)
   endif()
 endfunction()
 
-# The Python module links the apps' support libraries into a shared object.
-if(QUATFEAT_BUILD_PYTHON)
-  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
-endif()
-if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS OR QUATFEAT_BUILD_FUZZERS OR QUATFEAT_BUILD_PYTHON)
+# The Python module links the apps' support libraries into a shared object: compiled here
+# position-independent, or a PIC build's own (QUATFEAT_PREBUILT_LIBRARIES, which src/ exports
+# as quatfeat-prebuilt.cmake; scripts/test.sh uses it so that the wheel compiles only its module).
+# QUATFEAT_LIBRARY_NAMESPACE prefixes the library names where python/ links them.
+set(QUATFEAT_LIBRARY_NAMESPACE "")
+if(QUATFEAT_PREBUILT_LIBRARIES)
+  if(NOT QUATFEAT_BUILD_PYTHON OR QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS OR
+     QUATFEAT_BUILD_FUZZERS OR QUATFEAT_BUILD_BENCHMARKS)
+    message(FATAL_ERROR "quatfeat: QUATFEAT_PREBUILT_LIBRARIES is for a build of the Python "
+      "module alone (QUATFEAT_BUILD_PYTHON ON; apps, tests, benchmarks and fuzzers OFF)")
+  endif()
+  if(NOT EXISTS "${QUATFEAT_PREBUILT_LIBRARIES}/quatfeat-prebuilt.cmake")
+    message(FATAL_ERROR "quatfeat: QUATFEAT_PREBUILT_LIBRARIES is '${QUATFEAT_PREBUILT_LIBRARIES}', "
+      "which holds no quatfeat-prebuilt.cmake (a configured top-level quatfeat build folder does)")
+  endif()
+  include("${QUATFEAT_PREBUILT_LIBRARIES}/quatfeat-prebuilt.cmake")
+elseif(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_TESTS OR QUATFEAT_BUILD_FUZZERS OR QUATFEAT_BUILD_PYTHON)
+  if(QUATFEAT_BUILD_PYTHON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  endif()
   add_subdirectory(src)
 endif()
 if(QUATFEAT_BUILD_APPS OR QUATFEAT_BUILD_BENCHMARKS)

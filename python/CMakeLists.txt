@@ -18,9 +18,11 @@ nanobind_add_module(_quatfeat NB_STATIC
   src/batch.cpp
   src/apps.cpp)
 # The apps' modules (src/): triangulation and init-bound always, bundle adjustment with Ceres.
-target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat quatfeat_triangulation quatfeat_colmap)
-if(TARGET quatfeat_bundle_adjustment)
-  target_link_libraries(_quatfeat PRIVATE quatfeat_bundle_adjustment)
+set(_quatfeat_ns "${QUATFEAT_LIBRARY_NAMESPACE}")
+target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat ${_quatfeat_ns}quatfeat_triangulation
+                      ${_quatfeat_ns}quatfeat_colmap)
+if(TARGET ${_quatfeat_ns}quatfeat_bundle_adjustment)
+  target_link_libraries(_quatfeat PRIVATE ${_quatfeat_ns}quatfeat_bundle_adjustment)
   target_compile_definitions(_quatfeat PRIVATE QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST=1)
 endif()
 quatfeat_add_dev_target(_quatfeat)

@@ -5,6 +5,9 @@
 # Environment: QUATFEAT_APPS_DIR, the folder with the built apps (<build>/apps), for the tests
 #              that compare the bindings with the command-line apps; set by scripts/test.sh.
 #              Without it those tests fail (they are never skipped).
+#              QUATFEAT_PREBUILT_LIBRARIES, a configured and built quatfeat build folder
+#              (Release, -DCMAKE_POSITION_INDEPENDENT_CODE=ON): the wheel links its src/
+#              libraries instead of compiling them (set by scripts/test.sh).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build/python}"
@@ -23,11 +26,16 @@ print("\n".join(tomllib.load(open(sys.argv[1], "rb"))["build-system"]["requires"
   "$root/pyproject.toml")
 "$py" -m pip install -q --disable-pip-version-check "${requires[@]}" numpy pytest pycolmap
 
+prebuilt=()
+if [ -n "${QUATFEAT_PREBUILT_LIBRARIES:-}" ]; then
+  prebuilt=(--config-settings=cmake.define.QUATFEAT_PREBUILT_LIBRARIES="$QUATFEAT_PREBUILT_LIBRARIES")
+  echo "test-python: the wheel links the libraries of $QUATFEAT_PREBUILT_LIBRARIES"
+fi
 start=$(date +%s)
 CMAKE_GENERATOR=Ninja CMAKE_BUILD_PARALLEL_LEVEL=2 \
   "$py" -m pip install -q --disable-pip-version-check --no-build-isolation \
   --config-settings=build-dir="$build/wheel" --config-settings=cmake.define.QUATFEAT_WERROR=ON \
-  "$root"
+  "${prebuilt[@]}" "$root"
 echo "test-python: pip install took $(( $(date +%s) - start )) s"
 
 cd "$root"

@@ -11,9 +11,15 @@ build="${1:-$root/build/test}"
 "$root/scripts/install-deps.sh"
 
 jobs="$(nproc 2>/dev/null || echo 2)"
+# With the Python tests, the libraries are built position-independent so that the wheel
+# links them (QUATFEAT_PREBUILT_LIBRARIES) instead of compiling src/ a second time.
+pic=()
+if [ "${QUATFEAT_PYTHON_TESTS:-ON}" != "OFF" ]; then
+  pic=(-DCMAKE_POSITION_INDEPENDENT_CODE=ON)
+fi
 # shellcheck disable=SC2086
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DQUATFEAT_WERROR=ON \
-      ${QUATFEAT_CMAKE_ARGS:-}
+      "${pic[@]}" ${QUATFEAT_CMAKE_ARGS:-}
 cmake --build "$build" --parallel "$jobs"
 # shellcheck disable=SC2086
 ctest --test-dir "$build" --output-on-failure --parallel "$jobs" ${QUATFEAT_CTEST_ARGS:-}
@@ -22,5 +28,6 @@ ctest --test-dir "$build" --output-on-failure --parallel "$jobs" ${QUATFEAT_CTES
 if [ "${QUATFEAT_PYTHON_TESTS:-ON}" = "OFF" ]; then
   echo "test.sh: QUATFEAT_PYTHON_TESTS=OFF: the Python tests were not run"
 else
-  QUATFEAT_APPS_DIR="$build/apps" "$root/scripts/test-python.sh" "$build/python"
+  QUATFEAT_APPS_DIR="$build/apps" QUATFEAT_PREBUILT_LIBRARIES="$build" \
+    "$root/scripts/test-python.sh" "$build/python"
 fi
