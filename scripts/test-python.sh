@@ -28,8 +28,9 @@ print("\n".join(tomllib.load(open(sys.argv[1], "rb"))["build-system"]["requires"
 
 prebuilt=()
 if [ -n "${QUATFEAT_PREBUILT_LIBRARIES:-}" ]; then
-  prebuilt=(--config-settings=cmake.define.QUATFEAT_PREBUILT_LIBRARIES="$QUATFEAT_PREBUILT_LIBRARIES")
-  echo "test-python: the wheel links the libraries of $QUATFEAT_PREBUILT_LIBRARIES"
+  libraries="$(cd "$QUATFEAT_PREBUILT_LIBRARIES" && pwd)"
+  prebuilt=(--config-settings=cmake.define.QUATFEAT_PREBUILT_LIBRARIES="$libraries")
+  echo "test-python: the wheel links the libraries of $libraries"
 fi
 start=$(date +%s)
 CMAKE_GENERATOR=Ninja CMAKE_BUILD_PARALLEL_LEVEL=2 \

@@ -8,6 +8,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build/test}"
+mkdir -p "$build"
+build="$(cd "$build" && pwd)"  # absolute: the wheel's own CMake build reads it from elsewhere
 "$root/scripts/install-deps.sh"
 
 jobs="$(nproc 2>/dev/null || echo 2)"
