@@ -1,10 +1,12 @@
 # The apps: thin mains over src/. Each app lives in its own folder.
 
-# quatfeat_add_app(<name> <library>): the executable <name> from main.cpp over the app's
-# module library, with our warnings and its install rule.
-function(quatfeat_add_app name library)
+# quatfeat_add_app(<name>): the executable <name> from main.cpp, which runs its app through
+# the registry (src/apps/registry.hpp), with our warnings and its install rule. <name> is
+# recorded in the global property QUATFEAT_APP_EXECUTABLES (the registry's test compares).
+function(quatfeat_add_app name)
   add_executable(${name} main.cpp)
-  target_link_libraries(${name} PRIVATE ${library} quatfeat_common)
+  target_link_libraries(${name} PRIVATE quatfeat_app_registry)
+  set_property(GLOBAL APPEND PROPERTY QUATFEAT_APP_EXECUTABLES ${name})
   quatfeat_add_dev_target(${name})
   if(QUATFEAT_INSTALL)
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

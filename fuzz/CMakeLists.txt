@@ -28,17 +28,12 @@ else()
 endif()
 quatfeat_add_fuzzer(vio-config SOURCES vio_config_fuzzer.cpp LIBS quatfeat_vio_config)
 quatfeat_add_fuzzer(colmap SOURCES colmap_fuzzer.cpp LIBS quatfeat_colmap)
-# Every app's parse(): links the app modules (the libraries of src/).
-if(TARGET quatfeat_bundle_adjustment)
-  quatfeat_add_fuzzer(cli-all SOURCES cli_fuzzer.cpp
-                      LIBS quatfeat_bundle_adjustment quatfeat_triangulation quatfeat_vio
-                           quatfeat_linearity)
-endif()
+# Every app's parse(): every entry of the registry (src/apps), so every app the build has.
+quatfeat_add_fuzzer(cli-all SOURCES cli_fuzzer.cpp LIBS quatfeat_app_registry)
 
 # quatfeat-fuzzers: every fuzz target and only what they link (scripts/fuzz.sh builds it).
-set(_quatfeat_fuzzers quatfeat-fuzz-vio-config quatfeat-fuzz-colmap)
+set(_quatfeat_fuzzers quatfeat-fuzz-vio-config quatfeat-fuzz-colmap quatfeat-fuzz-cli-all)
 if(QUATFEAT_HAVE_CERES)
-  list(APPEND _quatfeat_fuzzers quatfeat-fuzz-bal quatfeat-fuzz-core-double quatfeat-fuzz-core-float
-       quatfeat-fuzz-cli-all)
+  list(APPEND _quatfeat_fuzzers quatfeat-fuzz-bal quatfeat-fuzz-core-double quatfeat-fuzz-core-float)
 endif()
 add_custom_target(quatfeat-fuzzers DEPENDS ${_quatfeat_fuzzers})

@@ -17,14 +17,11 @@ nanobind_add_module(_quatfeat NB_STATIC
   src/arrays.cpp
   src/batch.cpp
   src/apps.cpp)
-# The apps' modules (src/): triangulation and init-bound always, bundle adjustment with Ceres.
-set(_quatfeat_ns "${QUATFEAT_LIBRARY_NAMESPACE}")
-target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat ${_quatfeat_ns}quatfeat_triangulation
-                      ${_quatfeat_ns}quatfeat_colmap)
-if(TARGET ${_quatfeat_ns}quatfeat_bundle_adjustment)
-  target_link_libraries(_quatfeat PRIVATE ${_quatfeat_ns}quatfeat_bundle_adjustment)
-  target_compile_definitions(_quatfeat PRIVATE QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST=1)
-endif()
+# The apps through their registry (src/apps: every app the build has, the bundle-adjustment
+# ones with Ceres), and the COLMAP reader and writer for copy_colmap_model.
+target_link_libraries(_quatfeat PRIVATE quatfeat::quatfeat
+                      ${QUATFEAT_LIBRARY_NAMESPACE}quatfeat_app_registry
+                      ${QUATFEAT_LIBRARY_NAMESPACE}quatfeat_colmap)
 quatfeat_add_dev_target(_quatfeat)
 
 # The package is assembled in the build tree (quatfeat/ with the module beside __init__.py),

@@ -10,6 +10,7 @@ add_subdirectory(bundle_adjustment)  # needs Ceres: returns early without it
 add_subdirectory(vio)
 add_subdirectory(numeric_edges)
 add_subdirectory(linearity)
+add_subdirectory(apps)           # the registry of the apps: after their modules
 
 # Every library above, exported to the build tree (quatfeat-prebuilt.cmake) so that a build of
 # the Python module alone can link this build's objects instead of compiling src/ again

@@ -23,4 +23,5 @@ add_subdirectory(bundle_adjustment)  # quatfeat_bundle_adjustment (Ceres) only
 add_subdirectory(vio)
 add_subdirectory(numeric_edges)
 add_subdirectory(linearity)
+add_subdirectory(apps)               # the registry of the apps
 add_subdirectory(consumer)           # QUATFEAT_INSTALL only

@@ -1,11 +1,6 @@
 // quatfeat-ba-benchmark: convergence of bundle adjustment with every point
 // parameterization; the whole app is src/bundle_adjustment/ba_benchmark_app.
-#include "bundle_adjustment/ba_benchmark_app.hpp"
-#include "common/cli.hpp"
+// It runs through the registry of the apps (src/apps/registry.hpp).
+#include "apps/registry.hpp"
 
-int main(int argc, char** argv) {
-  namespace app = quatfeat::apps::ba_benchmark;
-  app::Options options;
-  if (const auto code = app::parse(quatfeat::apps::arguments(argc, argv), &options)) return *code;
-  return app::run(options);
-}
+int main(int argc, char** argv) { return quatfeat::apps::runMain("ba_benchmark", argc, argv); }

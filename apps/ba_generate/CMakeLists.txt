@@ -2,4 +2,4 @@
 if(NOT QUATFEAT_BUILD_APPS OR NOT TARGET quatfeat_bundle_adjustment)
   return()
 endif()
-quatfeat_add_app(quatfeat-ba-generate quatfeat_bundle_adjustment)
+quatfeat_add_app(quatfeat-ba-generate)

@@ -1,11 +1,6 @@
 // quatfeat-ba-generate: hard synthetic bundle-adjustment problems as BAL files; the whole
 // app is src/bundle_adjustment/ba_generate_app.
-#include "bundle_adjustment/ba_generate_app.hpp"
-#include "common/cli.hpp"
+// It runs through the registry of the apps (src/apps/registry.hpp).
+#include "apps/registry.hpp"
 
-int main(int argc, char** argv) {
-  namespace app = quatfeat::apps::ba_generate;
-  app::Options options;
-  if (const auto code = app::parse(quatfeat::apps::arguments(argc, argv), &options)) return *code;
-  return app::run(options);
-}
+int main(int argc, char** argv) { return quatfeat::apps::runMain("ba_generate", argc, argv); }

@@ -1,11 +1,6 @@
 // quatfeat-bundle-adjust: bundle adjustment of a BAL problem (or a synthetic one); the whole
 // app is src/bundle_adjustment/bundle_adjust_app.
-#include "bundle_adjustment/bundle_adjust_app.hpp"
-#include "common/cli.hpp"
+// It runs through the registry of the apps (src/apps/registry.hpp).
+#include "apps/registry.hpp"
 
-int main(int argc, char** argv) {
-  namespace app = quatfeat::apps::bundle_adjust;
-  app::Options options;
-  if (const auto code = app::parse(quatfeat::apps::arguments(argc, argv), &options)) return *code;
-  return app::run(options);
-}
+int main(int argc, char** argv) { return quatfeat::apps::runMain("bundle_adjust", argc, argv); }

@@ -1,1 +1,1 @@
-quatfeat_add_app(quatfeat-init-bound quatfeat_triangulation)
+quatfeat_add_app(quatfeat-init-bound)

@@ -1,1 +1,1 @@
-quatfeat_add_app(quatfeat-linearity quatfeat_linearity)
+quatfeat_add_app(quatfeat-linearity)

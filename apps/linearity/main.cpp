@@ -1,11 +1,6 @@
 // quatfeat-linearity: the linearity index of XYZ, inverse depth and the feature quaternion
 // (docs/linearity.md); the whole app is src/linearity/linearity_app.
-#include "common/cli.hpp"
-#include "linearity/linearity_app.hpp"
+// It runs through the registry of the apps (src/apps/registry.hpp).
+#include "apps/registry.hpp"
 
-int main(int argc, char** argv) {
-  namespace app = quatfeat::apps::linearity;
-  app::Options options;
-  if (const auto code = app::parse(quatfeat::apps::arguments(argc, argv), &options)) return *code;
-  return app::run(options);
-}
+int main(int argc, char** argv) { return quatfeat::apps::runMain("linearity", argc, argv); }

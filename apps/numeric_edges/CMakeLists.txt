@@ -1,1 +1,1 @@
-quatfeat_add_app(quatfeat-numeric-edges quatfeat_numeric_edges)
+quatfeat_add_app(quatfeat-numeric-edges)

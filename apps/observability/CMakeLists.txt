@@ -2,4 +2,4 @@
 if(NOT QUATFEAT_BUILD_APPS OR NOT TARGET quatfeat_vio)
   return()
 endif()
-quatfeat_add_app(quatfeat-observability quatfeat_vio)
+quatfeat_add_app(quatfeat-observability)

@@ -1,1 +1,1 @@
-quatfeat_add_app(quatfeat-triangulation quatfeat_triangulation)
+quatfeat_add_app(quatfeat-triangulation)

@@ -1,11 +1,6 @@
 // quatfeat-triangulation: the paper's Test 1 (section IV-A) and the depth/noise sweep; the
 // whole app is src/triangulation/triangulation_app.
-#include "common/cli.hpp"
-#include "triangulation/triangulation_app.hpp"
+// It runs through the registry of the apps (src/apps/registry.hpp).
+#include "apps/registry.hpp"
 
-int main(int argc, char** argv) {
-  namespace app = quatfeat::apps::triangulation;
-  app::Options options;
-  if (const auto code = app::parse(quatfeat::apps::arguments(argc, argv), &options)) return *code;
-  return app::run(options);
-}
+int main(int argc, char** argv) { return quatfeat::apps::runMain("triangulation", argc, argv); }

@@ -1,11 +1,6 @@
 // quatfeat-vio: the paper's Test 3 (section IV-C), simulated quadcopter VIO with three
 // EKF feature parameterizations; the whole app is src/vio/vio_app.
-#include "common/cli.hpp"
-#include "vio/vio_app.hpp"
+// It runs through the registry of the apps (src/apps/registry.hpp).
+#include "apps/registry.hpp"
 
-int main(int argc, char** argv) {
-  namespace app = quatfeat::apps::vio;
-  app::Options options;
-  if (const auto code = app::parse(quatfeat::apps::arguments(argc, argv), &options)) return *code;
-  return app::run(options);
-}
+int main(int argc, char** argv) { return quatfeat::apps::runMain("vio", argc, argv); }

@@ -1,5 +1,6 @@
-// The apps from Python: _run_app(name, args) parses the flags and runs the app's module in
-// src/ exactly as its main() does, with the output captured and the JSON report returned.
+// The apps from Python: _run_app(name, args) parses the flags and runs the app (any entry of
+// the registry, src/apps/registry.hpp) exactly as its main() does, with the output captured
+// and the JSON report returned.
 // python/quatfeat/_apps.py turns keyword arguments into the flags and the result into a dict.
 #include <filesystem>
 #include <optional>
@@ -16,13 +17,9 @@
 #include <nanobind/stl/vector.h>
 #include <nlohmann/json.hpp>
 
+#include "apps/registry.hpp"
 #include "bundle_adjustment/colmap_model.hpp"
 #include "module.hpp"
-#include "triangulation/init_bound_app.hpp"
-#include "triangulation/triangulation_app.hpp"
-#ifdef QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST
-#include "bundle_adjustment/bundle_adjust_app.hpp"
-#endif
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -34,37 +31,20 @@ namespace {
 /// JSON report as text (empty when there is none), and what the app wrote to out and err.
 using AppResult = std::tuple<std::string, int, std::string, std::string, std::string>;
 
-template <typename Options>
-AppResult runApp(std::optional<int> (*parse)(const std::vector<std::string>&, Options*,
-                                             std::ostream&, std::ostream&),
-                 int (*run)(const Options&, std::ostream&, nlohmann::json*, std::ostream&),
-                 const std::vector<std::string>& args) {
+// The app named `name` in the registry (src/apps/registry.hpp), called as its main() does.
+AppResult runByName(const std::string& name, const std::vector<std::string>& args) {
+  const apps::AppEntry* app = apps::findApp(name);
+  if (app == nullptr) throw nb::value_error(("unknown app " + name).c_str());
+  nb::gil_scoped_release release;
   std::ostringstream out, err;
-  Options options;
-  if (const std::optional<int> code = parse(args, &options, out, err)) {
-    return {"parse", *code, std::string(), out.str(), err.str()};
-  }
   nlohmann::json report;
-  const int code = run(options, out, &report, err);
+  apps::Stage stage = apps::Stage::kParse;
+  const int code = app->call(args, out, err, &report, &stage);
   // Strings that are not valid UTF-8 (a path, say) are replaced rather than thrown on.
   const std::string text =
       report.is_null() ? std::string()
                        : report.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  return {"run", code, text, out.str(), err.str()};
-}
-
-AppResult runByName(const std::string& name, const std::vector<std::string>& args) {
-  nb::gil_scoped_release release;
-  if (name == "triangulation") {
-    return runApp(&apps::triangulation::parse, &apps::triangulation::run, args);
-  }
-  if (name == "init_bound") return runApp(&apps::init_bound::parse, &apps::init_bound::run, args);
-#ifdef QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST
-  if (name == "bundle_adjust") {
-    return runApp(&apps::bundle_adjust::parse, &apps::bundle_adjust::run, args);
-  }
-#endif
-  throw nb::value_error(("unknown app " + name).c_str());
+  return {stage == apps::Stage::kRun ? "run" : "parse", code, text, out.str(), err.str()};
 }
 
 // Reads the COLMAP model in `source` and writes it to `destination` (created when missing,
@@ -97,10 +77,8 @@ std::string copyColmapModel(const std::filesystem::path& source_path,
 }  // namespace
 
 void bindApps(nb::module_& m) {
-  std::vector<std::string> names = {"triangulation", "init_bound"};
-#ifdef QUATFEAT_PYTHON_HAVE_BUNDLE_ADJUST
-  names.push_back("bundle_adjust");
-#endif
+  std::vector<std::string> names;
+  for (const apps::AppEntry& app : apps::apps()) names.emplace_back(app.name);
   m.attr("_apps") = nb::cast(names);
   m.def("copy_colmap_model", &copyColmapModel, "source"_a, "destination"_a, "format"_a = nb::none(),
         "Reads the COLMAP sparse model in source (text or binary, with rigs and frames when "
@@ -110,7 +88,8 @@ void bindApps(nb::module_& m) {
         "for bit. Returns the format written. Raises ValueError naming the file and line or "
         "byte offset for a malformed model.");
   m.def("_run_app", &runByName, "name"_a, "args"_a,
-        "Runs an app (one of _apps) with its flags: (stage, exit code, JSON report, out, err). "
+        "Runs an app (one of _apps, the registry's names) with its flags: (stage, exit code, JSON "
+        "report, out, err). "
         "The public functions are quatfeat.bundle_adjust, triangulation_experiment and "
         "init_bound.");
 }

@@ -148,3 +148,27 @@ def test_numpy_values_become_flags():
     assert quatfeat._apps._arguments({"depths": np.array([1.0, 2.5]), "seed": np.int64(3),
                                       "on": np.bool_(True)}) == [
         "--depths=1.0", "--depths=2.5", "--seed=3", "--on"]
+
+
+def test_run_app_has_every_app_executable(apps_dir):
+    """_apps is the registry (src/apps/registry.hpp): every app executable of the build,
+    each under apps/<name>/ (quatfeat-benchmarks is Google Benchmark's, not an app)."""
+    built = {p.name for p in apps_dir.glob("*/quatfeat-*") if p.is_file()}
+    built.discard("quatfeat-benchmarks")
+    expected = {"quatfeat-" + name.replace("_", "-") for name in quatfeat._quatfeat._apps}
+    assert built == expected
+    for name in quatfeat._quatfeat._apps:
+        executable = "quatfeat-" + name.replace("_", "-")
+        assert (apps_dir / name / executable).is_file()
+        stage, code, report, out, _err = quatfeat._quatfeat._run_app(name, ["--help"])
+        assert (stage, code, report) == ("parse", 0, "")
+        assert f"Usage: {executable}" in out
+
+
+def test_run_app_bad_flag_and_unknown_app():
+    stage, code, report, _out, err = quatfeat._quatfeat._run_app("numeric_edges",
+                                                                ["--no-such-flag"])
+    assert (stage, code, report) == ("parse", 2, "")
+    assert "--no-such-flag" in err
+    with pytest.raises(ValueError, match="unknown app nope"):
+        quatfeat._quatfeat._run_app("nope", [])
