@@ -1,6 +1,7 @@
 #include "bundle_adjustment/benchmark.hpp"
 
 #include "bundle_adjustment/iteration_cost.hpp"
+#include "bundle_adjustment/report_table.hpp"
 #include "common/names.hpp"
 
 #include <algorithm>
@@ -203,17 +204,10 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
         solveBundleAdjustment(&s.solution, benchmarkSolveOptions(options, points, mode));
     if (on_solve) on_solve();
     BenchmarkRun& run = s.run;
+    static_cast<SolveReport&>(run) = r;
+    run.trace.clear();
+    run.trace.shrink_to_fit();
     run.seed = seed;
-    run.final_cost = r.final_cost;
-    run.iterations = r.iterations;
-    run.cpu_seconds_per_iteration = r.cpu_seconds_per_iteration;
-    run.solve_seconds = r.solve_seconds;
-    run.points_changed_side = r.points_changed_side;
-    run.observations_turned_behind = r.observations_turned_behind;
-    run.points_turned_behind = r.points_turned_behind;
-    run.final_cost_turned_behind = r.final_cost_turned_behind;
-    run.behind_camera_final = r.behind_camera_final;
-    run.points_at_infinity_final = r.points_at_infinity_final;
     return s;
   };
   // A failed run: the points that did not return to the reference solution.
@@ -346,22 +340,20 @@ nlohmann::json toJson(const BenchmarkResults& results) {
                           {"final_cost", p.final_cost},
                           {"reference_cost", p.reference_cost}});
       }
-      j["failed_runs"].push_back({{"bal", cell.bal},
-                                  {"points", toString(cell.points)},
-                                  {"perturb_depth", cell.perturb_depth},
-                                  {"mode", toString(cell.mode)},
-                                  {"seed", r.seed ? nlohmann::json(*r.seed) : nlohmann::json()},
-                                  {"final_cost", r.final_cost},
-                                  {"reference_cost", orNull(cell.reference_cost)},
-                                  {"iterations", r.iterations},
-                                  {"observations_turned_behind", r.observations_turned_behind},
-                                  {"points_turned_behind", r.points_turned_behind},
-                                  {"final_cost_turned_behind", r.final_cost_turned_behind},
-                                  {"points_changed_side", r.points_changed_side},
-                                  {"stray_points", r.stray_points},
-                                  {"final_cost_stray", r.final_cost_stray},
-                                  {"reference_cost_stray", r.reference_cost_stray},
-                                  {"strays", std::move(strays)}});
+      // The solve's own quantities under their names (report_table.hpp), then the cell's and
+      // the failure's.
+      nlohmann::json failed = reportJson(r);
+      failed.update({{"bal", cell.bal},
+                     {"points", toString(cell.points)},
+                     {"perturb_depth", cell.perturb_depth},
+                     {"mode", toString(cell.mode)},
+                     {"seed", r.seed ? nlohmann::json(*r.seed) : nlohmann::json()},
+                     {"reference_cost", orNull(cell.reference_cost)},
+                     {"stray_points", r.stray_points},
+                     {"final_cost_stray", r.final_cost_stray},
+                     {"reference_cost_stray", r.reference_cost_stray},
+                     {"strays", std::move(strays)}});
+      j["failed_runs"].push_back(std::move(failed));
     }
   }
   return j;

@@ -93,23 +93,10 @@ inline constexpr double kReturnTolerance = 1e-3;
 /// A failed run lists at most this many stray points, the costliest first.
 inline constexpr std::size_t kMaxStrayPoints = 20;
 
-/// What a benchmark keeps of one solve.
-struct BenchmarkRun {
+/// What a benchmark keeps of one solve: its SolveReport (without the trace; its quantities
+/// keep their names, report_table.hpp) and, for failed runs, where it went wrong.
+struct BenchmarkRun : SolveReport {
   std::optional<std::uint32_t> seed;  // of the perturbation; empty: the problem's own start
-  double final_cost = 0.0;
-  int iterations = 0;
-  double cpu_seconds_per_iteration = 0.0;
-  /// Wall clock, SolveReport::solve_seconds (Ceres' total time; the structure-first pass
-  /// before it is not included).
-  double solve_seconds = 0.0;
-  int points_changed_side = 0;  // of any observing camera, either way (SolveReport)
-  /// SolveReport's cheirality audit: observations in front at the start and not at the
-  /// end, their points and those points' share of the final cost.
-  int observations_turned_behind = 0;
-  std::vector<int> points_turned_behind;
-  double final_cost_turned_behind = 0.0;
-  int behind_camera_final = 0;
-  int points_at_infinity_final = 0;
   /// Filled for failed runs only (when there is a reference solution): the points that did
   /// not return to it (at most kMaxStrayPoints, the costliest first), how many there were
   /// and their share of the final cost and of the reference's.

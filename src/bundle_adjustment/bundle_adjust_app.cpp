@@ -13,6 +13,7 @@
 #include "bundle_adjustment/bundle_adjuster.hpp"
 #include "bundle_adjustment/colmap_bal.hpp"
 #include "bundle_adjustment/colmap_model.hpp"
+#include "bundle_adjustment/report_table.hpp"
 #include "bundle_adjustment/solve_flags.hpp"
 #include "common/cli.hpp"
 #include "common/output.hpp"
@@ -157,10 +158,6 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
 }
 
-void printRow(std::ostream& out, const char* name, const std::string& value) {
-  out << format("  %-36s %s\n", name, value.c_str());
-}
-
 std::string num(double v, const char* fmt = "%.6e") { return format(fmt, v); }
 
 void writeTraceCsv(const std::string& path, const ba::SolveReport& r) {
@@ -294,48 +291,22 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
                   r.num_cameras, r.num_points, r.num_observations,
                   f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
                   f.solve.fix_cameras ? "yes" : "no");
-    printRow(out, "quantity", "value");
-    printRow(out, f.solve.structure_first ? "initial cost (after structure-first)" : "initial cost",
-             num(r.initial_cost));
-    printRow(out, "final cost", num(r.final_cost));
-    printRow(out, "initial RMS reprojection error [px]", num(r.initial_rms, "%.6f"));
-    printRow(out, "final RMS reprojection error [px]", num(r.final_rms, "%.6f"));
-    printRow(out, r.mean_point_iterations > 0.0 ? "iterations (most of any point)" : "iterations",
-             std::to_string(r.iterations));
-    if (r.mean_point_iterations > 0.0) {
-      printRow(out, "iterations (mean per point)", num(r.mean_point_iterations, "%.2f"));
-    }
-    printRow(out, "solve time [s]", num(r.solve_seconds, "%.4f"));
-    printRow(out, "time per iteration [s]", num(r.seconds_per_iteration, "%.5f"));
-    printRow(out, "CPU time per iteration [s]", num(r.cpu_seconds_per_iteration, "%.5f"));
-    printRow(out, "termination", r.termination);
-    printRow(out, "observations behind camera initial", std::to_string(r.behind_camera_initial));
-    printRow(out, "observations behind camera final", std::to_string(r.behind_camera_final));
-    printRow(out, "points re-triangulated first", std::to_string(r.points_retriangulated));
-    printRow(out, "points at infinity final", std::to_string(r.points_at_infinity_final));
-    printRow(out, "observations kept in front", std::to_string(r.observations_kept_in_front));
-    printRow(out, "observations turned behind", std::to_string(r.observations_turned_behind));
-    printRow(out, "points turned behind a camera", std::to_string(r.points_turned_behind.size()));
-    printRow(out, "  their share of the final cost", num(r.final_cost_turned_behind));
-    printRow(out, "points that changed side of a camera", std::to_string(r.points_changed_side));
-    printRow(out, "  their share of the final cost", num(r.final_cost_changed_side));
-    if (r.failed_projections_final > 0) {
-      printRow(out, "observations on a camera plane", std::to_string(r.failed_projections_final));
-    }
+    ba::printReportRow(out, "quantity", "value");
+    ba::printReport(out, r);
     if (reference) {
       fraction = ba::fractionOfPointsAt(problem, *reference, 1e-3);
-      printRow(out, "unperturbed optimum: final cost", num(reference_report->final_cost));
-      printRow(out, "points back at it (1e-3 rel.)", num(100.0 * fraction, "%.2f%%"));
+      ba::printReportRow(out, "unperturbed optimum: final cost", num(reference_report->final_cost));
+      ba::printReportRow(out, "points back at it (1e-3 rel.)", num(100.0 * fraction, "%.2f%%"));
     }
     if (colmap) {
-      printRow(out, "intrinsics", f.refine_intrinsics ? "refined (f, radial)" : "held");
-      printRow(out, "points written at infinity",
-               std::to_string(colmap->points_at_infinity.size()));
-      if (!f.output.empty()) printRow(out, "adjusted model written to", f.output);
+      ba::printReportRow(out, "intrinsics", f.refine_intrinsics ? "refined (f, radial)" : "held");
+      ba::printReportRow(out, "points written at infinity",
+                         std::to_string(colmap->points_at_infinity.size()));
+      if (!f.output.empty()) ba::printReportRow(out, "adjusted model written to", f.output);
     }
     if (r.termination == "FAILURE") out << "  Ceres: " << r.message << "\n";
 
-    nlohmann::json j;
+    nlohmann::json j = ba::reportJson(r);  // SolveReport's quantities (report_table.hpp)
     j["bal"] = f.bal.empty() ? nlohmann::json() : nlohmann::json(f.bal);
     j["colmap"] = f.colmap.empty() ? nlohmann::json() : nlohmann::json(f.colmap);
     j["output"] = f.output.empty() ? nlohmann::json() : nlohmann::json(f.output);
@@ -349,7 +320,6 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     j["points"] = ba::toString(f.solve.points);
     j["jacobians"] = ba::toString(f.solve.jacobians);
     j["cheirality"] = ba::toString(f.solve.cheirality);
-    j["structure_first"] = f.solve.structure_first;
     j["hold_at_infinity"] = f.solve.hold_at_infinity;
     j["keep_in_front"] = f.solve.keep_in_front;
     j["solver"] = f.solve.linear_solver;
@@ -359,34 +329,9 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
     j["perturb_depth"] = f.perturb_depth ? nlohmann::json(*f.perturb_depth) : nlohmann::json();
     j["fix_cameras"] = f.solve.fix_cameras;
     j["seed"] = f.seed;
-    j["num_cameras"] = r.num_cameras;
-    j["num_points"] = r.num_points;
-    j["num_observations"] = r.num_observations;
-    j["initial_cost"] = r.initial_cost;
-    j["final_cost"] = r.final_cost;
-    j["initial_rms_reprojection_error"] = r.initial_rms;
-    j["rms_reprojection_error"] = r.final_rms;
-    j["iterations"] = r.iterations;
     j["structure_solver"] = f.solve.fix_cameras
                                 ? nlohmann::json(ba::toString(f.solve.structure_solver))
                                 : nlohmann::json();
-    if (r.mean_point_iterations > 0.0) j["mean_point_iterations"] = r.mean_point_iterations;
-    j["solve_seconds"] = r.solve_seconds;
-    j["seconds_per_iteration"] = r.seconds_per_iteration;
-    j["cpu_seconds_per_iteration"] = r.cpu_seconds_per_iteration;
-    j["termination"] = r.termination;
-    j["message"] = r.message;
-    j["behind_camera_initial"] = r.behind_camera_initial;
-    j["behind_camera_final"] = r.behind_camera_final;
-    j["failed_projections_final"] = r.failed_projections_final;
-    j["points_changed_side"] = r.points_changed_side;
-    j["points_at_infinity_final"] = r.points_at_infinity_final;
-    j["points_retriangulated"] = r.points_retriangulated;
-    j["final_cost_changed_side"] = r.final_cost_changed_side;
-    j["observations_kept_in_front"] = r.observations_kept_in_front;
-    j["observations_turned_behind"] = r.observations_turned_behind;
-    j["points_turned_behind"] = r.points_turned_behind;
-    j["final_cost_turned_behind"] = r.final_cost_turned_behind;
     if (reference) {
       j["reference_final_cost"] = reference_report->final_cost;
       j["points_at_reference_fraction"] = fraction;

@@ -701,8 +701,9 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.num_points = problem->numPoints();
   report.num_observations = problem->numObservations();
   const std::vector<bool> front_before = observationsInFront(*problem);
-  report.initial_rms = rmsReprojectionError(*problem);
+  report.initial_rms_reprojection_error = rmsReprojectionError(*problem);
   report.behind_camera_initial = countBehindCamera(*problem);
+  report.structure_first = options.structure_first;
   if (options.structure_first) {
     report.points_retriangulated =
         retriangulatePoints(problem, loss.get(), options.points != PointModel::kCartesian);
@@ -716,7 +717,7 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   }
 
   fromPointBlocks(points, problem);
-  report.final_rms = rmsReprojectionError(*problem, &report.failed_projections_final);
+  report.rms_reprojection_error = rmsReprojectionError(*problem, &report.failed_projections_final);
   report.behind_camera_final = countBehindCamera(*problem);
   report.points_at_infinity_final =
       static_cast<int>(std::count_if(problem->points.begin(), problem->points.end(),

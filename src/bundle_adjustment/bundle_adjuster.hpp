@@ -99,11 +99,16 @@ struct IterationRecord {
   bool step_accepted = false;
 };
 
+/// What a solve did. The member names are the JSON names of every report that writes them
+/// (report_table.hpp holds the one list of them with their text labels).
 struct SolveReport {
-  double initial_cost = 0.0;  // Ceres' initial cost (after the structure-first pass)
+  bool structure_first = false;  // the structure-first pass ran before initial_cost
+  double initial_cost = 0.0;     // Ceres' initial cost (after the structure-first pass)
   double final_cost = 0.0;
-  double initial_rms = 0.0;  // pixels, no robust loss
-  double final_rms = 0.0;
+  /// RMS reprojection error in pixels, no robust loss: at the input (before the
+  /// structure-first pass) and at the end.
+  double initial_rms_reprojection_error = 0.0;
+  double rms_reprojection_error = 0.0;
   /// Minimizer iterations (Ceres' iteration 0 excluded); per-point: the largest count.
   int iterations = 0;
   double mean_point_iterations = 0.0;  // per-point structure-only runs only

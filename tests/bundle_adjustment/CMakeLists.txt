@@ -12,7 +12,7 @@ find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
   SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp iteration_cost_test.cpp
-          stress_problem_test.cpp triangulate_test.cpp colmap_bal_test.cpp
+          report_table_test.cpp stress_problem_test.cpp triangulate_test.cpp colmap_bal_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.

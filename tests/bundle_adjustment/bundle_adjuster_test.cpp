@@ -57,8 +57,9 @@ TEST(BundleAdjustmentSolve, DubrovnikDecreasesCostWithEveryModelAndJacobian) {
       EXPECT_LT(r.final_cost, r.initial_cost);
       EXPECT_GT(r.iterations, 0);
       EXPECT_LE(r.iterations, 10);
-      EXPECT_TRUE(std::isfinite(r.final_rms));
-      EXPECT_NEAR(r.final_rms, std::sqrt(2.0 * r.final_cost / p.numObservations()), 1e-9);
+      EXPECT_TRUE(std::isfinite(r.rms_reprojection_error));
+      EXPECT_NEAR(r.rms_reprojection_error, std::sqrt(2.0 * r.final_cost / p.numObservations()),
+                  1e-9);
       final_cost[m][static_cast<int>(mode)] = r.final_cost;
     }
   }
@@ -78,8 +79,8 @@ TEST(BundleAdjustmentSolve, SyntheticProblemWithPointsAtInfinitySolves) {
     EXPECT_EQ(r.termination, "CONVERGENCE");
     // The residual of a well-posed problem at its optimum: about the pixel noise
     // (sqrt(2) * 0.5 per observation, less the fitted degrees of freedom).
-    EXPECT_LT(r.final_rms, 0.75);
-    EXPECT_GT(r.final_rms, 0.4);
+    EXPECT_LT(r.rms_reprojection_error, 0.75);
+    EXPECT_GT(r.rms_reprojection_error, 0.4);
     EXPECT_EQ(r.behind_camera_final, 0);
     // The points at infinity stay (near) infinity: |w| small against |x|.
     for (int j = 72; j < 80; ++j) {

@@ -195,8 +195,8 @@ TEST(BundleAdjustmentColmap, SharedIntrinsicsStayShared) {
   const SolveReport r = solveBundleAdjustment(&p, options);
   EXPECT_EQ(r.termination, "CONVERGENCE");
   // At the noise (0.5 px per axis): the intrinsics absorbed the 1% focal error.
-  EXPECT_GT(r.initial_rms, 1.5);
-  EXPECT_LT(r.final_rms, 0.65);
+  EXPECT_GT(r.initial_rms_reprojection_error, 1.5);
+  EXPECT_LT(r.rms_reprojection_error, 0.65);
   EXPECT_LT(r.final_cost, r.initial_cost);
   for (int i = 0; i < p.numCameras(); ++i) {
     const int g = mapping.intrinsics_group[static_cast<std::size_t>(i)];
