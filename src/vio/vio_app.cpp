@@ -24,61 +24,85 @@ using namespace quatfeat::vio;
 using output::format;
 constexpr double kDeg = quatfeat::kPi<double> / 180.0;
 
+// One quantity of a filter's summary: its JSON name (FilterSummary's member of that name),
+// its label and value in the text table (empty label: JSON only) and its JSON value.
+struct SummaryItem {
+  const char* key;
+  const char* label;
+  std::string text;
+  nlohmann::json value;
+};
+
+// The one list of a FilterSummary's quantities, in the text table's order, from which the
+// table and the JSON are both written. A text value may show a JSON-only quantity beside its
+// own (the ANEES band, the CPU seconds). The far cut-off's counts only with --max-feature-depth
+// (so that the default JSON keeps its keys).
+std::vector<SummaryItem> summaryItems(const FilterSummary& s, bool far_cutoff) {
+  const auto band = [&s](double anees, double inside) {
+    return format("%12.3f   band [%.3f, %.3f], %.0f%% of times inside", anees, s.anees_bounds(0),
+                  s.anees_bounds(1), 100.0 * inside);
+  };
+  std::vector<SummaryItem> items = {
+      {"name", "", s.name, s.name},
+      {"runs", "", std::to_string(s.runs), s.runs},
+      {"position_rmse", "position RMSE", format("%12.3f m", s.position_rmse), s.position_rmse},
+      {"orientation_rmse_deg", "orientation RMSE", format("%12.4f deg", s.orientation_rmse_deg),
+       s.orientation_rmse_deg},
+      {"anees_position", "ANEES position (3 dof)",
+       band(s.anees_position, s.fraction_in_band_position), s.anees_position},
+      {"anees_orientation", "ANEES orientation (3 dof)",
+       band(s.anees_orientation, s.fraction_in_band_orientation), s.anees_orientation},
+      {"anees_bounds", "", "", {s.anees_bounds(0), s.anees_bounds(1)}},
+      {"fraction_in_band_position", "", "", s.fraction_in_band_position},
+      {"fraction_in_band_orientation", "", "", s.fraction_in_band_orientation},
+      {"final_drift_percent", "final drift / distance flown",
+       format("%12.3f %%", s.final_drift_percent), s.final_drift_percent},
+      {"mean_features", "mean tracked features", format("%12.1f", s.mean_features),
+       s.mean_features},
+      {"young_measurement_fraction", "measurements from young features",
+       format("%12.1f %%", 100.0 * s.young_measurement_fraction), s.young_measurement_fraction}};
+  if (far_cutoff) {
+    items.push_back({"features_dropped_far_per_run", "features dropped beyond the cut-off",
+                     format("%12.1f per run  (%.1f not initialized)",
+                            s.features_dropped_far_per_run, s.features_skipped_far_per_run),
+                     s.features_dropped_far_per_run});
+    items.push_back({"features_skipped_far_per_run", "", "", s.features_skipped_far_per_run});
+  }
+  const std::vector<SummaryItem> timing = {
+      {"wall_seconds", "run time",
+       format("%12.2f s for %.0f s of data", s.wall_seconds, s.data_seconds), s.wall_seconds},
+      {"data_seconds", "", "", s.data_seconds},
+      {"real_time_factor", "real-time factor (wall clock)", format("%12.1f x", s.real_time_factor),
+       s.real_time_factor},
+      {"real_time_factor_cpu", "real-time factor (CPU time)",
+       format("%12.1f x   (%.2f s CPU)", s.real_time_factor_cpu, s.cpu_seconds),
+       s.real_time_factor_cpu},
+      {"cpu_seconds", "", "", s.cpu_seconds},
+      {"us_per_imu_step", "per IMU step (mean + Phi, Q)", format("%12.2f us", s.us_per_imu_step),
+       s.us_per_imu_step},
+      {"us_per_propagation", "per image propagation (feat + P)",
+       format("%12.2f us", s.us_per_propagation), s.us_per_propagation},
+      {"us_per_update", "per update (gate + gain + P)", format("%12.2f us", s.us_per_update),
+       s.us_per_update},
+      {"us_per_frame_management", "per image management (marg/init)",
+       format("%12.2f us", s.us_per_frame_management), s.us_per_frame_management}};
+  items.insert(items.end(), timing.begin(), timing.end());
+  return items;
+}
+
 void printTable(std::ostream& out, const FilterSummary& s, int runs, double duration,
                 bool far_cutoff) {
   out << format("\n== %s  (%d run%s x %.0f s)\n", s.name.c_str(), runs, runs == 1 ? "" : "s",
                 duration);
-  out << format("  %-34s %12.3f m\n", "position RMSE", s.position_rmse);
-  out << format("  %-34s %12.4f deg\n", "orientation RMSE", s.orientation_rmse_deg);
-  out << format("  %-34s %12.3f   band [%.3f, %.3f], %.0f%% of times inside\n",
-                "ANEES position (3 dof)", s.anees_position, s.anees_bounds(0), s.anees_bounds(1),
-                100.0 * s.fraction_in_band_position);
-  out << format("  %-34s %12.3f   band [%.3f, %.3f], %.0f%% of times inside\n",
-                "ANEES orientation (3 dof)", s.anees_orientation, s.anees_bounds(0),
-                s.anees_bounds(1), 100.0 * s.fraction_in_band_orientation);
-  out << format("  %-34s %12.3f %%\n", "final drift / distance flown", s.final_drift_percent);
-  out << format("  %-34s %12.1f\n", "mean tracked features", s.mean_features);
-  out << format("  %-34s %12.1f %%\n", "measurements from young features",
-                100.0 * s.young_measurement_fraction);
-  if (far_cutoff) {
-    out << format("  %-34s %12.1f per run  (%.1f not initialized)\n",
-                  "features dropped beyond the cut-off", s.features_dropped_far_per_run,
-                  s.features_skipped_far_per_run);
+  for (const SummaryItem& item : summaryItems(s, far_cutoff)) {
+    if (item.label[0] != '\0') out << format("  %-34s %s\n", item.label, item.text.c_str());
   }
-  out << format("  %-34s %12.2f s for %.0f s of data\n", "run time", s.wall_seconds,
-                s.data_seconds);
-  out << format("  %-34s %12.1f x\n", "real-time factor (wall clock)", s.real_time_factor);
-  out << format("  %-34s %12.1f x   (%.2f s CPU)\n", "real-time factor (CPU time)",
-                s.real_time_factor_cpu, s.cpu_seconds);
-  out << format("  %-34s %12.2f us\n", "per IMU step (mean + Phi, Q)", s.us_per_imu_step);
-  out << format("  %-34s %12.2f us\n", "per image propagation (feat + P)", s.us_per_propagation);
-  out << format("  %-34s %12.2f us\n", "per update (gate + gain + P)", s.us_per_update);
-  out << format("  %-34s %12.2f us\n", "per image management (marg/init)",
-                s.us_per_frame_management);
 }
 
-nlohmann::json summaryJson(const FilterSummary& s) {
-  return {{"name", s.name},
-          {"runs", s.runs},
-          {"position_rmse", s.position_rmse},
-          {"orientation_rmse_deg", s.orientation_rmse_deg},
-          {"anees_position", s.anees_position},
-          {"anees_orientation", s.anees_orientation},
-          {"young_measurement_fraction", s.young_measurement_fraction},
-          {"anees_bounds", {s.anees_bounds(0), s.anees_bounds(1)}},
-          {"fraction_in_band_position", s.fraction_in_band_position},
-          {"fraction_in_band_orientation", s.fraction_in_band_orientation},
-          {"final_drift_percent", s.final_drift_percent},
-          {"mean_features", s.mean_features},
-          {"wall_seconds", s.wall_seconds},
-          {"data_seconds", s.data_seconds},
-          {"real_time_factor", s.real_time_factor},
-          {"cpu_seconds", s.cpu_seconds},
-          {"real_time_factor_cpu", s.real_time_factor_cpu},
-          {"us_per_imu_step", s.us_per_imu_step},
-          {"us_per_propagation", s.us_per_propagation},
-          {"us_per_update", s.us_per_update},
-          {"us_per_frame_management", s.us_per_frame_management}};
+nlohmann::json summaryJson(const FilterSummary& s, bool far_cutoff) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const SummaryItem& item : summaryItems(s, far_cutoff)) j[item.key] = item.value;
+  return j;
 }
 
 void addFlags(CLI::App& app, Options* o) {
@@ -333,12 +357,7 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
       const bool far_cutoff = ekf.max_feature_depth.has_value();
       printTable(out, s, runs, sim.duration, far_cutoff);
       writeSeriesCsv(out_dir + "/" + name + "_series.csv", series, s.anees_bounds);
-      nlohmann::json filter_json = summaryJson(s);
-      if (far_cutoff) {  // only then, so that the default JSON keeps its keys
-        filter_json["features_dropped_far_per_run"] = s.features_dropped_far_per_run;
-        filter_json["features_skipped_far_per_run"] = s.features_skipped_far_per_run;
-      }
-      json["filters"].push_back(filter_json);
+      json["filters"].push_back(summaryJson(s, far_cutoff));
     }
     json["config"] = {{"runs", runs},
                       {"seed", seed},
