@@ -191,6 +191,138 @@ void writePointsCsv(const std::string& path, const ba::BalProblem& start,
   output::finishWriting(out, path);
 }
 
+// The problem to solve and where it came from.
+struct Input {
+  ba::BalProblem problem;
+  std::string source;  // for the table's first line
+  std::optional<ColmapRun> colmap;
+};
+
+// A solve: its start (after --perturb-depth), its report and, with --compare-unperturbed,
+// the unperturbed solve's and the fraction of points back at its solution.
+struct Solved {
+  ba::BalProblem start;
+  ba::SolveReport report;
+  std::optional<ba::BalProblem> reference;
+  std::optional<ba::SolveReport> reference_report;
+  double fraction_at_reference = -1.0;
+};
+
+Input readInput(const Options& f) {
+  Input in;
+  if (!f.colmap.empty()) {
+    ColmapRun& colmap = in.colmap.emplace();
+    colmap.format = ba::colmap::detectFormat(f.colmap);
+    colmap.model = ba::colmap::readModel(f.colmap, colmap.format);
+    in.problem = ba::colmap::toBalProblem(colmap.model, f.refine_intrinsics, &colmap.mapping);
+    in.source = "COLMAP model " + f.colmap + " (" +
+                (colmap.format == ba::colmap::Format::kText ? "text" : "binary") + ")";
+  } else if (!f.bal.empty()) {
+    in.problem = ba::readBalFile(f.bal);
+    in.source = f.bal;
+  } else {
+    in.problem = ba::makeSyntheticProblem(f.synthetic_cameras, f.synthetic_points, f.noise, f.seed);
+    in.source = "synthetic (" + std::to_string(f.synthetic_cameras) + " cameras, " +
+                std::to_string(f.synthetic_points) + " points, a tenth far, a tenth at infinity)";
+  }
+  return in;
+}
+
+// Solves in->problem in place (after the unperturbed reference solve and the perturbation
+// the flags ask for), with a progress line.
+Solved solve(const Options& f, Input* in) {
+  Solved s;
+  ba::SolveOptions options = f.solve;
+  if (in->colmap) {
+    options.intrinsics_group = in->colmap->mapping.intrinsics_group;
+    options.refined_intrinsics = in->colmap->mapping.refined_intrinsics;
+  }
+  if (f.perturb_depth) {
+    if (f.compare_unperturbed) {
+      s.reference = in->problem;
+      s.reference_report = ba::solveBundleAdjustment(&*s.reference, options);
+    }
+    ba::perturbDepth(&in->problem, *f.perturb_depth, f.seed);
+  }
+  s.start = in->problem;
+  Progress progress("bundle adjustment",
+                    static_cast<std::size_t>(ba::progressUnits(in->problem, options)),
+                    !f.quiet && !f.solve.verbose);
+  options.on_progress = [&progress](int, double) { progress.advance(); };
+  s.report = ba::solveBundleAdjustment(&in->problem, options);
+  progress.finish();
+  if (s.reference)
+    s.fraction_at_reference = ba::fractionOfPointsAt(in->problem, *s.reference, 1e-3);
+  return s;
+}
+
+void printSummary(std::ostream& out, const Options& f, const Input& in, const Solved& s) {
+  const ba::SolveReport& r = s.report;
+  out << kName << ": " << in.source << "\n";
+  out << format(
+      "  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  "
+      "max-iterations=%d\n",
+      ba::toString(f.solve.points), ba::toString(f.solve.cheirality),
+      ba::toString(f.solve.jacobians), f.solve.linear_solver.c_str(), f.solve.threads,
+      f.solve.loss.c_str(), f.solve.max_iterations);
+  out << format("  cameras %d  points %d  observations %d  perturb-depth %s  fix-cameras %s\n\n",
+                r.num_cameras, r.num_points, r.num_observations,
+                f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
+                f.solve.fix_cameras ? "yes" : "no");
+  ba::printReportRow(out, "quantity", "value");
+  ba::printReport(out, r);
+  if (s.reference_report) {
+    ba::printReportRow(out, "unperturbed optimum: final cost", num(s.reference_report->final_cost));
+    ba::printReportRow(out, "points back at it (1e-3 rel.)",
+                       num(100.0 * s.fraction_at_reference, "%.2f%%"));
+  }
+  if (in.colmap) {
+    ba::printReportRow(out, "intrinsics", f.refine_intrinsics ? "refined (f, radial)" : "held");
+    ba::printReportRow(out, "points written at infinity",
+                       std::to_string(in.colmap->points_at_infinity.size()));
+    if (!f.output.empty()) ba::printReportRow(out, "adjusted model written to", f.output);
+  }
+  if (r.termination == "FAILURE") out << "  Ceres: " << r.message << "\n";
+}
+
+// The --json report: the solve's quantities (report_table.hpp), the flags and the input's.
+nlohmann::json summaryJson(const Options& f, const Input& in, const Solved& s) {
+  const auto orNull = [](const std::string& v) {
+    return v.empty() ? nlohmann::json() : nlohmann::json(v);
+  };
+  nlohmann::json j = ba::reportJson(s.report);
+  j["bal"] = orNull(f.bal);
+  j["colmap"] = orNull(f.colmap);
+  j["output"] = orNull(f.output);
+  if (in.colmap) {
+    j["refine_intrinsics"] = f.refine_intrinsics;
+    j["colmap_format"] = in.colmap->format == ba::colmap::Format::kText ? "text" : "binary";
+    // Ids of the points written kColmapInfinityDistance along their direction.
+    j["points_written_at_infinity"] = in.colmap->points_at_infinity;
+    j["infinity_distance"] = ba::colmap::kColmapInfinityDistance;
+  }
+  j["points"] = ba::toString(f.solve.points);
+  j["jacobians"] = ba::toString(f.solve.jacobians);
+  j["cheirality"] = ba::toString(f.solve.cheirality);
+  j["hold_at_infinity"] = f.solve.hold_at_infinity;
+  j["keep_in_front"] = f.solve.keep_in_front;
+  j["solver"] = f.solve.linear_solver;
+  j["threads"] = f.solve.threads;
+  j["loss"] = f.solve.loss;
+  j["max_iterations"] = f.solve.max_iterations;
+  j["perturb_depth"] = f.perturb_depth ? nlohmann::json(*f.perturb_depth) : nlohmann::json();
+  j["fix_cameras"] = f.solve.fix_cameras;
+  j["seed"] = f.seed;
+  j["structure_solver"] = f.solve.fix_cameras
+                              ? nlohmann::json(ba::toString(f.solve.structure_solver))
+                              : nlohmann::json();
+  if (s.reference_report) {
+    j["reference_final_cost"] = s.reference_report->final_cost;
+    j["points_at_reference_fraction"] = s.fraction_at_reference;
+  }
+  return j;
+}
+
 }  // namespace
 
 std::optional<int> parse(const std::vector<std::string>& args, Options* options, std::ostream& out,
@@ -229,118 +361,23 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
 }
 
 int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostream& err) {
-  ba::BalProblem problem;
-  std::string source;
-  std::optional<ba::BalProblem> reference;
-  std::optional<ba::SolveReport> reference_report;
-  ba::SolveReport r;
-  double fraction = -1.0;
   std::string csv = f.csv;
-  std::optional<ColmapRun> colmap;
   try {
     if (!f.output.empty()) checkColmapOutput(f);  // before any work
-    if (!f.colmap.empty()) {
-      colmap.emplace();
-      colmap->format = ba::colmap::detectFormat(f.colmap);
-      colmap->model = ba::colmap::readModel(f.colmap, colmap->format);
-      problem = ba::colmap::toBalProblem(colmap->model, f.refine_intrinsics, &colmap->mapping);
-      source = "COLMAP model " + f.colmap + " (" +
-               (colmap->format == ba::colmap::Format::kText ? "text" : "binary") + ")";
-    } else if (!f.bal.empty()) {
-      problem = ba::readBalFile(f.bal);
-      source = f.bal;
-    } else {
-      problem = ba::makeSyntheticProblem(f.synthetic_cameras, f.synthetic_points, f.noise, f.seed);
-      source = "synthetic (" + std::to_string(f.synthetic_cameras) + " cameras, " +
-               std::to_string(f.synthetic_points) + " points, a tenth far, a tenth at infinity)";
+    Input in = readInput(f);
+    const Solved s = solve(f, &in);
+    if (in.colmap) {
+      ba::colmap::fromBalProblem(in.problem, in.colmap->mapping, &in.colmap->model,
+                                 &in.colmap->points_at_infinity);
+      if (!f.output.empty()) replaceModelFolder(in.colmap->model, f.output, in.colmap->format);
     }
-    ba::SolveOptions options = f.solve;
-    if (colmap) {
-      options.intrinsics_group = colmap->mapping.intrinsics_group;
-      options.refined_intrinsics = colmap->mapping.refined_intrinsics;
-    }
-    if (f.perturb_depth) {
-      if (f.compare_unperturbed) {
-        reference = problem;
-        reference_report = ba::solveBundleAdjustment(&*reference, options);
-      }
-      ba::perturbDepth(&problem, *f.perturb_depth, f.seed);
-    }
-    const ba::BalProblem start = problem;
-    ba::SolveOptions solve = options;
-    Progress progress("bundle adjustment",
-                      static_cast<std::size_t>(ba::progressUnits(problem, solve)),
-                      !f.quiet && !f.solve.verbose);
-    solve.on_progress = [&progress](int, double) { progress.advance(); };
-    r = ba::solveBundleAdjustment(&problem, solve);
-    progress.finish();
-    if (colmap) {
-      ba::colmap::fromBalProblem(problem, colmap->mapping, &colmap->model,
-                                 &colmap->points_at_infinity);
-      if (!f.output.empty()) replaceModelFolder(colmap->model, f.output, colmap->format);
-    }
-
-    out << kName << ": " << source << "\n";
-    out << format(
-        "  points=%s  cheirality=%s  jacobians=%s  solver=%s  threads=%d  loss=%s  "
-        "max-iterations=%d\n",
-        ba::toString(f.solve.points), ba::toString(f.solve.cheirality),
-        ba::toString(f.solve.jacobians), f.solve.linear_solver.c_str(), f.solve.threads,
-        f.solve.loss.c_str(), f.solve.max_iterations);
-    out << format("  cameras %d  points %d  observations %d  perturb-depth %s  fix-cameras %s\n\n",
-                  r.num_cameras, r.num_points, r.num_observations,
-                  f.perturb_depth ? num(*f.perturb_depth, "%g").c_str() : "-",
-                  f.solve.fix_cameras ? "yes" : "no");
-    ba::printReportRow(out, "quantity", "value");
-    ba::printReport(out, r);
-    if (reference) {
-      fraction = ba::fractionOfPointsAt(problem, *reference, 1e-3);
-      ba::printReportRow(out, "unperturbed optimum: final cost", num(reference_report->final_cost));
-      ba::printReportRow(out, "points back at it (1e-3 rel.)", num(100.0 * fraction, "%.2f%%"));
-    }
-    if (colmap) {
-      ba::printReportRow(out, "intrinsics", f.refine_intrinsics ? "refined (f, radial)" : "held");
-      ba::printReportRow(out, "points written at infinity",
-                         std::to_string(colmap->points_at_infinity.size()));
-      if (!f.output.empty()) ba::printReportRow(out, "adjusted model written to", f.output);
-    }
-    if (r.termination == "FAILURE") out << "  Ceres: " << r.message << "\n";
-
-    nlohmann::json j = ba::reportJson(r);  // SolveReport's quantities (report_table.hpp)
-    j["bal"] = f.bal.empty() ? nlohmann::json() : nlohmann::json(f.bal);
-    j["colmap"] = f.colmap.empty() ? nlohmann::json() : nlohmann::json(f.colmap);
-    j["output"] = f.output.empty() ? nlohmann::json() : nlohmann::json(f.output);
-    if (colmap) {
-      j["refine_intrinsics"] = f.refine_intrinsics;
-      j["colmap_format"] = colmap->format == ba::colmap::Format::kText ? "text" : "binary";
-      // Ids of the points written kColmapInfinityDistance along their direction.
-      j["points_written_at_infinity"] = colmap->points_at_infinity;
-      j["infinity_distance"] = ba::colmap::kColmapInfinityDistance;
-    }
-    j["points"] = ba::toString(f.solve.points);
-    j["jacobians"] = ba::toString(f.solve.jacobians);
-    j["cheirality"] = ba::toString(f.solve.cheirality);
-    j["hold_at_infinity"] = f.solve.hold_at_infinity;
-    j["keep_in_front"] = f.solve.keep_in_front;
-    j["solver"] = f.solve.linear_solver;
-    j["threads"] = f.solve.threads;
-    j["loss"] = f.solve.loss;
-    j["max_iterations"] = f.solve.max_iterations;
-    j["perturb_depth"] = f.perturb_depth ? nlohmann::json(*f.perturb_depth) : nlohmann::json();
-    j["fix_cameras"] = f.solve.fix_cameras;
-    j["seed"] = f.seed;
-    j["structure_solver"] = f.solve.fix_cameras
-                                ? nlohmann::json(ba::toString(f.solve.structure_solver))
-                                : nlohmann::json();
-    if (reference) {
-      j["reference_final_cost"] = reference_report->final_cost;
-      j["points_at_reference_fraction"] = fraction;
-    }
+    printSummary(out, f, in, s);
+    const nlohmann::json j = summaryJson(f, in, s);
     if (report != nullptr) *report = j;
     if (!f.json.empty()) output::writeJson(j, f.json);
     if (!f.plot.empty() && csv.empty()) csv = f.plot + ".csv";
-    if (!csv.empty()) writeTraceCsv(csv, r);
-    if (!f.points_csv.empty()) writePointsCsv(f.points_csv, start, problem);
+    if (!csv.empty()) writeTraceCsv(csv, s.report);
+    if (!f.points_csv.empty()) writePointsCsv(f.points_csv, s.start, in.problem);
   } catch (const std::exception& e) {
     return reportError(kName, e, err);
   }
