@@ -30,6 +30,14 @@ set_target_properties(_quatfeat PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURR
 foreach(_quatfeat_py __init__.py _apps.py py.typed)
   configure_file(quatfeat/${_quatfeat_py} ${CMAKE_CURRENT_BINARY_DIR}/quatfeat/${_quatfeat_py} COPYONLY)
 endforeach()
+# The apps' plot scripts, beside the module (quatfeat/plots, which __init__.py points the
+# apps at), so that plot=True works wherever the package is installed.
+file(GLOB _quatfeat_plot_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/plots/*.py)
+foreach(_quatfeat_plot IN LISTS _quatfeat_plot_scripts)
+  get_filename_component(_quatfeat_plot_name ${_quatfeat_plot} NAME)
+  configure_file(${_quatfeat_plot} ${CMAKE_CURRENT_BINARY_DIR}/quatfeat/plots/${_quatfeat_plot_name}
+                 COPYONLY)
+endforeach()
 
 # Type stubs from the built module (nanobind's stubgen): _quatfeat/__init__.pyi and
 # _quatfeat/batch.pyi, installed beside the module.
@@ -45,4 +53,5 @@ nanobind_add_stub(_quatfeat_stub
           ${CMAKE_CURRENT_BINARY_DIR}/quatfeat/_apps.py)
 
 install(TARGETS _quatfeat LIBRARY DESTINATION quatfeat COMPONENT python)
+install(FILES ${_quatfeat_plot_scripts} DESTINATION quatfeat/plots COMPONENT python)
 install(DIRECTORY ${_quatfeat_stub_dir}/_quatfeat DESTINATION quatfeat COMPONENT python)

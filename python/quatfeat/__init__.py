@@ -6,7 +6,15 @@ triangulation_experiment and init_bound run the apps; copy_colmap_model reads an
 COLMAP models. See docs/python.md.
 """
 
+import os as _os
+
 from . import _quatfeat
+
+# The apps' plot=True runs the plot scripts shipped with the package (quatfeat/plots), not
+# those of a source tree that may not exist here ($QUATFEAT_PLOT_DIR still wins).
+_plots = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), "plots")
+if _os.path.isdir(_plots):
+    _quatfeat._set_plot_script_dir(_plots)
 from ._apps import bundle_adjust, init_bound, triangulation_experiment
 from ._quatfeat import (
     FeatureQuaternion,

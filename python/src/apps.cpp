@@ -19,6 +19,7 @@
 
 #include "apps/registry.hpp"
 #include "bundle_adjustment/colmap_model.hpp"
+#include "common/plot.hpp"
 #include "module.hpp"
 
 namespace nb = nanobind;
@@ -87,6 +88,11 @@ void bindApps(nb::module_& m) {
         "\"binary\"; None: the source's). Every number is written so that it reads back bit "
         "for bit. Returns the format written. Raises ValueError naming the file and line or "
         "byte offset for a malformed model.");
+  m.def("_set_plot_script_dir", &apps::setPlotScriptDir, "dir"_a,
+        "Where the apps' plot=True finds the plot scripts (unless $QUATFEAT_PLOT_DIR is set); "
+        "quatfeat's __init__ sets it to the scripts installed with the package.");
+  m.def("_plot_script_dir", &apps::plotScriptDir,
+        "The folder the apps' plot=True runs the plot scripts from.");
   m.def("_run_app", &runByName, "name"_a, "args"_a,
         "Runs an app (one of _apps, the registry's names) with its flags: (stage, exit code, JSON "
         "report, out, err). "

@@ -35,3 +35,15 @@ def test_stub_methods_match_the_module():
 def test_all_names_exist():
     for name in quatfeat.__all__:
         assert hasattr(quatfeat, name), name
+
+
+def test_plot_scripts_ship_with_the_package_and_the_apps_use_them(monkeypatch):
+    pkg = _package_dir()
+    repo_scripts = sorted(p.name for p in (pathlib.Path(__file__).parents[2] / "apps" / "plots").glob("*.py"))
+    assert repo_scripts, "apps/plots/ holds the plot scripts"
+    for name in repo_scripts:
+        assert (pkg / "plots" / name).is_file(), name
+    monkeypatch.delenv("QUATFEAT_PLOT_DIR", raising=False)
+    assert pathlib.Path(quatfeat._quatfeat._plot_script_dir()) == pkg / "plots"
+    monkeypatch.setenv("QUATFEAT_PLOT_DIR", "/elsewhere")
+    assert quatfeat._quatfeat._plot_script_dir() == "/elsewhere"

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 namespace quatfeat::apps {
@@ -20,10 +21,20 @@ std::string shellQuote(const std::string& s) {
   }
   return out + "'";
 }
+
+// The folder setPlotScriptDir() gave ("" for none).
+std::string& plotScriptDirOverride() {
+  static std::string dir;
+  return dir;
+}
+
 }  // namespace
+
+void setPlotScriptDir(std::string dir) { plotScriptDirOverride() = std::move(dir); }
 
 std::string plotScriptDir() {
   if (const char* env = std::getenv("QUATFEAT_PLOT_DIR")) return env;
+  if (!plotScriptDirOverride().empty()) return plotScriptDirOverride();
   const std::filesystem::path source(QUATFEAT_PLOT_SCRIPT_DIR);
   if (std::filesystem::exists(source)) return source.string();
   return "share/quatfeat/plots";
