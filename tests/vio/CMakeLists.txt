@@ -3,6 +3,7 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake)
 quatfeat_add_test(vio_ekf_test
   SOURCES
+    ${CMAKE_CURRENT_SOURCE_DIR}/ekf_interval_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_jacobian_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_propagation_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/ekf_evaluation_test.cpp
