@@ -161,13 +161,10 @@ Ekf<Model>::Ekf(const EkfConfig& config, const SensorSetup& sensors)
 template <typename Model>
 void Ekf<Model>::initialize(const ImuState& x0, const Matrix15& P0) {
   x_ = x0;
-  x_anchor_ = x0;
+  interval_.reset(x0);
   tracks_.clear();
   far_ids_.clear();
   P_ = P0;
-  Phi_acc_.setIdentity();
-  Q_acc_.setZero();
-  pending_ = false;
 }
 
 template <typename Model>
@@ -178,13 +175,10 @@ void Ekf<Model>::resetState(const ImuState& x, const std::vector<Track>& tracks,
     throw std::invalid_argument("Ekf::resetState: covariance must be (15 + 3 n) square");
   }
   x_ = x;
-  x_anchor_ = x;
+  interval_.reset(x);
   tracks_ = tracks;
   far_ids_.clear();
   P_ = P;
-  Phi_acc_.setIdentity();
-  Q_acc_.setZero();
-  pending_ = false;
 }
 
 template <typename Model>
@@ -195,13 +189,9 @@ void Ekf<Model>::propagate(const ImuSample& sample, double dt) {
   const auto t0 = Clock::now();
   Matrix15 Phi, Q;
   x_ = imuStep(x_, sample, dt, sensors_.imu, &Phi, &Q);
-  // Accumulate the interval's transition and noise: Phi_ij <- Phi Phi_ij,
-  // Q_ij <- Phi Q_ij Phi^T + Q (the IMU block alone; features wait for the image), with
-  // Phi's block structure; Phi Q_ij Phi^T = Phi (Phi Q_ij)^T as Q_ij is symmetric.
-  Phi_acc_ = imuTransitionTimes(Phi, Phi_acc_);
-  const Matrix15 PhiQ = imuTransitionTimes(Phi, Q_acc_);
-  Q_acc_ = imuTransitionTimes(Phi, PhiQ.transpose()) + Q;
-  pending_ = true;
+  // Accumulate the interval's transition and noise (the IMU block alone; features wait for
+  // the image).
+  interval_.accumulate(Phi, Q);
   stats_.imu_seconds += secondsSince(t0);
   ++stats_.imu_steps;
 }
@@ -212,42 +202,80 @@ Matrix15 Ekf<Model>::imuCovariance() {
   return P_.topLeftCorner<kImuDim, kImuDim>();
 }
 
+/// The features of one flushPropagation() in the frame at the new image, with the
+/// linearization of the move, indexed like the tracks (after dropUnmovedFeatures(): like the
+/// tracks left, the entries beyond them unused).
+template <typename Model>
+struct Ekf<Model>::FeatureMove {
+  std::vector<Feature> moved;
+  std::vector<Eigen::Matrix3d> J_f;                 // d moved~ / d f~
+  std::vector<Eigen::Matrix<double, 3, 6>> J_pose;  // d moved~ / d [theta~; p~]
+  std::vector<char> keep;                           // 0: could not be moved
+  bool all_kept = true;
+};
+
 template <typename Model>
 void Ekf<Model>::flushPropagation() {
-  if (!pending_) return;
+  if (!interval_.pending()) return;
   const auto t0 = Clock::now();
-  const RelativeMotion rel = relativeMotion(x_anchor_, x_, sensors_.R_CB, Model::kGlobalAxes);
-  const Eigen::Matrix<double, 6, kImuDim> C = rel.A + rel.B * Phi_acc_;
-
-  // Move every feature once with the composed motion (docs/math.md section 10 over the whole
-  // interval); drop the few that cannot be represented afterwards (inverse depth only).
-  const int n0 = numFeatures();
-  std::vector<Eigen::Matrix3d> J_f(n0);
-  std::vector<Eigen::Matrix<double, 3, 6>> J_pose(n0);
-  std::vector<Feature> moved(n0);
-  std::vector<char> keep(n0, 1);
-  bool all_kept = true;
+  const RelativeMotion rel =
+      relativeMotion(interval_.start(), x_, sensors_.R_CB, Model::kGlobalAxes);
+  const Eigen::Matrix<double, 6, kImuDim> C = rel.A + rel.B * interval_.Phi();
   std::vector<std::int64_t> ids_before;  // for the observer only
-  std::vector<int> kept;
   if (observer_ != nullptr) ids_before = trackIds();
+  FeatureMove move = moveFeatures(rel);
+  dropUnmovedFeatures(&move);
+  propagateCovariance(rel, C, move);
+  storeMovedFeatures(move);
+  if (observer_ != nullptr) reportPropagation(C, rel.B, move, ids_before);
+  interval_.reset(x_);
+  stats_.propagation_seconds += secondsSince(t0);
+  ++stats_.propagations;
+}
+
+template <typename Model>
+typename Ekf<Model>::FeatureMove Ekf<Model>::moveFeatures(const RelativeMotion& rel) const {
+  // Move every feature once with the composed motion (docs/math.md section 10 over the whole
+  // interval); the few that cannot be represented afterwards are marked (inverse depth only).
+  const int n0 = numFeatures();
+  FeatureMove move;
+  move.J_f.resize(n0);
+  move.J_pose.resize(n0);
+  move.moved.resize(n0);
+  move.keep.assign(n0, 1);
   for (int k = 0; k < n0; ++k) {
-    if (!Model::move(tracks_[k].f, rel.R_KJ, rel.p_J_K, &moved[k], &J_f[k], &J_pose[k])) {
-      keep[k] = 0;
-      all_kept = false;
+    if (!Model::move(tracks_[k].f, rel.R_KJ, rel.p_J_K, &move.moved[k], &move.J_f[k],
+                     &move.J_pose[k])) {
+      move.keep[k] = 0;
+      move.all_kept = false;
     }
   }
-  if (!all_kept) {
-    int w = 0;
-    for (int k = 0; k < n0; ++k) {
-      if (!keep[k]) continue;
-      if (observer_ != nullptr) kept.push_back(k);
-      moved[w] = moved[k];
-      J_f[w] = J_f[k];
-      J_pose[w] = J_pose[k];
-      ++w;
-    }
-    removeTracks(keep);
+  return move;
+}
+
+template <typename Model>
+void Ekf<Model>::dropUnmovedFeatures(FeatureMove* move) {
+  if (move->all_kept) return;
+  const int n0 = numFeatures();
+  int w = 0;
+  for (int k = 0; k < n0; ++k) {
+    if (!move->keep[k]) continue;
+    move->moved[w] = move->moved[k];
+    move->J_f[w] = move->J_f[k];
+    move->J_pose[w] = move->J_pose[k];
+    ++w;
   }
+  removeTracks(move->keep);
+}
+
+template <typename Model>
+void Ekf<Model>::propagateCovariance(const RelativeMotion& rel,
+                                     const Eigen::Matrix<double, 6, kImuDim>& C,
+                                     const FeatureMove& move) {
+  const std::vector<Eigen::Matrix3d>& J_f = move.J_f;
+  const std::vector<Eigen::Matrix<double, 3, 6>>& J_pose = move.J_pose;
+  const Matrix15& Phi = interval_.Phi();
+  const Matrix15& Q = interval_.Q();
   const int n = numFeatures();
   const Eigen::Index nf = 3 * n;
 
@@ -263,7 +291,7 @@ void Ekf<Model>::flushPropagation() {
       Y.middleRows<3>(3 * k) = J_f[k] * P_.block<3, kImuDim>(kImuDim + 3 * k, 0);  // J P_FI
     }
     const Eigen::Matrix<double, 6, kImuDim> CP = C * P_II;
-    const Eigen::Matrix<double, 6, kImuDim> BQ = rel.B * Q_acc_;
+    const Eigen::Matrix<double, 6, kImuDim> BQ = rel.B * Q;
     const Eigen::MatrixXd X = Y + Jp * CP;  // J P_FI + M P_II
     // Feature-feature block: J P_FF J^T (block diagonal J, rows then columns, in place).
     auto P_FF = P_.bottomRightCorner(nf, nf);
@@ -285,26 +313,17 @@ void Ekf<Model>::flushPropagation() {
     P_FF.template triangularView<Eigen::Lower>() += left * right.transpose();
     P_FF.template triangularView<Eigen::StrictlyUpper>() = P_FF.transpose();
     // Feature-IMU block: X Phi^T + N Q.
-    Eigen::MatrixXd P_FI = X * Phi_acc_.transpose() + Jp * BQ;
+    Eigen::MatrixXd P_FI = X * Phi.transpose() + Jp * BQ;
     P_.bottomLeftCorner(nf, kImuDim) = P_FI;
     P_.topRightCorner(kImuDim, nf) = P_FI.transpose();
   }
-  Matrix15 P_II_new = Phi_acc_ * P_II * Phi_acc_.transpose() + Q_acc_;
+  Matrix15 P_II_new = Phi * P_II * Phi.transpose() + Q;
   P_.topLeftCorner<kImuDim, kImuDim>() = 0.5 * (P_II_new + P_II_new.transpose());
+}
 
-  for (int k = 0; k < n; ++k) tracks_[k].f = moved[k];
-  x_anchor_ = x_;
-  if (observer_ != nullptr) {
-    if (all_kept) {
-      for (int k = 0; k < n; ++k) kept.push_back(k);
-    }
-    reportPropagation(C, rel.B, J_f, J_pose, kept, ids_before, Phi_acc_, Q_acc_);
-  }
-  Phi_acc_.setIdentity();
-  Q_acc_.setZero();
-  pending_ = false;
-  stats_.propagation_seconds += secondsSince(t0);
-  ++stats_.propagations;
+template <typename Model>
+void Ekf<Model>::storeMovedFeatures(const FeatureMove& move) {
+  for (int k = 0; k < numFeatures(); ++k) tracks_[k].f = move.moved[k];
 }
 
 template <typename Model>
@@ -574,11 +593,17 @@ std::vector<std::int64_t> Ekf<Model>::trackIds() const {
 template <typename Model>
 void Ekf<Model>::reportPropagation(const Eigen::Matrix<double, 6, kImuDim>& C,
                                    const Eigen::Matrix<double, 6, kImuDim>& B,
-                                   const std::vector<Eigen::Matrix3d>& J_f,
-                                   const std::vector<Eigen::Matrix<double, 3, 6>>& J_pose,
-                                   const std::vector<int>& kept,
-                                   const std::vector<std::int64_t>& ids_before, const Matrix15& Phi,
-                                   const Matrix15& Q) {
+                                   const FeatureMove& move,
+                                   const std::vector<std::int64_t>& ids_before) {
+  const std::vector<Eigen::Matrix3d>& J_f = move.J_f;
+  const std::vector<Eigen::Matrix<double, 3, 6>>& J_pose = move.J_pose;
+  const Matrix15& Phi = interval_.Phi();
+  const Matrix15& Q = interval_.Q();
+  // kept[k]: the index among ids_before of the k-th feature after the move.
+  std::vector<int> kept;
+  for (int k = 0; k < static_cast<int>(move.keep.size()); ++k) {
+    if (move.keep[k]) kept.push_back(k);
+  }
   // x_j = Phi x_i + w and F_j = J_f F_i + J_pose (C x_i + B w) (flushPropagation()), so the
   // whole map has the IMU rows [Phi, 0] and feature rows [J_pose C, J_f in the feature's
   // old column], and the noise G Q G^T with G = [I; J_pose B].
@@ -745,7 +770,7 @@ FrameReport Ekf<Model>::processFrame(const CameraFrame& frame) {
   report.marginalized = before - numFeatures();
   addFeatures(frame, &report);
   report.tracked_after = numFeatures();
-  x_anchor_ = x_;
+  interval_.reset(x_);  // the interval is empty (flushed above): only its start moves
   stats_.management_seconds += secondsSince(t0);
   return report;
 }

@@ -4,7 +4,8 @@
 //
 // Sequence per image (docs/vio.md "How the filter works" has the derivations):
 //  1. propagate(): at IMU rate only the mean of the IMU state moves, and the 15x15 IMU
-//     transition Phi_ij and noise Q_ij of the image interval are accumulated.
+//     transition Phi_ij and noise Q_ij of the image interval are accumulated (ImuInterval,
+//     imu_interval.hpp).
 //  2. processFrame(): features move once per image with the composed body motion between
 //     the two image times (exact: a chain of frame changes is one frame change), and P moves
 //     blockwise with Phi_ij, Q_ij and the per-feature J_g_f, J_g_pose.
@@ -33,6 +34,7 @@
 #include "common/names.hpp"
 #include "quatfeat/projection.hpp"
 #include "vio/ekf_models.hpp"
+#include "vio/imu_interval.hpp"
 #include "vio/imu_state.hpp"
 #include "vio/sim_types.hpp"
 
@@ -363,7 +365,9 @@ class Ekf final : public VioFilter {
   /// Replaces the whole state (IMU, features, joint covariance of size 15 + 3 n): for tests
   /// and for restarting. Throws std::invalid_argument on a size mismatch.
   void resetState(const ImuState& x, const std::vector<Track>& tracks, const Eigen::MatrixXd& P);
-  /// Applies the propagation accumulated since the last image (features and P).
+  /// Applies the propagation accumulated since the last image (features and P): moves the
+  /// features, drops those that could not be moved, propagates P, reports to the observer
+  /// and starts a new interval at the current IMU state.
   void flushPropagation();
   const std::vector<Track>& tracks() const { return tracks_; }
   /// The joint covariance (pending propagation not applied: call flushPropagation()).
@@ -372,6 +376,21 @@ class Ekf final : public VioFilter {
  private:
   struct Measurement;
   struct BatchGain;
+  struct FeatureMove;
+  /// flushPropagation() step 1: every track's feature moved into the frame at the current
+  /// image with the interval's relative motion rel, with J_f and J_pose; keep[k] = 0 for the
+  /// features that cannot be represented afterwards (inverse depth only). The tracks do not
+  /// change.
+  FeatureMove moveFeatures(const RelativeMotion& rel) const;
+  /// Step 2: removes the tracks that could not be moved (marginalized: their rows and
+  /// columns of P dropped) and compacts move's arrays to the tracks left, in track order.
+  void dropUnmovedFeatures(FeatureMove* move);
+  /// Step 3: P <- Phi_full P Phi_full^T + G Q_ij G^T, blockwise, over the tracks left (C =
+  /// rel.A + rel.B Phi_ij: the pose error of the interval as a function of its start's).
+  void propagateCovariance(const RelativeMotion& rel, const Eigen::Matrix<double, 6, kImuDim>& C,
+                           const FeatureMove& move);
+  /// Step 4: the tracks' features become the moved ones (move compacted by step 2).
+  void storeMovedFeatures(const FeatureMove& move);
   /// The update with the tracked features seen in the frame (docs/vio.md "Update"): runs
   /// steps 1-5 below in order (2-5 only if a measurement passed the gate) and keeps the
   /// update's statistics; marks the tracks seen.
@@ -405,24 +424,18 @@ class Ekf final : public VioFilter {
   /// beyondDepth() for feature f with error covariance P_ff at the current attitude.
   bool beyondMaxDepth(const Feature& f, const Eigen::Matrix3d& P_ff) const;
   std::vector<std::int64_t> trackIds() const;
-  /// The observer's view of one flushPropagation(): the whole Phi and Q from the interval's
-  /// pieces (kept[k]: the index among ids_before of the k-th feature after the move).
+  /// Step 5 (with an observer): the observer's view of one flushPropagation(), the whole Phi
+  /// and Q from the interval's pieces (ids_before: the tracks before step 2).
   void reportPropagation(const Eigen::Matrix<double, 6, kImuDim>& C,
-                         const Eigen::Matrix<double, 6, kImuDim>& B,
-                         const std::vector<Eigen::Matrix3d>& J_f,
-                         const std::vector<Eigen::Matrix<double, 3, 6>>& J_pose,
-                         const std::vector<int>& kept, const std::vector<std::int64_t>& ids_before,
-                         const Matrix15& Phi, const Matrix15& Q);
+                         const Eigen::Matrix<double, 6, kImuDim>& B, const FeatureMove& move,
+                         const std::vector<std::int64_t>& ids_before);
   void reportUpdate(const std::vector<Measurement>& meas);
 
   EkfConfig config_;
   SensorSetup sensors_;
   double gate_threshold_ = 0.0;
-  ImuState x_;         // current IMU state
-  ImuState x_anchor_;  // IMU state at the last image (start of the pending interval)
-  Matrix15 Phi_acc_ = Matrix15::Identity();
-  Matrix15 Q_acc_ = Matrix15::Zero();
-  bool pending_ = false;
+  ImuState x_;            // current IMU state
+  ImuInterval interval_;  // since the last image: its IMU state, the accumulated Phi_ij, Q_ij
   std::vector<Track> tracks_;
   /// Ids dropped or not initialized as beyond max_feature_depth: never initialized again.
   std::unordered_set<std::int64_t> far_ids_;
