@@ -15,12 +15,13 @@
 
 #include "bundle_adjustment/triangulate.hpp"
 #include "quatfeat/ceres/bal_reprojection.hpp"
-#include "triangulation/rng.hpp"
+#include "common/rng.hpp"
+#include "quatfeat/constants.hpp"
 
 namespace quatfeat::bundle_adjustment {
 namespace {
 
-using triangulation::RandomStream;
+using random::RandomStream;
 
 // The streams of one seed: each entity draws from its own, so nothing depends on the order
 // in which the others are made.
@@ -48,7 +49,7 @@ constexpr double kPrincipalMinRadius = 3.0;   // |p| = lateral / depth: ratio <=
 constexpr double kPrincipalMaxRadius = 10.0;  // ratio >= 0.1
 constexpr int kAttempts = 200;                // per point; principal plane for the first half
 constexpr int kProgressStep = 4096;           // points between on_points calls
-constexpr double kDegree = triangulation::kPi / 180.0;
+constexpr double kDegree = quatfeat::kPi<double> / 180.0;
 
 [[noreturn]] void fail(const char* field, const std::string& value, const std::string& why) {
   throw std::invalid_argument(std::string("StressOptions.") + field + ": " + value + " " + why);

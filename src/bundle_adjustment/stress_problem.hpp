@@ -3,7 +3,7 @@
 // forward with wide and narrow baselines, points from 1 m to 10 km, at infinity and near
 // the principal plane of a camera that observes them, pixel noise and outliers, and a start
 // made the way a real pipeline makes one (perturbed cameras, linearly triangulated points).
-// Everything is drawn from counter-based streams (triangulation/rng.hpp), so a seed gives
+// Everything is drawn from counter-based streams (common/rng.hpp), so a seed gives
 // the same problem whatever the order of the work.
 #pragma once
 

@@ -15,7 +15,7 @@
 #include "common/progress.hpp"
 #include "quatfeat/quatfeat.hpp"
 #include "common/output.hpp"
-#include "triangulation/rng.hpp"
+#include "common/rng.hpp"
 #if QUATFEAT_NUMERIC_EDGES_HAVE_CERES
 #include "quatfeat/ceres.hpp"
 #endif
@@ -25,7 +25,7 @@ namespace quatfeat::numeric_edges {
 namespace {
 
 using output::format;
-using triangulation::RandomStream;
+using random::RandomStream;
 using LongDouble = long double;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -119,7 +119,7 @@ Draw draw(const Edge& edge, RandomStream& rng) {
     case EdgeFamily::kPrincipalPlane: {
       // The camera-frame point at depth 1, edge.value rad from K's image plane (z = 0),
       // in front (z > 0), and the point of J that K sees there: R^T P_K + p_J_K.
-      const double beta = rng.uniform(0.0, 2.0 * triangulation::kPi);
+      const double beta = rng.uniform(0.0, 2.0 * quatfeat::kPi<double>);
       const double a = edge.value;
       const Eigen::Vector3d P_K(std::cos(a) * std::cos(beta), std::cos(a) * std::sin(beta),
                                 std::sin(a));
@@ -127,7 +127,7 @@ Draw draw(const Edge& edge, RandomStream& rng) {
       break;
     }
     case EdgeFamily::kNearPi:
-      length = triangulation::kPi - edge.value;
+      length = quatfeat::kPi<double> - edge.value;
       break;
     case EdgeFamily::kSmallStep:
       length = edge.value;

@@ -14,7 +14,7 @@
 #include "quatfeat/feature_quaternion.hpp"
 #include "quatfeat/parameterizations.hpp"
 #include "triangulation/lm.hpp"
-#include "triangulation/rng.hpp"
+#include "common/rng.hpp"
 #include "triangulation/sphere_point.hpp"
 
 namespace quatfeat::triangulation {
@@ -122,7 +122,7 @@ TrialSetup makeSetup(const Test1Config& c, std::size_t depth_index, long trial, 
   s.p_true = Eigen::Vector3d(c.feature_x * c.baseline, c.feature_y * c.baseline, d);
   s.views[0].p_W_C.setZero();
   s.views[1].p_W_C = Eigen::Vector3d(c.baseline, 0.0, 0.0);
-  RandomStream rng(c.seed, depth_index, static_cast<std::uint64_t>(trial));
+  random::RandomStream rng(c.seed, depth_index, static_cast<std::uint64_t>(trial));
   for (View& v : s.views) {
     // eq. 37: cameras aligned with W, y = (p_f,xy - p_C,xy) / (p_f,z - p_C,z) + eta.
     const Eigen::Vector3d r = s.p_true - v.p_W_C;

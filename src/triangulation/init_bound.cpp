@@ -12,7 +12,8 @@
 #include "quatfeat/jpl.hpp"
 #include "common/output.hpp"
 #include "common/progress.hpp"
-#include "triangulation/rng.hpp"
+#include "common/rng.hpp"
+#include "quatfeat/constants.hpp"
 
 namespace quatfeat::triangulation {
 
@@ -32,7 +33,7 @@ InitBoundResult runInitBound(const InitBoundConfig& config) {
   Eigen::Matrix3d m4 = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d d2 = Eigen::Matrix3d::Zero();
   Eigen::Vector3d m1 = Eigen::Vector3d::Zero();
-  RandomStream rng(config.seed, 0, 0);
+  random::RandomStream rng(config.seed, 0, 0);
   const auto t0 = std::chrono::steady_clock::now();
   constexpr long kProgressChunk = 1 << 16;
   apps::Progress progress(
@@ -44,7 +45,7 @@ InitBoundResult runInitBound(const InitBoundConfig& config) {
     InitBoundSample s;
     // Test 2, step 1: f = [u sin(phi); cos(phi)] (eq. 6), u uniform, phi ~ U[-2 pi, 2 pi].
     s.u = rng.unitVector();
-    s.phi = rng.uniform(-2.0 * kPi, 2.0 * kPi);
+    s.phi = rng.uniform(-2.0 * quatfeat::kPi<double>, 2.0 * quatfeat::kPi<double>);
     Eigen::Vector4d fc;
     fc << s.u * std::sin(s.phi), std::cos(s.phi);
     const FeatureQuaterniond f = FeatureQuaterniond::FromUnitCoeffsUnchecked(fc);
@@ -106,7 +107,8 @@ void printTable(std::ostream& os, const InitBoundResult& r) {
                r.log_chart_analytic, r.log_chart_covariance(0, 0) - r.log_chart_analytic,
                r.log_chart_covariance(1, 1) - r.log_chart_analytic,
                r.log_chart_covariance(2, 2) - r.log_chart_analytic);
-  os << format("max |d| = %.6f (<= pi/2 = %.6f)\n", r.max_log_chart_norm, 0.5 * kPi);
+  os << format("max |d| = %.6f (<= pi/2 = %.6f)\n", r.max_log_chart_norm,
+               0.5 * quatfeat::kPi<double>);
   os << format("time: %.3f s\n", r.seconds);
 }
 

@@ -11,7 +11,8 @@
 #include <unistd.h>
 
 #include "quatfeat/initialization.hpp"
-#include "triangulation/rng.hpp"
+#include "common/rng.hpp"
+#include "quatfeat/constants.hpp"
 
 namespace quatfeat::triangulation {
 namespace {
@@ -28,7 +29,7 @@ TEST(InitBound, ErrorsLieInTheUnitSphere) {
   EXPECT_LE(r.max_norm, 1.0 + 1e-12);     // eq. 36
   EXPECT_GT(r.max_norm, 0.999);           // and the bound is reached
   EXPECT_LT(r.max_eq36_residual, 1e-12);  // |v|^2 = 1 - sin^2(phi) cos^2(theta)
-  EXPECT_LE(r.max_log_chart_norm, 0.5 * kPi + 1e-12);
+  EXPECT_LE(r.max_log_chart_norm, 0.5 * quatfeat::kPi<double> + 1e-12);
 }
 
 TEST(InitBound, CovarianceIsFiveEighteenths) {
@@ -58,8 +59,8 @@ TEST(InitBound, DeterministicAndKeepsTheFirstSamples) {
   for (const InitBoundSample& s : a.kept) {
     EXPECT_NEAR(s.u.norm(), 1.0, 1e-14);
     EXPECT_NEAR(s.u0.norm(), 1.0, 1e-14);
-    EXPECT_GE(s.phi, -2.0 * kPi);
-    EXPECT_LT(s.phi, 2.0 * kPi);
+    EXPECT_GE(s.phi, -2.0 * quatfeat::kPi<double>);
+    EXPECT_LT(s.phi, 2.0 * quatfeat::kPi<double>);
   }
 }
 

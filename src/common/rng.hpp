@@ -1,6 +1,7 @@
-// Counter-based random streams for the Monte Carlo experiments: every trial draws from its
-// own stream, seeded from (seed, cell index, trial index), so a run gives the same numbers
-// whatever the number of threads and whichever trial a thread happens to take.
+// Counter-based random streams for every app's Monte Carlo experiments and generated
+// problems: every trial draws from its own stream, seeded from (seed, cell index, trial
+// index), so a run gives the same numbers whatever the number of threads and whichever trial
+// a thread happens to take.
 //
 // The generator is SplitMix64 (a 64-bit Weyl sequence through a bijective mixer) and the
 // normal deviates come from Box-Muller: both are fixed algorithms, so results do not depend
@@ -14,10 +15,7 @@
 
 #include "quatfeat/constants.hpp"
 
-namespace quatfeat::triangulation {
-
-/// pi as a double: quatfeat::kPi<double>, under the short name these files (and their tests) use.
-inline constexpr double kPi = quatfeat::kPi<double>;
+namespace quatfeat::random {
 
 /// The SplitMix64 output function: a bijection of 64-bit words with good avalanche.
 inline std::uint64_t mix64(std::uint64_t z) {
@@ -53,7 +51,7 @@ class RandomStream {
       return spare_;
     }
     const double r = std::sqrt(-2.0 * std::log(uniform()));
-    const double t = 2.0 * kPi * uniform();
+    const double t = 2.0 * quatfeat::kPi<double> * uniform();
     spare_ = r * std::sin(t);
     has_spare_ = true;
     return r * std::cos(t);
@@ -74,4 +72,4 @@ class RandomStream {
   bool has_spare_ = false;
 };
 
-}  // namespace quatfeat::triangulation
+}  // namespace quatfeat::random
