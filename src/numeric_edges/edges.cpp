@@ -1,6 +1,7 @@
 #include "numeric_edges/edges.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/names.hpp"
 #include "common/numeric_jacobian.hpp"
 #include "common/progress.hpp"
 #include "quatfeat/quatfeat.hpp"
@@ -468,7 +470,7 @@ std::string grid(const EdgesReport& r, const Group& g, bool markdown) {
         if (c != nullptr) {
           const ScalarResult& s = is_float ? c->float_result : c->double_result;
           text = errorText(s);
-          if (verdict(s, thr) == "not usable") text += markdown ? " ✗" : "!";
+          if (verdict(s, thr) == Verdict::kNotUsable) text += markdown ? " ✗" : "!";
           if (markdown && s.flagged > 0 && s.flagged < s.samples) {
             text += format(" (%ld flagged)", s.flagged);
           }
@@ -531,11 +533,22 @@ bool appliesTo(Operation op, EdgeFamily family) {
   }
 }
 
-std::string verdict(const ScalarResult& r, double threshold) {
-  if (!r.measured || r.samples == 0) return "n/a";
-  if (r.flagged == r.samples) return "flagged";
-  if (r.flagged > 0 || !(r.worst < threshold)) return "not usable";
-  return "usable";
+namespace {
+
+constexpr std::array<EnumName<Verdict>, 4> kVerdictNames{{{Verdict::kUsable, "usable"},
+                                                          {Verdict::kNotUsable, "not usable"},
+                                                          {Verdict::kFlagged, "flagged"},
+                                                          {Verdict::kNotMeasured, "n/a"}}};
+
+}  // namespace
+
+const char* toString(Verdict v) { return nameOf(kVerdictNames, v); }
+
+Verdict verdict(const ScalarResult& r, double threshold) {
+  if (!r.measured || r.samples == 0) return Verdict::kNotMeasured;
+  if (r.flagged == r.samples) return Verdict::kFlagged;
+  if (r.flagged > 0 || !(r.worst < threshold)) return Verdict::kNotUsable;
+  return Verdict::kUsable;
 }
 
 CellResult measureCell(Operation op, const Edge& edge, long samples, std::uint64_t seed,
@@ -599,9 +612,9 @@ std::string floatSummary(const EdgesReport& report, Operation op) {
   for (const Edge& e : defaultEdges()) {
     const CellResult* c = findCell(report, op, e);
     if (c == nullptr) continue;
-    const std::string v = verdict(c->float_result, thr);
-    if (v == "flagged") flags.push_back(e.label);
-    if (v != "not usable") continue;
+    const Verdict v = verdict(c->float_result, thr);
+    if (v == Verdict::kFlagged) flags.push_back(e.label);
+    if (v != Verdict::kNotUsable) continue;
     if (std::find(done.begin(), done.end(), e.family) != done.end()) continue;
     done.push_back(e.family);
     failures.push_back(e.label);
@@ -658,7 +671,7 @@ nlohmann::json toJson(const EdgesReport& r) {
     return {{"worst", number(s.worst)},
             {"samples", s.samples},
             {"flagged", s.flagged},
-            {"verdict", verdict(s, r.config.threshold)}};
+            {"verdict", toString(verdict(s, r.config.threshold))}};
   };
   for (const CellResult& c : r.cells) {
     cells.push_back({{"operation", operationKey(c.op)},

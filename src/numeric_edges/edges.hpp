@@ -71,10 +71,19 @@ struct ScalarResult {
   long flagged = 0;
 };
 
-/// "usable": worst < threshold and nothing flagged; "not usable": worst >= threshold (or not
-/// finite); "flagged": the library refuses every sample by a flag (point() at infinity);
-/// "n/a": not measured in that scalar type.
-std::string verdict(const ScalarResult& r, double threshold);
+/// What a cell's measurement in one scalar type says.
+enum class Verdict {
+  kUsable,      ///< "usable": worst < threshold and nothing flagged
+  kNotUsable,   ///< "not usable": worst >= threshold (or not finite), or some samples flagged
+  kFlagged,     ///< "flagged": the library refuses every sample by a flag (point() at infinity)
+  kNotMeasured  ///< "n/a": not measured in that scalar type
+};
+
+/// The verdict's name as the reports write it (the quoted names above).
+const char* toString(Verdict v);
+
+/// The verdict on `r` for the threshold.
+Verdict verdict(const ScalarResult& r, double threshold);
 
 struct CellResult {
   Operation op = Operation::kRoundTrip;

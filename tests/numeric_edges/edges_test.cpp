@@ -38,7 +38,7 @@ TEST(NumericEdges, RoundTripAtDepthOneIsExactToRoundingInDouble) {
   EXPECT_LT(c.double_result.worst, 1e-12);
   EXPECT_GT(c.double_result.worst, 0.0);  // a measurement, not a constant
   // Float holds a step of at least 1e-3 to about eps / 1e-3 < 1e-3.
-  EXPECT_EQ(verdict(c.float_result, 1e-3), "usable");
+  EXPECT_EQ(verdict(c.float_result, 1e-3), Verdict::kUsable);
   EXPECT_LT(c.float_result.worst, 1e-3);
   EXPECT_GT(c.float_result.worst, c.double_result.worst);
 }
@@ -47,18 +47,18 @@ TEST(NumericEdges, FloatFailsWhereItObviouslyMust) {
   // A step pi - 1e-6 long: float's pi has a spacing of 2.4e-7, boxminus recovers the
   // direction of d to eps / sin|d| ~ 0.1.
   const CellResult near_pi = cell(Operation::kRoundTrip, EdgeFamily::kNearPi, 1e-6);
-  EXPECT_EQ(verdict(near_pi.float_result, 1e-3), "not usable");
-  EXPECT_EQ(verdict(near_pi.double_result, 1e-3), "usable");
+  EXPECT_EQ(verdict(near_pi.float_result, 1e-3), Verdict::kNotUsable);
+  EXPECT_EQ(verdict(near_pi.double_result, 1e-3), Verdict::kUsable);
   // A step of 1e-8 is below float's resolution of a unit quaternion (eps = 1.2e-7).
   const CellResult tiny = cell(Operation::kRoundTrip, EdgeFamily::kSmallStep, 1e-8);
-  EXPECT_EQ(verdict(tiny.float_result, 1e-3), "not usable");
+  EXPECT_EQ(verdict(tiny.float_result, 1e-3), Verdict::kNotUsable);
   EXPECT_GT(tiny.float_result.worst, 0.1);
   // A point 1e-8 rad from the principal plane after a rotation: w_z is below float's
   // rounding of the rotated vector, so the projection (and often its sign) is lost.
   const CellResult plane = cell(Operation::kProjection, EdgeFamily::kPrincipalPlane, 1e-8);
-  EXPECT_EQ(verdict(plane.float_result, 1e-3), "not usable");
+  EXPECT_EQ(verdict(plane.float_result, 1e-3), Verdict::kNotUsable);
   EXPECT_GT(plane.float_result.worst, 1.0);
-  EXPECT_EQ(verdict(plane.double_result, 1e-3), "usable");
+  EXPECT_EQ(verdict(plane.double_result, 1e-3), Verdict::kUsable);
   EXPECT_LT(plane.double_result.worst, 1e-6);
 }
 
@@ -66,7 +66,7 @@ TEST(NumericEdges, PointAtInfinityIsFlaggedAndFinitePointsExact) {
   const CellResult inf = cell(Operation::kPoint, EdgeFamily::kInfinity, 0);
   EXPECT_EQ(inf.float_result.flagged, kSamples);
   EXPECT_EQ(inf.double_result.flagged, kSamples);
-  EXPECT_EQ(verdict(inf.float_result, 1e-3), "flagged");
+  EXPECT_EQ(verdict(inf.float_result, 1e-3), Verdict::kFlagged);
   for (double depth : {1e-6, 1e12}) {
     const CellResult c = cell(Operation::kPoint, EdgeFamily::kDepth, depth);
     EXPECT_EQ(c.float_result.flagged, 0);
@@ -76,7 +76,7 @@ TEST(NumericEdges, PointAtInfinityIsFlaggedAndFinitePointsExact) {
   // Depth 1e39 does not fit in a float: whether point() answers inf or refuses, it is not
   // usable there; double holds it to rounding.
   const CellResult beyond = cell(Operation::kPoint, EdgeFamily::kDepth, 1e39);
-  EXPECT_NE(verdict(beyond.float_result, 1e-3), "usable");
+  EXPECT_NE(verdict(beyond.float_result, 1e-3), Verdict::kUsable);
   EXPECT_LT(beyond.double_result.worst, 1e-15);
 }
 
@@ -92,7 +92,7 @@ TEST(NumericEdges, TransformJacobiansMatchCentralDifferences) {
 TEST(NumericEdges, ManifoldIsDoubleOnly) {
   const CellResult c = cell(Operation::kManifoldMinusPlusJacobian, EdgeFamily::kDepth, 1.0);
   EXPECT_FALSE(c.float_result.measured);
-  EXPECT_EQ(verdict(c.float_result, 1e-3), "n/a");
+  EXPECT_EQ(verdict(c.float_result, 1e-3), Verdict::kNotMeasured);
   if (c.double_result.measured) {  // built with Ceres
     EXPECT_LT(c.double_result.worst, 1e-14);
   }
@@ -100,22 +100,29 @@ TEST(NumericEdges, ManifoldIsDoubleOnly) {
 
 TEST(NumericEdges, VerdictFollowsTheThreshold) {
   ScalarResult r;
-  EXPECT_EQ(verdict(r, 1e-3), "n/a");
+  EXPECT_EQ(verdict(r, 1e-3), Verdict::kNotMeasured);
   r.measured = true;
   r.samples = 10;
   r.worst = 9e-4;
-  EXPECT_EQ(verdict(r, 1e-3), "usable");
+  EXPECT_EQ(verdict(r, 1e-3), Verdict::kUsable);
   r.worst = 1e-3;
-  EXPECT_EQ(verdict(r, 1e-3), "not usable");
+  EXPECT_EQ(verdict(r, 1e-3), Verdict::kNotUsable);
   r.worst = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(verdict(r, 1e-3), "not usable");
+  EXPECT_EQ(verdict(r, 1e-3), Verdict::kNotUsable);
   r.worst = 0;
   r.flagged = 1;
-  EXPECT_EQ(verdict(r, 1e-3), "not usable");  // some, not all, refused
+  EXPECT_EQ(verdict(r, 1e-3), Verdict::kNotUsable);  // some, not all, refused
   r.flagged = 10;
-  EXPECT_EQ(verdict(r, 1e-3), "flagged");
+  EXPECT_EQ(verdict(r, 1e-3), Verdict::kFlagged);
   EXPECT_THROW(measureCell(Operation::kRoundTrip, defaultEdges().front(), 0, 1, 0),
                std::invalid_argument);
+}
+
+TEST(NumericEdges, VerdictNamesAreTheReportsWords) {
+  EXPECT_STREQ(toString(Verdict::kUsable), "usable");
+  EXPECT_STREQ(toString(Verdict::kNotUsable), "not usable");
+  EXPECT_STREQ(toString(Verdict::kFlagged), "flagged");
+  EXPECT_STREQ(toString(Verdict::kNotMeasured), "n/a");
 }
 
 TEST(NumericEdges, RunIsReproducibleAndSummarized) {
