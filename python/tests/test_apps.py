@@ -93,10 +93,15 @@ def test_bundle_adjust_output_in_missing_folder_is_value_error_before_the_solve(
                                json=str(tmp_path / "no" / "such" / "dir.json"))
 
 
-def test_bundle_adjust_unwritable_output_is_runtime_error(data_dir, tmp_path):
-    # The folder exists, but the path is a folder itself: found when the file is written.
-    with pytest.raises(RuntimeError, match="cannot write"):
+def test_bundle_adjust_output_that_is_a_folder_is_value_error_before_the_solve(data_dir, tmp_path):
+    with pytest.raises(ValueError, match="--json: .* is a folder"):
         quatfeat.bundle_adjust(_bal(data_dir), max_iterations=1, json=str(tmp_path))
+
+
+def test_bundle_adjust_unwritable_output_is_runtime_error(data_dir):
+    # The folder exists, but no file can be made in it: found when the file is written.
+    with pytest.raises(RuntimeError, match="cannot write"):
+        quatfeat.bundle_adjust(_bal(data_dir), max_iterations=1, json="/proc/quatfeat-test.json")
 
 
 def test_triangulation_matches_cli(apps_dir, tmp_path):

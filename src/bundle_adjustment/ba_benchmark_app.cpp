@@ -71,11 +71,13 @@ void addFlags(CLI::App& app, Options* o) {
                  "solves per model for --iteration-cost, models alternating")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
-  app.add_option("--json", o->flags.json, "write the results as JSON to this path");
-  app.add_option("--csv", o->flags.csv, "write the table as CSV to this path");
+  app.add_option("--json", o->flags.json, "write the results as JSON to this path")
+      ->check(outputFile());
+  app.add_option("--csv", o->flags.csv, "write the table as CSV to this path")->check(outputFile());
   app.add_option("--plot", o->flags.plot,
                  "draw success fractions and final costs to this PNG (the JSON goes to --json, "
-                 "or beside the PNG)");
+                 "or beside the PNG)")
+      ->check(outputFile());
   app.add_flag("--quiet", o->flags.quiet, "no progress line on stderr");
 }
 
@@ -95,9 +97,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
   try {
     ba::validate(b);
-    output::checkOutputFolder("--json", f.json);
-    output::checkOutputFolder("--csv", f.csv);
-    output::checkOutputFolder("--plot", f.plot);
     if (!f.plot.empty() && f.json.empty()) f.json = f.plot + ".json";
   } catch (const std::exception& e) {
     return reportError(kName, e, err);

@@ -49,10 +49,13 @@ std::string withFlagNames(std::string message) {
 void addFlags(CLI::App& app, Options* o) {
   ba::StressOptions& g = o->generator;
   app.add_option("--output", o->output, "the start problem as a BAL file (.bz2: compressed)")
+      ->check(outputFile())
       ->required();
   app.add_option("--truth", o->truth,
-                 "the ground truth as a BAL file: true cameras and points, noiseless pixels");
-  app.add_option("--json", o->json, "write the summary (counts per kind, options) to this path");
+                 "the ground truth as a BAL file: true cameras and points, noiseless pixels")
+      ->check(outputFile());
+  app.add_option("--json", o->json, "write the summary (counts per kind, options) to this path")
+      ->check(outputFile());
   app.add_option("--seed", g.seed, "random seed: the same seed makes the same files")
       ->capture_default_str();
   app.add_option("--cameras", g.cameras, "cameras, in rigs of 5 (forward x2, left, right, back)")
@@ -219,9 +222,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(withFlagNames(e.what()));
     }
-    output::checkOutputFolder("--output", options->output);
-    output::checkOutputFolder("--truth", options->truth);
-    output::checkOutputFolder("--json", options->json);
   } catch (const std::exception& e) {
     return reportError(kName, e, err);
   }

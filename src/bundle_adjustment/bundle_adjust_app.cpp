@@ -105,7 +105,8 @@ void addFlags(CLI::App& app, Options* o) {
                  "instead of --bal");
   app.add_option("--output", o->output,
                  "with --colmap: write the adjusted model to this folder, in the input's format "
-                 "(a new folder, or with --overwrite an existing one)");
+                 "(a new folder, or with --overwrite an existing one)")
+      ->check(outputFolder());
   app.add_flag("--overwrite", o->overwrite,
                "let --output replace an existing folder, the input model included");
   app.add_flag("--refine-intrinsics", o->refine_intrinsics,
@@ -134,11 +135,13 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--solver", solve.linear_solver, "Ceres linear solver")
       ->check(CLI::IsMember(ba::linearSolverNames()))
       ->capture_default_str();
-  app.add_option("--json", o->json, "write the figures as JSON to this path");
-  app.add_option("--csv", o->csv, "write the per-iteration trace as CSV to this path");
+  app.add_option("--json", o->json, "write the figures as JSON to this path")->check(outputFile());
+  app.add_option("--csv", o->csv, "write the per-iteration trace as CSV to this path")
+      ->check(outputFile());
   app.add_option("--points-csv", o->points_csv,
                  "write every point's start and end (homogeneous, side of its first camera, "
-                 "cost) as CSV to this path");
+                 "cost) as CSV to this path")
+      ->check(outputFile());
   app.add_flag("--compare-unperturbed", o->compare_unperturbed,
                "with --perturb-depth: also solve from the unperturbed start and report how "
                "many points return to that optimum");
@@ -153,7 +156,8 @@ void addFlags(CLI::App& app, Options* o) {
       ->capture_default_str();
   app.add_option("--plot", o->plot,
                  "draw the convergence (cost and gradient against iteration and time) to this "
-                 "PNG; the trace goes to --csv, or beside the PNG");
+                 "PNG; the trace goes to --csv, or beside the PNG")
+      ->check(outputFile());
   app.add_flag("--verbose", solve.verbose, "Ceres' per-iteration log");
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
 }
@@ -349,14 +353,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
                                            : "--refine-intrinsics needs --colmap");
   }
   if (options->overwrite && options->output.empty()) return refuse("--overwrite needs --output");
-  try {  // the output folders exist before any work starts
-    output::checkOutputFolder("--json", options->json);
-    output::checkOutputFolder("--csv", options->csv);
-    output::checkOutputFolder("--points-csv", options->points_csv);
-    output::checkOutputFolder("--plot", options->plot);
-  } catch (const std::exception& e) {
-    return reportError(kName, e, err);
-  }
   return std::nullopt;
 }
 

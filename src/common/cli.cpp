@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 
 namespace quatfeat::apps {
 
@@ -46,6 +48,34 @@ CLI::Validator finiteRange(double lo, double hi) {
             return "";
           },
           "in " + range.str()};
+}
+
+std::string outputFileProblem(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::path(path).parent_path();
+  if (!dir.empty() && !fs::is_directory(dir, ec)) {
+    return "the folder " + dir.string() + " does not exist";
+  }
+  if (fs::is_directory(path, ec)) return path + " is a folder";
+  return "";
+}
+
+CLI::Validator outputFile() {
+  return {[](std::string& value) { return outputFileProblem(value); },
+          "FILE in an existing folder"};
+}
+
+CLI::Validator outputFolder() {
+  return {[](std::string& value) -> std::string {
+            namespace fs = std::filesystem;
+            std::error_code ec;
+            if (fs::exists(value, ec) && !fs::is_directory(value, ec)) {
+              return value + " is a file, not a folder";
+            }
+            return "";
+          },
+          "FOLDER"};
 }
 
 CLI::Option* addOnOff(CLI::App& app, const std::string& flag, bool* value,

@@ -70,6 +70,21 @@ CLI::Option* addChoices(CLI::App& app, const std::string& flag, std::vector<E>* 
       ->default_str(shown);
 }
 
+/// The check of a flag naming a file the app writes: the file's folder exists and the path
+/// is not a folder, so that a mistyped path is exit 2 from parse(), before any work
+/// ("<flag>: the folder <dir> does not exist", "<flag>: <path> is a folder"). Whether the file
+/// can really be written is found when it is written (exit 1).
+CLI::Validator outputFile();
+
+/// What outputFile() refuses in path ("the folder <dir> does not exist", "<path> is a
+/// folder"), or "" when it passes: for an app whose output file may also go into a folder
+/// that another of its flags makes, and which therefore checks it after parsing.
+std::string outputFileProblem(const std::string& path);
+
+/// The check of a flag naming a folder the app creates (with its parents) and writes into:
+/// the path is not an existing file ("<flag>: <path> is a file, not a folder").
+CLI::Validator outputFolder();
+
 /// A flag taking "on" or "off", stored into *value; --help shows the current value.
 CLI::Option* addOnOff(CLI::App& app, const std::string& flag, bool* value, const std::string& help);
 

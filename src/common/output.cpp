@@ -23,14 +23,6 @@ void writeJson(const nlohmann::json& json, const std::string& path) {
   finishWriting(out, path);
 }
 
-void checkOutputFolder(const std::string& flag, const std::string& path) {
-  if (path.empty()) return;
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-    throw std::invalid_argument(flag + ": the folder " + dir.string() + " does not exist");
-  }
-}
-
 void makeDirectories(const std::string& path) {
   std::error_code ec;
   std::filesystem::create_directories(path, ec);

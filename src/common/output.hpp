@@ -66,11 +66,6 @@ void finishWriting(std::ofstream& out, const std::string& path);
 /// Writes json (pretty, 2 spaces) to path, with the errors of openForWriting/finishWriting.
 void writeJson(const nlohmann::json& json, const std::string& path);
 
-/// For a flag naming an output file: throws std::invalid_argument("<flag>: the folder <dir>
-/// does not exist") when path's folder does not exist, so that an app finds it before its
-/// work rather than after it. An empty path (the flag not given) passes.
-void checkOutputFolder(const std::string& flag, const std::string& path);
-
 /// Creates the directory (and parents); throws std::runtime_error naming it on failure.
 void makeDirectories(const std::string& path);
 

@@ -79,11 +79,14 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
   app.add_option("--threshold", o->config.threshold, "L below it counts as linear")
       ->check(finiteRange(1e-12, 1e6))
       ->capture_default_str();
-  app.add_option("--json", o->json_path, "where to write the results JSON")->capture_default_str();
-  app.add_option("--csv", o->csv_path, "also write one CSV row per cell here");
+  app.add_option("--json", o->json_path, "where to write the results JSON")
+      ->check(outputFile())
+      ->capture_default_str();
+  app.add_option("--csv", o->csv_path, "also write one CSV row per cell here")->check(outputFile());
   app.add_option("--plot", o->plot_path,
                  "draw the index against depth to this PNG (writes the CSV beside it if --csv "
-                 "is not given)");
+                 "is not given)")
+      ->check(outputFile());
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
   if (!depths.empty()) {
@@ -103,9 +106,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
 int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostream& err) {
   namespace lin = quatfeat::linearity;
   try {
-    output::checkOutputFolder("--json", o.json_path);
-    output::checkOutputFolder("--csv", o.csv_path);
-    output::checkOutputFolder("--plot", o.plot_path);
     lin::SweepConfig config = o.config;
     if (config.depths.empty()) config.depths = lin::defaultDepths();
     const lin::SweepResult result = lin::runSweep(config);

@@ -26,10 +26,13 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
   app.add_option("--threshold", o->config.threshold, "float is usable below this worst error")
       ->check(CLI::Range(1e-12, 1.0))
       ->capture_default_str();
-  app.add_option("--json", o->json_path, "where to write the results JSON")->capture_default_str();
+  app.add_option("--json", o->json_path, "where to write the results JSON")
+      ->check(outputFile())
+      ->capture_default_str();
   app.add_option("--markdown", o->markdown_path,
                  "also write the Markdown tables: between the numeric-edges markers of an "
-                 "existing file (the rest is kept), else as the whole file");
+                 "existing file (the rest is kept), else as the whole file")
+      ->check(outputFile());
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
 
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;

@@ -22,14 +22,19 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
       ->check(CLI::Range(1L, 1000000000L))
       ->capture_default_str();
   app.add_option("--seed", o->config.seed, "random seed")->capture_default_str();
-  app.add_option("--json", o->json_path, "where to write the results JSON")->capture_default_str();
+  app.add_option("--json", o->json_path, "where to write the results JSON")
+      ->check(outputFile())
+      ->capture_default_str();
   app.add_option("--csv", o->csv_path, "CSV of the first --csv-samples samples (Fig. 5)")
+      ->check(outputFile())
       ->capture_default_str();
   app.add_option("--csv-samples", o->config.keep_samples, "how many samples go to the CSV")
       ->check(CLI::Range(0L, 1000000L))
       ->capture_default_str();
   app.add_flag("--plot", o->plot, "draw Fig. 5 (3D scatter inside the unit sphere) from the CSV");
-  app.add_option("--plot-file", o->plot_path, "where --plot writes the PNG")->capture_default_str();
+  app.add_option("--plot-file", o->plot_path, "where --plot writes the PNG")
+      ->check(outputFile())
+      ->capture_default_str();
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
   o->config.progress = !o->quiet;

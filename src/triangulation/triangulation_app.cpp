@@ -44,9 +44,12 @@ void addFlags(CLI::App& app, Options* o, const std::vector<std::string>& known) 
   app.add_option("--seed", o->config.seed,
                  "random seed (trial t at depth index i uses the stream (seed, i, t))")
       ->capture_default_str();
-  app.add_option("--json", o->json_path, "where to write the results JSON")->capture_default_str();
+  app.add_option("--json", o->json_path, "where to write the results JSON")
+      ->check(outputFile())
+      ->capture_default_str();
   app.add_option("--csv", o->csv_dir,
                  "directory for trials.csv and summary.csv (and the sweep CSVs, plots)")
+      ->check(outputFolder())
       ->capture_default_str();
   app.add_option("--baseline", o->config.baseline, "baseline b: camera 2 at [b 0 0]")
       ->check(CLI::PositiveNumber & kFinite)
@@ -105,6 +108,7 @@ void addFlags(CLI::App& app, Options* o, const std::vector<std::string>& known) 
       ->check(CLI::PositiveNumber & CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--sweep-json", o->sweep_json, "sweep: where to write its JSON")
+      ->check(outputFile())
       ->capture_default_str();
 }
 

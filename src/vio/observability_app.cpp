@@ -212,11 +212,13 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
   app.add_option("--max-features", o->ekf.max_features, "cap on tracked features")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
-  app.add_option("--json", o->json_path, "write the results JSON here");
-  app.add_option("--csv", o->csv_path, "write the yaw and position sigmas per image here");
+  app.add_option("--json", o->json_path, "write the results JSON here")->check(outputFile());
+  app.add_option("--csv", o->csv_path, "write the yaw and position sigmas per image here")
+      ->check(outputFile());
   app.add_option("--plot", o->plot_path,
                  "draw yaw sigma and the smallest singular values against time to this PNG "
-                 "(writes the JSON beside it if --json is not given)");
+                 "(writes the JSON beside it if --json is not given)")
+      ->check(outputFile());
   app.add_flag("--quiet", o->quiet, "no progress line on stderr");
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
   try {
@@ -230,9 +232,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
 
 int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostream& err) {
   try {
-    output::checkOutputFolder("--json", o.json_path);
-    output::checkOutputFolder("--csv", o.csv_path);
-    output::checkOutputFolder("--plot", o.plot_path);
     Progress progress(kName, 1 + o.filters.size() * o.linearizations.size(), !o.quiet);
     const SimRun flight = simulate(o.sim, runSeed(o.sim, 0));
     progress.advance();

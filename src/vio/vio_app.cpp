@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <exception>
+#include <filesystem>
 #include <map>
 #include <ostream>
 #include <stdexcept>
@@ -105,6 +106,13 @@ nlohmann::json summaryJson(const FilterSummary& s, bool far_cutoff) {
   return j;
 }
 
+// Whether `file` is directly in the folder `out` (which run() makes before it writes).
+bool insideOutFolder(const std::string& file, const std::string& out) {
+  namespace fs = std::filesystem;
+  return fs::absolute(file).lexically_normal().parent_path() ==
+         (fs::absolute(out) / "").lexically_normal().parent_path();
+}
+
 void addFlags(CLI::App& app, Options* o) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.add_option("--config", o->config_path, "JSON file of flag: value pairs (command line wins)");
@@ -115,8 +123,10 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--duration", o->sim.duration, "seconds of data per run")
       ->check(CLI::Range(1.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--json", o->json_path, "write the summary JSON here");
+  app.add_option("--json", o->json_path,
+                 "write the summary JSON here (its folder exists or is --out)");
   app.add_option("--out", o->out_dir, "output folder: CSV, TUM trajectories, plots")
+      ->check(outputFolder())
       ->capture_default_str();
   app.add_flag("--plot", o->plot, "draw Fig. 6 (trajectories, RMSE and NEES vs time) into --out");
   app.add_option("--filters", o->filters,
@@ -296,6 +306,13 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
   o->ekf.init.quaternion_measured_bearing = o->quat_init == "measured";
   o->ekf.init.quaternion_chart =
       o->quat_chart == "vector" ? InitialErrorChart::kVectorPart : InitialErrorChart::kLogChart;
+  if (!o->json_path.empty() && !insideOutFolder(o->json_path, o->out_dir)) {
+    const std::string problem = outputFileProblem(o->json_path);
+    if (!problem.empty()) {
+      err << kName << ": --json: " << problem << "\n";
+      return kExitBadInput;
+    }
+  }
   try {
     o->sim.validate();
     o->ekf.validate();

@@ -1,6 +1,7 @@
 // The registry of the apps (src/apps/registry.hpp): it has every app executable the build
 // makes, its names are unique, unknown names are not found, and each entry runs its own
-// app's parser (--help names its executable; a bad flag is exit 2 naming the flag).
+// app's parser (--help names its executable; a bad flag, or a --json in a folder that does
+// not exist, is exit 2 naming the flag).
 #include "apps/registry.hpp"
 
 #include <optional>
@@ -99,6 +100,23 @@ TEST(AppRegistry, BadFlagExitsTwoNamingTheFlag) {
     std::ostringstream parse_out, parse_err;
     EXPECT_EQ(app.parse(bad, parse_out, parse_err), std::optional<int>(2)) << app.name;
     EXPECT_NE(parse_err.str().find("--quiet = maybe"), std::string::npos) << app.name;
+  }
+}
+
+// --json, which every app has, in a folder that does not exist: exit 2 from parse(), so the
+// app stops before its work (and before a required flag is missed, as above).
+TEST(AppRegistry, JsonInAMissingFolderExitsTwoBeforeTheWork) {
+  const std::vector<std::string> bad = {"--json=/nonexistent-quatfeat/out.json"};
+  for (const AppEntry& app : apps()) {
+    std::ostringstream out, err;
+    nlohmann::json report;
+    Stage stage = Stage::kRun;
+    EXPECT_EQ(app.call(bad, out, err, &report, &stage), 2) << app.name << ": " << err.str();
+    EXPECT_EQ(stage, Stage::kParse) << app.name;
+    EXPECT_TRUE(report.is_null()) << app.name;
+    EXPECT_NE(err.str().find("--json: the folder /nonexistent-quatfeat does not exist"),
+              std::string::npos)
+        << app.name << ": " << err.str();
   }
 }
 
