@@ -11,12 +11,16 @@
 // unreadable input file), with one message naming the flag or file.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "common/names.hpp"
 
 namespace quatfeat::apps {
 
@@ -84,6 +88,42 @@ std::string outputFileProblem(const std::string& path);
 /// The check of a flag naming a folder the app creates (with its parents) and writes into:
 /// the path is not an existing file ("<flag>: <path> is a file, not a folder").
 CLI::Validator outputFolder();
+
+/// addChoice for a value whose names are one table of common/names.hpp (an enum, or a bool
+/// with a name for each side): the flag stores the named value, lists the table's names as
+/// the allowed ones, and --help shows the current value's name.
+template <typename E, std::size_t N>
+CLI::Option* addChoice(CLI::App& app, const std::string& flag, E* value,
+                       const std::array<EnumName<E>, N>& table, const std::string& help) {
+  return app
+      .add_option_function<std::string>(
+          flag,
+          [value, &table, flag](const std::string& given) {
+            *value = valueNamed(table, given, flag.c_str());
+          },
+          help)
+      ->check(CLI::IsMember(namesOf(table)))
+      ->default_str(nameOf(table, *value));
+}
+
+/// The list form of the table addChoice: one or more names, stored in the order given.
+template <typename E, std::size_t N>
+CLI::Option* addChoices(CLI::App& app, const std::string& flag, std::vector<E>* values,
+                        const std::array<EnumName<E>, N>& table, const std::string& help) {
+  std::string shown;
+  for (const E v : *values) shown += (shown.empty() ? "" : " ") + std::string(nameOf(table, v));
+  return app
+      .add_option_function<std::vector<std::string>>(
+          flag,
+          [values, &table, flag](const std::vector<std::string>& given) {
+            values->clear();
+            for (const std::string& g : given)
+              values->push_back(valueNamed(table, g, flag.c_str()));
+          },
+          help)
+      ->check(CLI::IsMember(namesOf(table)))
+      ->default_str(shown);
+}
 
 /// A flag taking "on" or "off", stored into *value; --help shows the current value.
 CLI::Option* addOnOff(CLI::App& app, const std::string& flag, bool* value, const std::string& help);

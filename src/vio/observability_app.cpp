@@ -192,12 +192,10 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->expected(1, 4)
       ->capture_default_str();
-  app.add_option("--linearizations", o->linearizations,
-                 "oc (observability-constrained), standard, or both")
-      ->check(CLI::IsMember(namesOf(kLinearizationNames)))
+  addChoices(app, "--linearizations", &o->linearizations, kLinearizationNames,
+             "oc (observability-constrained), standard, or both")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
-      ->expected(1, 2)
-      ->capture_default_str();
+      ->expected(1, 2);
   app.add_option("--seed", o->sim.seed, "seed of the simulated flight")->capture_default_str();
   app.add_option("--duration", o->sim.duration, "seconds of flight")
       ->check(finiteRange(1.0, 600.0))
@@ -237,9 +235,9 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
     progress.advance();
     std::vector<ObservabilityResult> results;
     for (const std::string& name : o.filters) {
-      for (const std::string& lin : o.linearizations) {
+      for (const bool observability_constrained : o.linearizations) {
         EkfConfig config = o.ekf;
-        config.observability_constrained = valueNamed(kLinearizationNames, lin, "linearization");
+        config.observability_constrained = observability_constrained;
         results.push_back(analyseFlight(flight, name, config, runSeed(o.sim, 0) * 7919u + 17u,
                                         o.window, o.threshold));
         progress.advance();

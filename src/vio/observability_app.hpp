@@ -30,7 +30,8 @@ struct Options {
   }();
   quatfeat::vio::EkfConfig ekf;
   std::vector<std::string> filters = quatfeat::vio::filterNames();
-  std::vector<std::string> linearizations = namesOf(quatfeat::vio::kLinearizationNames);
+  /// EkfConfig::observability_constrained of each run, named by kLinearizationNames.
+  std::vector<bool> linearizations = {true, false};
   int window = 20;           ///< images per window
   double threshold = 1e-12;  ///< relative singular-value threshold of the rank
   std::string json_path;

@@ -106,6 +106,17 @@ nlohmann::json summaryJson(const FilterSummary& s, bool far_cutoff) {
   return j;
 }
 
+// The names of --quat-init-chart (EkfConfig's init.quaternion_chart) and --quat-init
+// (init.quaternion_measured_bearing), as the flags and the JSON's config write them.
+constexpr std::array<EnumName<InitialErrorChart>, 2> kQuatChartNames{{
+    {InitialErrorChart::kLogChart, "log"},
+    {InitialErrorChart::kVectorPart, "vector"},
+}};
+constexpr std::array<EnumName<bool>, 2> kQuatInitNames{{
+    {true, "measured"},
+    {false, "isotropic"},
+}};
+
 // Whether `file` is directly in the folder `out` (which run() makes before it writes).
 bool insideOutFolder(const std::string& file, const std::string& out) {
   namespace fs = std::filesystem;
@@ -237,17 +248,12 @@ void addFlags(CLI::App& app, Options* o) {
                  "cartesian: initial 1 sigma of that depth (m)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--quat-init-chart", o->quat_chart,
-                 "quaternion initial covariance: log (0.5317 I, the boxplus chart) or vector (5/18 "
-                 "I, the paper's)")
-      ->check(CLI::IsMember({"log", "vector"}))
-      ->capture_default_str();
-  app.add_option("--quat-init", o->quat_init,
-                 "quaternion initial covariance: measured (initialCovariance along the bearing, "
-                 "bearing noise "
-                 "across it) or isotropic (the paper's initialCovariance on all axes)")
-      ->check(CLI::IsMember({"measured", "isotropic"}))
-      ->capture_default_str();
+  addChoice(app, "--quat-init-chart", &o->ekf.init.quaternion_chart, kQuatChartNames,
+            "quaternion initial covariance: log (0.5317 I, the boxplus chart) or vector (5/18 "
+            "I, the paper's)");
+  addChoice(app, "--quat-init", &o->ekf.init.quaternion_measured_bearing, kQuatInitNames,
+            "quaternion initial covariance: measured (initialCovariance along the bearing, "
+            "bearing noise across it) or isotropic (the paper's initialCovariance on all axes)");
   app.add_option("--imu-noise-scale", o->ekf.imu_noise_scale, "filter's IMU noise / simulated")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -264,11 +270,9 @@ void addFlags(CLI::App& app, Options* o) {
   app.add_option("--sigma-position0", o->ekf.sigma_position0, "initial position sigma (m)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--linearization", o->linearization,
-                 "oc: observability-constrained (the update does not add yaw information); "
-                 "standard: plain EKF Jacobians")
-      ->check(CLI::IsMember(namesOf(kLinearizationNames)))
-      ->capture_default_str();
+  addChoice(app, "--linearization", &o->ekf.observability_constrained, kLinearizationNames,
+            "oc: observability-constrained (the update does not add yaw information); "
+            "standard: plain EKF Jacobians");
   app.add_option("--mature-ratio", o->ekf.mature_ratio,
                  "young features (sigma(rho)/rho above this) correct only young features; 0: off "
                  "(plain EKF)")
@@ -301,11 +305,6 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* o, std::
   o->sim.runs = o->runs;
   o->ekf.sigma_attitude0 = o->sigma_attitude0_deg * kDeg;
   if (o->max_feature_depth > 0.0) o->ekf.max_feature_depth = o->max_feature_depth;
-  o->ekf.observability_constrained =
-      valueNamed(kLinearizationNames, o->linearization, "linearization");
-  o->ekf.init.quaternion_measured_bearing = o->quat_init == "measured";
-  o->ekf.init.quaternion_chart =
-      o->quat_chart == "vector" ? InitialErrorChart::kVectorPart : InitialErrorChart::kLogChart;
   if (!o->json_path.empty() && !insideOutFolder(o->json_path, o->out_dir)) {
     const std::string problem = outputFileProblem(o->json_path);
     if (!problem.empty()) {
@@ -331,9 +330,6 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
   const EkfConfig& ekf = o.ekf;
   const std::vector<std::string>& filters = o.filters;
   const std::string& out_dir = o.out_dir;
-  const std::string& quat_chart = o.quat_chart;
-  const std::string& quat_init = o.quat_init;
-  const std::string& linearization = o.linearization;
   const bool zoh = o.zoh;
   const int runs = sim.runs;
   const std::uint64_t seed = sim.seed;
@@ -385,10 +381,10 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
                       {"gate_probability", ekf.gate_probability},
                       {"rho0", ekf.init.inverse_depth_rho0},
                       {"sigma_rho", ekf.init.inverse_depth_sigma_rho},
-                      {"quat_init_chart", quat_chart},
-                      {"quat_init", quat_init},
+                      {"quat_init_chart", nameOf(kQuatChartNames, ekf.init.quaternion_chart)},
+                      {"quat_init", nameOf(kQuatInitNames, ekf.init.quaternion_measured_bearing)},
                       {"trapezoid", !zoh},
-                      {"linearization", linearization},
+                      {"linearization", linearizationName(ekf.observability_constrained)},
                       {"mature_ratio", ekf.mature_ratio}};
     if (ekf.max_feature_depth) {
       json["config"]["max_feature_depth"] = *ekf.max_feature_depth;

@@ -19,8 +19,8 @@ namespace quatfeat::apps::vio {
 
 inline constexpr const char* kName = "quatfeat-vio";
 
-/// Every flag's value; the defaults are the flags' defaults. parse() turns the flags
-/// kept as given (charts, linearization, degrees) into sim and ekf.
+/// Every flag's value; the defaults are the flags' defaults. Most flags set sim and ekf
+/// directly; parse() turns the few kept apart (seed, runs, degrees, the cut-off) into them.
 struct Options {
   quatfeat::vio::SimConfig sim;
   quatfeat::vio::EkfConfig ekf;
@@ -29,9 +29,6 @@ struct Options {
   std::string json_path;
   std::string out_dir = "vio_out";
   std::string config_path;
-  std::string quat_chart = "log";
-  std::string quat_init = "measured";
-  std::string linearization = "oc";
   bool plot = false;
   bool zoh = false;
   bool quiet = false;
