@@ -43,38 +43,25 @@ std::string format(const char* fmt, double value) {
   return buf;
 }
 
-// The table's rows, header first; `precise`: CSV's numbers and names as they are.
-std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results, bool precise) {
-  std::vector<std::vector<std::string>> rows;
-  if (precise) {
-    rows.push_back({"bal", "mode", "points", "perturb_depth", "runs", "successes",
-                    "success_fraction", "median_iterations", "median_final_cost", "reference_cost",
-                    "median_cpu_seconds_per_iteration", "median_seconds"});
-  } else {
-    rows.push_back({"bal", "mode", "points", "K", "runs", "success", "median it.",
-                    "median final cost", "reference", "CPU s/it.", "median s"});
-  }
-  const char* cost = precise ? "%.17g" : "%.6e";
-  for (const BenchmarkCell& cell : results.cells) {
-    const CellSummary s = summarize(cell);
-    const std::string reference = cell.reference_cost ? format(cost, *cell.reference_cost)
-                                  : precise           ? ""
-                                                      : "-";
-    std::vector<std::string> row = {
-        precise ? cell.bal : std::filesystem::path(cell.bal).filename().string(),
-        toString(cell.mode), toString(cell.points), format("%g", cell.perturb_depth),
-        std::to_string(s.runs)};
-    if (precise) {
-      row.push_back(std::to_string(s.successes));
-      row.push_back(format("%.17g", s.success_fraction));
-    } else {
-      row.push_back(std::to_string(s.successes) + "/" + std::to_string(s.runs));
+// The rows of the text table (`csv` false) or the CSV, header first.
+std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results, bool csv) {
+  const Cheirality cheirality = results.options.cheirality;
+  BenchmarkCell blank;  // for the header of a table without cells
+  blank.runs.resize(1);
+  const BenchmarkCell& first = results.cells.empty() ? blank : results.cells.front();
+  std::vector<std::vector<std::string>> rows(1);
+  for (const CellItem& item : cellItems(first, summarize(first), cheirality)) {
+    if (csv ? item.csv.has_value() : item.label != nullptr) {
+      rows[0].emplace_back(csv ? item.key : item.label);
     }
-    row.push_back(format("%g", s.median_iterations));
-    row.push_back(format(cost, s.median_final_cost));
-    row.push_back(reference);
-    row.push_back(format(precise ? "%.6g" : "%.3e", s.median_cpu_seconds_per_iteration));
-    row.push_back(format(precise ? "%.6g" : "%.3e", s.median_seconds));
+  }
+  for (const BenchmarkCell& cell : results.cells) {
+    const std::vector<CellItem> items = cellItems(cell, summarize(cell), cheirality);
+    std::vector<std::string> row;
+    for (const CellItem& item : items) {
+      if (csv && item.csv) row.push_back(*item.csv);
+      if (!csv && item.label != nullptr) row.push_back(item.text);
+    }
     rows.push_back(std::move(row));
   }
   return rows;
@@ -175,6 +162,46 @@ CellSummary summarize(const BenchmarkCell& cell) {
   s.median_points_at_infinity_final =
       medianOf(cell.runs, [](const BenchmarkRun& r) { return r.points_at_infinity_final; });
   return s;
+}
+
+std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
+                                Cheirality cheirality) {
+  const std::string points = toString(cell.points);
+  const std::string mode = toString(cell.mode);
+  const auto full = [](double v) { return format("%.17g", v); };
+  const auto seconds = [](double v) { return format("%.3e", v); };
+  const auto seconds_csv = [](double v) { return format("%.6g", v); };
+  nlohmann::json costs = nlohmann::json::array();
+  for (const BenchmarkRun& r : cell.runs) costs.push_back(r.final_cost);
+  const std::optional<double>& reference = cell.reference_cost;
+  return {
+      {"bal", "bal", std::filesystem::path(cell.bal).filename().string(), cell.bal, cell.bal},
+      {"mode", "mode", mode, mode, mode},
+      {"points", "points", points, points, points},
+      {"perturb_depth", "K", format("%g", cell.perturb_depth), format("%g", cell.perturb_depth),
+       cell.perturb_depth},
+      {"cheirality", nullptr, "", std::nullopt, toString(cheirality)},
+      {"runs", "runs", std::to_string(s.runs), std::to_string(s.runs), s.runs},
+      {"successes", "success", std::to_string(s.successes) + "/" + std::to_string(s.runs),
+       std::to_string(s.successes), s.successes},
+      {"success_fraction", nullptr, "", full(s.success_fraction), s.success_fraction},
+      {"median_iterations", "median it.", format("%g", s.median_iterations),
+       format("%g", s.median_iterations), s.median_iterations},
+      {"median_final_cost", "median final cost", format("%.6e", s.median_final_cost),
+       full(s.median_final_cost), s.median_final_cost},
+      {"reference_cost", "reference", reference ? format("%.6e", *reference) : "-",
+       reference ? full(*reference) : "", orNull(reference)},
+      {"median_cpu_seconds_per_iteration", "CPU s/it.", seconds(s.median_cpu_seconds_per_iteration),
+       seconds_csv(s.median_cpu_seconds_per_iteration), s.median_cpu_seconds_per_iteration},
+      {"median_seconds", "median s", seconds(s.median_seconds), seconds_csv(s.median_seconds),
+       s.median_seconds},
+      {"max_points_changed_side", nullptr, "", std::nullopt, s.max_points_changed_side},
+      {"max_points_turned_behind", nullptr, "", std::nullopt, s.max_points_turned_behind},
+      {"median_behind_camera_final", nullptr, "", std::nullopt, s.median_behind_camera_final},
+      {"median_points_at_infinity_final", nullptr, "", std::nullopt,
+       s.median_points_at_infinity_final},
+      {"final_costs", nullptr, "", std::nullopt, std::move(costs)},
+  };
 }
 
 int benchmarkSolveCount(int num_problems, const BenchmarkOptions& options) {
@@ -307,28 +334,11 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   }
   j["results"] = nlohmann::json::array();
   for (const BenchmarkCell& cell : results.cells) {
-    const CellSummary s = summarize(cell);
-    nlohmann::json costs = nlohmann::json::array();
-    for (const BenchmarkRun& r : cell.runs) costs.push_back(r.final_cost);
-    j["results"].push_back(
-        {{"bal", cell.bal},
-         {"points", toString(cell.points)},
-         {"perturb_depth", cell.perturb_depth},
-         {"mode", toString(cell.mode)},
-         {"cheirality", toString(o.cheirality)},
-         {"runs", s.runs},
-         {"successes", s.successes},
-         {"success_fraction", s.success_fraction},
-         {"median_iterations", s.median_iterations},
-         {"median_final_cost", s.median_final_cost},
-         {"reference_cost", orNull(cell.reference_cost)},
-         {"median_cpu_seconds_per_iteration", s.median_cpu_seconds_per_iteration},
-         {"median_seconds", s.median_seconds},
-         {"max_points_changed_side", s.max_points_changed_side},
-         {"max_points_turned_behind", s.max_points_turned_behind},
-         {"median_behind_camera_final", s.median_behind_camera_final},
-         {"median_points_at_infinity_final", s.median_points_at_infinity_final},
-         {"final_costs", std::move(costs)}});
+    nlohmann::json entry = nlohmann::json::object();
+    for (CellItem& item : cellItems(cell, summarize(cell), o.cheirality)) {
+      entry[item.key] = std::move(item.value);
+    }
+    j["results"].push_back(std::move(entry));
   }
   j["failed_runs"] = nlohmann::json::array();
   for (const BenchmarkCell& cell : results.cells) {

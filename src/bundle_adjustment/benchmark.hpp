@@ -149,6 +149,22 @@ struct CellSummary {
 /// Throws std::invalid_argument for a cell without runs.
 CellSummary summarize(const BenchmarkCell& cell);
 
+/// One quantity of a cell's results: its name in the JSON (`results[]`) and the CSV header,
+/// its label and value in the text table, its CSV value and its JSON value.
+struct CellItem {
+  const char* key;
+  const char* label;               // nullptr: not in the text table
+  std::string text;                // the text table's value
+  std::optional<std::string> csv;  // std::nullopt: not in the CSV (the CSV's value otherwise)
+  nlohmann::json value;            // the JSON value
+};
+
+/// The one table of a cell (summary `s` of summarize(cell), `cheirality` the benchmark's
+/// mode), in the order of the text table and the CSV. toJson's results[], writeTable and
+/// writeCsv are written from it, so that each quantity is named and formatted once.
+std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
+                                Cheirality cheirality);
+
 struct BenchmarkResults {
   BenchmarkOptions options;
   std::vector<BenchmarkReference> references;  // per problem, then mode

@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -353,6 +355,54 @@ TEST(BundleAdjustmentBenchmark, TableAndCsvHaveARowPerCell) {
             "median_final_cost,reference_cost,median_cpu_seconds_per_iteration,median_seconds");
   EXPECT_NE(csv.str().find("\ndir/a.txt,full,quaternion,1,1,0,0,"), std::string::npos);
   EXPECT_NE(csv.str().find(",,0.25,1.5\n"), std::string::npos) << csv.str();
+}
+
+// The CSV's header is the keys of the cell items that have a CSV value, each of them a key
+// of the cell's JSON entry with the same value (numbers read back from the CSV), and the text
+// table's header is the labels of the items that have one: the three are one table.
+TEST(BundleAdjustmentBenchmark, TextCsvAndJsonCarryTheCellItemsNames) {
+  BenchmarkResults results;
+  BenchmarkCell cell;
+  cell.bal = "dir/b,c.txt";  // quoted in the CSV
+  cell.perturb_depth = 100.0;
+  cell.reference_cost = 2.0;
+  BenchmarkRun run;
+  run.final_cost = 2.0 + 1e-12;
+  run.iterations = 7;
+  run.cpu_seconds_per_iteration = 0.125;
+  run.solve_seconds = 0.5;
+  cell.runs = {run, run};
+  results.cells = {cell};
+  const std::vector<CellItem> items = cellItems(cell, summarize(cell), Cheirality::kEnforce);
+  const nlohmann::json entry = toJson(results).at("results").at(0);
+  EXPECT_EQ(entry.size(), items.size());
+  std::string csv_header, text_labels;
+  std::vector<std::string> csv_values;
+  for (const CellItem& item : items) {
+    ASSERT_TRUE(entry.contains(item.key)) << item.key;
+    EXPECT_EQ(entry.at(item.key), item.value) << item.key;
+    if (item.csv) {
+      csv_header += (csv_header.empty() ? "" : ",") + std::string(item.key);
+      csv_values.push_back(*item.csv);
+      if (item.value.is_number()) {
+        EXPECT_DOUBLE_EQ(std::stod(*item.csv), item.value.get<double>()) << item.key;
+      } else if (item.value.is_string()) {
+        EXPECT_EQ(*item.csv, item.value.get<std::string>()) << item.key;
+      }
+    }
+    if (item.label != nullptr) text_labels += std::string(item.label) + " ";
+  }
+  std::ostringstream csv;
+  writeCsv(results, csv);
+  EXPECT_EQ(csv.str().substr(0, csv.str().find('\n')), csv_header);
+  EXPECT_NE(csv.str().find("\n\"dir/b,c.txt\",full,quaternion,100,2,2,1,7,"), std::string::npos)
+      << csv.str();
+  std::ostringstream table;
+  writeTable(results, table);
+  std::istringstream header(table.str().substr(0, table.str().find('\n')));
+  std::string word, words;
+  while (header >> word) words += word + " ";
+  EXPECT_EQ(words, text_labels);
 }
 
 TEST(BundleAdjustmentBenchmark, RejectsBadOptions) {
