@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -99,6 +100,33 @@ class FeatureQuaternion {
       throw std::invalid_argument("quatfeat::FromCoeffs: zero norm");
     }
     return FeatureQuaternion(internal::scaledNormalize(xyzw));
+  }
+
+  /// The unit-norm policy, the one rule for coefficients given as a feature quaternion
+  /// (FromUnitCoeffs here, and the Python package's from_coeffs and batch functions): they
+  /// are finite and their norm is within UnitNormTolerance() of 1. The tolerance is 1e-6 in
+  /// double and 1e-4 in float (about 840 ulps): far above the rounding that boxplus,
+  /// transform and a text round trip leave, far below a vector that was never normalized.
+  static Scalar UnitNormTolerance() {
+    return std::is_same<Scalar, float>::value ? Scalar(1e-4) : Scalar(1e-6);
+  }
+
+  /// True when xyzw meets the unit-norm policy (finite, ||xyzw| - 1| <= UnitNormTolerance()).
+  static bool IsUnitCoeffs(const Vector4& xyzw) {
+    using std::abs;
+    return xyzw.allFinite() && abs(xyzw.norm() - Scalar(1)) <= UnitNormTolerance();
+  }
+
+  /// Coefficients that meet the unit-norm policy (IsUnitCoeffs), normalized to remove the
+  /// residue. Throws std::invalid_argument naming the norm otherwise: a vector that was never
+  /// normalized is refused rather than silently scaled (FromCoeffs normalizes anything).
+  static FeatureQuaternion FromUnitCoeffs(const Vector4& xyzw) {
+    requireFinite(xyzw, "FromUnitCoeffs");
+    if (!IsUnitCoeffs(xyzw)) {
+      throw std::invalid_argument("quatfeat::FromUnitCoeffs: not unit (|c| = " +
+                                  std::to_string(static_cast<double>(xyzw.norm())) + ")");
+    }
+    return FeatureQuaternion(xyzw / xyzw.norm());
   }
 
   /// Wraps coefficients the caller guarantees to be unit norm and finite (no check, no

@@ -35,6 +35,26 @@ void requireSameRows(const View& a, const char* a_name, const View& b, const cha
   }
 }
 
+/// Raises ValueError naming the first row of Q (an (n, 4) array called `name`) that does
+/// not meet the C++ unit-norm policy (FeatureQuaternion::IsUnitCoeffs), as from_coeffs does
+/// for one feature. The rows are read without the GIL.
+void requireUnitRows(const View& Q, const char* name) {
+  const std::size_t n = Q.shape[0];
+  std::size_t bad = n;
+  {
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n && bad == n; ++i) {
+      if (!FQ::IsUnitCoeffs(rowOf<4>(Q, i))) bad = i;
+    }
+  }
+  if (bad == n) return;
+  throw nb::value_error((std::string(name) + "[" + std::to_string(bad) +
+                         "] is not a unit quaternion (|" + name + "[" + std::to_string(bad) +
+                         "]| = " + std::to_string(rowOf<4>(Q, bad).norm()) +
+                         "; finite and within 1e-6 of 1 is required)")
+                            .c_str());
+}
+
 /// The (n, N) array whose row i is fn(i), computed without the GIL.
 template <int N, typename Fn>
 nb::ndarray<nb::numpy, double> mapRows(std::size_t n, Fn fn) {
@@ -52,6 +72,7 @@ nb::ndarray<nb::numpy, double> boxplus(nb::handle F_obj, nb::handle D_obj) {
   const View F = viewArray(F_obj, "F", {-1, 4});
   const View D = viewArray(D_obj, "D", {-1, 3});
   requireSameRows(F, "F", D, "D");
+  requireUnitRows(F, "F");
   return mapRows<4>(F.shape[0], [&](std::size_t i) -> Eigen::Vector4d {
     return boxplusCoeffs(rowOf<4>(F, i), rowOf<3>(D, i));
   });
@@ -61,6 +82,8 @@ nb::ndarray<nb::numpy, double> boxminus(nb::handle Y_obj, nb::handle X_obj) {
   const View Y = viewArray(Y_obj, "Y", {-1, 4});
   const View X = viewArray(X_obj, "X", {-1, 4});
   requireSameRows(Y, "Y", X, "X");
+  requireUnitRows(Y, "Y");
+  requireUnitRows(X, "X");
   return mapRows<3>(Y.shape[0], [&](std::size_t i) -> Eigen::Vector3d {
     return FQ::FromUnitCoeffsUnchecked(rowOf<4>(Y, i))
         .boxminus(FQ::FromUnitCoeffsUnchecked(rowOf<4>(X, i)));
@@ -73,6 +96,7 @@ nb::tuple transformBatch(nb::handle F_obj, nb::handle R_obj, nb::handle p_obj) {
   const View pv = viewArray(p_obj, "p_J_K", {3});
   const Eigen::Matrix3d R = matrix3Of(Rv);
   const Eigen::Vector3d p = vectorOf<3>(pv);
+  requireUnitRows(F, "F");
   const std::size_t n = F.shape[0];
   double *g_out = nullptr, *jf_out = nullptr, *jp_out = nullptr;
   auto G = newArray<double>({n, 4}, &g_out);
@@ -94,6 +118,7 @@ nb::tuple transformBatch(nb::handle F_obj, nb::handle R_obj, nb::handle p_obj) {
 
 nb::tuple projectBatch(nb::handle G_obj) {
   const View Gv = viewArray(G_obj, "G", {-1, 4});
+  requireUnitRows(Gv, "G");
   const std::size_t n = Gv.shape[0];
   double *y_out = nullptr, *j_out = nullptr;
   bool* valid_out = nullptr;
@@ -121,7 +146,8 @@ void bindBatch(nb::module_& m) {
         nb::sig("def boxplus(F: numpy.typing.ArrayLike, D: numpy.typing.ArrayLike) -> "
                 "numpy.typing.NDArray[numpy.float64]"),
         "Row-wise boxplus: (N,4) unit quaternions F and (N,3) errors D -> (N,4), "
-        "Exp(D[i]) (x)JPL F[i]. Rows of F are taken as unit (not checked).");
+        "Exp(D[i]) (x)JPL F[i]. Raises ValueError on a row of F that is not unit (the C++ "
+        "unit-norm policy: finite and within 1e-6 of 1), as do boxminus, transform and project.");
   m.def("boxminus", &boxminus, "Y"_a, "X"_a,
         nb::sig("def boxminus(Y: numpy.typing.ArrayLike, X: numpy.typing.ArrayLike) -> "
                 "numpy.typing.NDArray[numpy.float64]"),

@@ -25,9 +25,6 @@ using namespace nb::literals;
 namespace quatfeat::python {
 namespace {
 
-/// How far |c| may be from 1 for from_coeffs without normalize=True.
-constexpr double kUnitTolerance = 1e-6;
-
 using FQ = FeatureQuaterniond;
 
 template <int N>
@@ -85,21 +82,22 @@ void bindFeatureQuaternion(nb::module_& m) {
       .def_static(
           "from_coeffs",
           [](nb::handle c, bool normalize) {
+            // The C++ unit-norm policy (FeatureQuaternion::IsUnitCoeffs), with a hint.
             const Eigen::Vector4d v = smallVector<4>(c, "c");
-            const double n = v.norm();
-            if (!normalize && v.allFinite() && !(std::abs(n - 1.0) <= kUnitTolerance)) {
-              throw std::invalid_argument(
-                  "FeatureQuaternion.from_coeffs: c must be unit (|c| = " + std::to_string(n) +
-                  "); pass normalize=True to normalize it");
+            if (!normalize && v.allFinite() && !FQ::IsUnitCoeffs(v)) {
+              throw std::invalid_argument("FeatureQuaternion.from_coeffs: c must be unit (|c| = " +
+                                          std::to_string(v.norm()) +
+                                          "); pass normalize=True to normalize it");
             }
-            return FQ::FromCoeffs(v);
+            return normalize ? FQ::FromCoeffs(v) : FQ::FromUnitCoeffs(v);
           },
           "c"_a, "normalize"_a = false,
           nb::sig("def from_coeffs(c: numpy.typing.ArrayLike, normalize: bool = False) -> "
                   "FeatureQuaternion"),
-          "From unit coefficients [x y z w] = [v; b]. Raises ValueError on a non-finite input, "
-          "and on one whose norm differs from 1 by more than 1e-6 unless normalize=True (then "
-          "only a zero norm is refused).")
+          "From unit coefficients [x y z w] = [v; b] (C++ FromUnitCoeffs). Raises ValueError "
+          "on a non-finite input, and on one whose norm differs from 1 by more than 1e-6 (the "
+          "C++ unit-norm policy) unless normalize=True (FromCoeffs: then only a zero norm is "
+          "refused).")
       .def(
           "coeffs", [](const FQ& f) -> Eigen::Vector4d { return f.coeffs(); },
           "The unit coefficients [x y z w] = [v; b].")

@@ -138,6 +138,32 @@ def test_bad_shapes_and_dtypes_raise_value_error(call, message):
         call()
 
 
+@pytest.mark.parametrize("bad", [2.0, 1.0 + 3e-6, np.nan, np.inf])
+def test_rows_that_are_not_unit_raise_value_error_naming_the_row(rng, bad):
+    # The one-feature policy (from_coeffs, C++ FeatureQuaternion::IsUnitCoeffs) for every row.
+    F = ref.random_features(rng, 6)
+    good = ref.random_features(rng, 6)
+    F[4] = F[4] * bad if np.isfinite(bad) else [0.0, bad, 0.0, 1.0]
+    D = rng.normal(size=(6, 3))
+    for call, name in [(lambda: batch.boxplus(F, D), "F"), (lambda: batch.boxminus(F, good), "Y"),
+                       (lambda: batch.boxminus(good, F), "X"),
+                       (lambda: batch.transform(F, np.eye(3), np.zeros(3)), "F"),
+                       (lambda: batch.project(F), "G")]:
+        with pytest.raises(ValueError, match=rf"{name}\[4\] is not a unit quaternion"):
+            call()
+    with pytest.raises(ValueError, match="must be unit" if np.isfinite(bad) else "non-finite"):
+        FQ.from_coeffs(F[4])
+
+
+def test_rows_within_the_unit_tolerance_are_accepted(rng):
+    F = ref.random_features(rng, 6)
+    F[2] *= 1.0 + 5e-7
+    F[3] *= 1.0 - 5e-7
+    np.testing.assert_allclose(batch.boxplus(F, np.zeros((6, 3))), F, atol=1e-6)
+    FQ.from_coeffs(F[2])
+    FQ.from_coeffs(F[3])
+
+
 def test_broadcast_inputs_are_read_in_place():
     f = FQ.from_point([1.0, 2.0, 3.0]).coeffs()
     F = np.broadcast_to(f, (5, 4))  # row stride 0

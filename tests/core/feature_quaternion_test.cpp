@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -40,6 +41,45 @@ class CoreFeatureQuaternionTest : public test::TypedFixture<Scalar> {
   }
 };
 TYPED_TEST_SUITE(CoreFeatureQuaternionTest, test::ScalarTypes);
+
+// The unit-norm policy: within the tolerance of 1 (either side) is accepted and normalized;
+// beyond it, zero and non-finite coefficients are refused, by IsUnitCoeffs and FromUnitCoeffs
+// alike; FromCoeffs still normalizes any finite non-zero vector.
+TYPED_TEST(CoreFeatureQuaternionTest, UnitNormPolicyAcceptsRoundingAndRefusesTheRest) {
+  using FQ = typename TestFixture::FQ;
+  using V4 = typename TestFixture::V4;
+  using Scalar = TypeParam;
+  const Scalar tolerance = FQ::UnitNormTolerance();
+  EXPECT_EQ(tolerance, (std::is_same<Scalar, float>::value ? Scalar(1e-4) : Scalar(1e-6)));
+  const V4 unit = V4(1, 2, 2, 4) / Scalar(5);
+  for (const Scalar scale : {Scalar(1), Scalar(1) + tolerance / 2, Scalar(1) - tolerance / 2}) {
+    const V4 c = unit * scale;
+    EXPECT_TRUE(FQ::IsUnitCoeffs(c)) << scale;
+    const FQ f = FQ::FromUnitCoeffs(c);
+    EXPECT_NEAR(f.coeffs().norm(), Scalar(1), 4 * std::numeric_limits<Scalar>::epsilon());
+    EXPECT_LT((f.coeffs() - unit).norm(), tolerance);
+  }
+  for (const Scalar scale :
+       {Scalar(1) + 3 * tolerance, Scalar(1) - 3 * tolerance, Scalar(2), Scalar(0)}) {
+    const V4 c = unit * scale;
+    EXPECT_FALSE(FQ::IsUnitCoeffs(c)) << scale;
+    EXPECT_THROW(FQ::FromUnitCoeffs(c), std::invalid_argument) << scale;
+  }
+  EXPECT_NO_THROW(FQ::FromCoeffs(unit * Scalar(2)));
+  for (const Scalar bad :
+       {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::infinity()}) {
+    V4 c = unit;
+    c(1) = bad;
+    EXPECT_FALSE(FQ::IsUnitCoeffs(c));
+    EXPECT_THROW(FQ::FromUnitCoeffs(c), std::invalid_argument);
+  }
+  try {
+    FQ::FromUnitCoeffs(unit * Scalar(2));
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("not unit (|c| = 2"), std::string::npos) << e.what();
+  }
+}
 
 TYPED_TEST(CoreFeatureQuaternionTest, DefaultIsTheOrigin) {
   const typename TestFixture::FQ f;
