@@ -70,6 +70,10 @@ const OperationInfo kOperations[] = {
      "FeatureQuaternionManifold, PlusJacobian vs central differences, |A - N|_F / |N|_F", true},
     {Operation::kManifoldMinusPlusJacobian, "manifold_minus_jacobian_times_plus_jacobian",
      "MinusJ*PlusJ=I", "FeatureQuaternionManifold, |MinusJacobian PlusJacobian - I|_F", true},
+    {Operation::kCheiralPlusSide, "cheiral_plus_side", "cheiral b>=0",
+     "CheiralFeatureQuaternionManifold, max(0, -b) of Plus(x, d) from x with b >= 0 (how far "
+     "the step went through infinity; by construction 0)",
+     true},
 };
 
 const OperationInfo& info(Operation op) {
@@ -321,6 +325,15 @@ Outcome measureManifold(Operation op, const Edge& edge, const Draw& s) {
             return Eigen::Vector4d(y - y0);
           });
       o.error = numeric::relativeFrobeniusError(J, num);
+      break;
+    }
+    case Operation::kCheiralPlusSide: {
+      // x on the cheiral hemisphere (b >= 0), as the bundle adjuster stores its points.
+      const CheiralFeatureQuaternionManifold cheiral;
+      const Eigen::Vector4d xc = x(3) < 0.0 ? Eigen::Vector4d(-x) : x;
+      Eigen::Vector4d y;
+      cheiral.Plus(xc.data(), d.data(), y.data());
+      o.error = std::max(0.0, -y(3));
       break;
     }
     case Operation::kManifoldMinusPlusJacobian: {

@@ -48,6 +48,7 @@ enum class Operation {
   kManifoldMinusSelf,     ///< |Minus(x, x)|
   kManifoldPlusJacobian,  ///< PlusJacobian vs central differences of Plus, relative Frobenius
   kManifoldMinusPlusJacobian,  ///< |MinusJacobian PlusJacobian - I|_F
+  kCheiralPlusSide,  ///< CheiralFeatureQuaternionManifold: max(0, -b) of Plus(x, d), b_x >= 0
 };
 
 /// All operations, in table order.

@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -95,6 +96,23 @@ TEST(NumericEdges, ManifoldIsDoubleOnly) {
   EXPECT_EQ(verdict(c.float_result, 1e-3), Verdict::kNotMeasured);
   if (c.double_result.measured) {  // built with Ceres
     EXPECT_LT(c.double_result.worst, 1e-14);
+  }
+}
+
+// The cheiral manifold's Plus from the hemisphere b >= 0 ends on it at every edge: near
+// points, far ones whose steps reach infinity, points at infinity and steps of near pi.
+TEST(NumericEdges, CheiralPlusNeverPassesThroughInfinity) {
+  const std::pair<EdgeFamily, double> edges[] = {{EdgeFamily::kDepth, 1e-3},
+                                                 {EdgeFamily::kDepth, 1e9},
+                                                 {EdgeFamily::kInfinity, 0},
+                                                 {EdgeFamily::kNearPi, 1e-6}};
+  for (const auto& [family, value] : edges) {
+    const CellResult c = cell(Operation::kCheiralPlusSide, family, value);
+    EXPECT_FALSE(c.float_result.measured);
+    if (!c.double_result.measured) continue;  // built without Ceres
+    EXPECT_EQ(c.double_result.samples, kSamples) << value;
+    EXPECT_EQ(c.double_result.worst, 0.0) << value;
+    EXPECT_EQ(verdict(c.double_result, 1e-3), Verdict::kUsable) << value;
   }
 }
 
