@@ -1,6 +1,7 @@
 #include "vio/vio_app.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <exception>
 #include <filesystem>
