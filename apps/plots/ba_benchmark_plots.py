@@ -91,6 +91,7 @@ def main():
     # The solver's switches (absent from files written before the app had them).
     switches = "".join(f", {name} {'on' if data[key] else 'off'}"
                        for name, key in (("structure-first", "structure_first"),
+                                         ("bring-in-front", "bring_in_front"),
                                          ("hold-at-infinity", "hold_at_infinity"),
                                          ("keep-in-front", "keep_in_front"))
                        if key in data)

@@ -82,6 +82,7 @@ SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel p
   o.points = points;
   o.cheirality = options.cheirality;
   o.structure_first = options.structure_first;
+  o.bring_in_front = options.bring_in_front;
   o.hold_at_infinity = options.hold_at_infinity;
   o.keep_in_front = options.keep_in_front;
   o.max_iterations = options.max_iterations;
@@ -264,13 +265,17 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
       std::vector<Solved> unperturbed;
       BenchmarkReference reference{problem.name, mode, std::nullopt, std::nullopt};
       std::size_t reference_index = 0;
+      int reference_behind = 0;
       for (const PointModel points : options.points) {
         Solved s = solve(problem.problem, points, mode, 1.0, std::nullopt);
         const BenchmarkRun& run = s.run;
-        if (run.observations_turned_behind == 0 && std::isfinite(run.final_cost) &&
-            (!reference.cost || run.final_cost < *reference.cost)) {
+        const bool better =
+            !reference.cost || run.behind_camera_final < reference_behind ||
+            (run.behind_camera_final == reference_behind && run.final_cost < *reference.cost);
+        if (run.observations_turned_behind == 0 && std::isfinite(run.final_cost) && better) {
           reference.points = points;
           reference.cost = run.final_cost;
+          reference_behind = run.behind_camera_final;
           reference_index = unperturbed.size();
         }
         unperturbed.push_back(std::move(s));
@@ -317,6 +322,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["threads"] = o.threads;
   j["cheirality"] = toString(o.cheirality);
   j["structure_first"] = o.structure_first;
+  j["bring_in_front"] = o.bring_in_front;
   j["hold_at_infinity"] = o.hold_at_infinity;
   j["keep_in_front"] = o.keep_in_front;
   j["loss"] = o.loss;

@@ -56,6 +56,8 @@ struct BenchmarkOptions {
   /// before the solve where that lowers its cost and keeps its side. A perturbed point is
   /// mostly replaced so, and the perturbed starts end up close to one another.
   bool structure_first = true;
+  /// SolveOptions::bring_in_front of every solve.
+  bool bring_in_front = true;
   /// SolveOptions::hold_at_infinity of every solve (quaternion and inverse-depth points with
   /// cheirality enforced: the active set at infinity).
   bool hold_at_infinity = true;
@@ -106,9 +108,11 @@ struct BenchmarkRun : SolveReport {
   std::vector<StrayPoint> strays;
 };
 
-/// The reference of one problem and mode: the lowest unperturbed final cost among the
-/// parameterizations whose unperturbed solution turned no observation behind its camera.
-/// Both fields are empty when no parameterization qualifies.
+/// The reference of one problem and mode: among the parameterizations whose unperturbed
+/// solution turned no observation behind its camera, the one that ends with the fewest
+/// observations behind their camera (a camera cannot see a point behind it: a lower cost
+/// bought so is not a solution), then the lowest final cost. Both fields are empty when no
+/// parameterization qualifies.
 struct BenchmarkReference {
   std::string bal;
   BenchmarkMode mode = BenchmarkMode::kFull;

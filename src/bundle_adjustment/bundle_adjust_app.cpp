@@ -310,6 +310,8 @@ nlohmann::json summaryJson(const Options& f, const Input& in, const Solved& s) {
   j["cheirality"] = ba::toString(f.solve.cheirality);
   j["hold_at_infinity"] = f.solve.hold_at_infinity;
   j["keep_in_front"] = f.solve.keep_in_front;
+  j["structure_first"] = f.solve.structure_first;
+  j["bring_in_front"] = f.solve.bring_in_front;
   j["solver"] = f.solve.linear_solver;
   j["threads"] = f.solve.threads;
   j["loss"] = f.solve.loss;

@@ -705,8 +705,11 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.behind_camera_initial = countBehindCamera(*problem);
   report.structure_first = options.structure_first;
   if (options.structure_first) {
-    report.points_retriangulated =
-        retriangulatePoints(problem, loss.get(), options.points != PointModel::kCartesian);
+    const auto pass_start = std::chrono::steady_clock::now();
+    report.points_retriangulated = retriangulatePoints(
+        problem, loss.get(), options.points != PointModel::kCartesian, options.bring_in_front);
+    report.structure_first_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - pass_start).count();
   }
   PointBlocks points = toPointBlocks(problem, options.points);
 

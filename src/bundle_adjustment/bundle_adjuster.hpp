@@ -66,6 +66,12 @@ struct SolveOptions {
   /// robust loss, when there is one) and turns it behind no camera that has it in front
   /// (retriangulatePoints).
   bool structure_first = true;
+  /// With structure_first: positions ranked first by how many of the point's observations
+  /// have it behind their camera, then by cost, so that a point behind some camera that
+  /// sees it is moved where it is in front of more of them when any candidate is (and the
+  /// solves from any start of the point share one side of every camera); off: by cost only
+  /// (a point keeps a cheaper position behind a camera).
+  bool bring_in_front = true;
   bool fix_cameras = false;
   /// Intrinsics (f, k1, k2 of the camera blocks). Empty, BAL's convention: every camera
   /// refines its own. Otherwise one entry per camera, the index of its intrinsics group:
@@ -111,8 +117,9 @@ struct SolveReport {
   double rms_reprojection_error = 0.0;
   /// Minimizer iterations (Ceres' iteration 0 excluded); per-point: the largest count.
   int iterations = 0;
-  double mean_point_iterations = 0.0;  // per-point structure-only runs only
-  double solve_seconds = 0.0;          // Ceres' total time (per-point: wall time)
+  double mean_point_iterations = 0.0;    // per-point structure-only runs only
+  double structure_first_seconds = 0.0;  // wall time of the structure-first pass
+  double solve_seconds = 0.0;            // Ceres' total time (per-point: wall time)
   /// Minimizer time / iterations (per-point: wall time / the largest count).
   double seconds_per_iteration = 0.0;
   /// Process CPU time of the iterations / iterations (after Ceres' iteration 0; per-point:

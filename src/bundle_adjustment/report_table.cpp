@@ -33,6 +33,8 @@ std::vector<ReportItem> reportItems(const SolveReport& r) {
                      format("%.2f", r.mean_point_iterations), r.mean_point_iterations});
   }
   const std::vector<ReportItem> rest = {
+      {"structure_first_seconds", "structure-first time [s]",
+       format("%.4f", r.structure_first_seconds), r.structure_first_seconds},
       {"solve_seconds", "solve time [s]", format("%.4f", r.solve_seconds), r.solve_seconds},
       {"seconds_per_iteration", "time per iteration [s]", format("%.5f", r.seconds_per_iteration),
        r.seconds_per_iteration},

@@ -19,6 +19,10 @@ void addSolveModeFlags(CLI::App& app, Options* o) {
   apps::addOnOff(app, "--structure-first", &o->structure_first,
                  "before each solve, re-triangulate every point from its observations with the "
                  "cameras as given, keeping it where that lowers its cost and keeps its side");
+  apps::addOnOff(app, "--bring-in-front", &o->bring_in_front,
+                 "with --structure-first on: a point behind a camera that observes it is moved "
+                 "where it is in front of more of them when a candidate is, before lowering "
+                 "its cost");
   apps::addOnOff(app, "--keep-in-front", &o->keep_in_front,
                  "with --cheirality enforce and quaternion or inverse-depth points: no step may "
                  "put an observation that is in front of its camera at the start behind it");

@@ -3,9 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/SVD>
+
+#include "quatfeat/ceres/bal_reprojection.hpp"
+#include "quatfeat/ceres/feature_quaternion_manifold.hpp"
 
 namespace quatfeat::bundle_adjustment {
 namespace {
@@ -41,13 +46,13 @@ bool turnsAnyBehind(const BalProblem& problem, const std::vector<int>& observati
   });
 }
 
-// Candidates along the first observation's ray: depths from 0.1 to 1e5 times the widest
-// baseline among the observing cameras, four per decade (a far point's DLT can land at
-// any depth along its nearly parallel rays; one of these is near its basin).
-void depthSweep(const BalProblem& problem, const std::vector<int>& observations,
+// Candidates along the ray of observation `along` (an index into `observations`): depths from
+// 0.1 to 1e5 times the widest baseline from its camera to the other observing cameras, four
+// per decade (a far point's DLT can land at any depth along its nearly parallel rays; one
+// of these is near its basin).
+void depthSweep(const BalProblem& problem, const std::vector<int>& observations, std::size_t along,
                 std::vector<std::optional<Eigen::Vector4d>>* candidates) {
-  const BalObservation& first =
-      problem.observations[static_cast<std::size_t>(observations.front())];
+  const BalObservation& first = problem.observations[static_cast<std::size_t>(observations[along])];
   const BalCamera anchor(problem.camera(first.camera));
   const std::optional<Eigen::Vector2d> p = anchor.undistort({first.x, first.y});
   if (!p) return;
@@ -65,6 +70,105 @@ void depthSweep(const BalProblem& problem, const std::vector<int>& observations,
     const Eigen::Vector3d X = c + baseline * std::pow(10.0, 0.25 * i) * ray;
     candidates->push_back(Eigen::Vector4d(X.x(), X.y(), X.z(), 1.0));
   }
+}
+
+// Refinement of one candidate: at most this many Levenberg-Marquardt steps, stopped earlier
+// when a step lowers the cost by less than kRefineTolerance (relative).
+constexpr int kRefineIterations = 20;
+constexpr double kRefineTolerance = 1e-10;
+// How many basins of one point (its cheapest) are refined.
+constexpr std::size_t kRefinedBasins = 3;
+// How many observations of one point have their ray swept.
+constexpr std::size_t kSweptRays = 3;
+
+// Levenberg-Marquardt on one point with its cameras held, in the feature-quaternion chart
+// (X <- Exp(delta) (x) X, the project's boxplus; X taken to unit norm first): the Gauss-Newton
+// system of the residuals weighted by the loss's rho'(|r|^2) (iteratively reweighted),
+// damped by lambda diag. A step is taken only when it lowers pointCost (with the loss) and
+// turns no camera behind that has the point in front at `from` (the pass's rule); otherwise
+// lambda grows. Returns the cost at *X, which is never above `cost` (the cost at *X on entry).
+double refinePoint(const BalProblem& problem, const std::vector<int>& observations,
+                   const Eigen::Vector4d& from, const ceres::LossFunction* loss, Eigen::Vector4d* X,
+                   double cost) {
+  const FeatureQuaternionManifold chart;
+  Eigen::Vector4d x = X->normalized();
+  double lambda = 1e-4;
+  for (int it = 0; it < kRefineIterations; ++it) {
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> F;
+    chart.PlusJacobian(x.data(), F.data());
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (const int k : observations) {
+      const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
+      const BalHomogeneousAnalyticCost residual(o.x, o.y);
+      const double* blocks[2] = {problem.camera(o.camera), x.data()};
+      Eigen::Vector2d r;
+      Eigen::Matrix<double, 2, 4, Eigen::RowMajor> J_X;
+      double* jacobians[2] = {nullptr, J_X.data()};
+      if (!residual.Evaluate(blocks, r.data(), jacobians)) return cost;
+      double rho[3] = {r.squaredNorm(), 1.0, 0.0};
+      if (loss != nullptr) loss->Evaluate(rho[0], rho);
+      const Eigen::Matrix<double, 2, 3> J = J_X * F;
+      H.noalias() += rho[1] * J.transpose() * J;
+      g.noalias() += rho[1] * J.transpose() * r;
+    }
+    bool stepped = false;
+    while (!stepped && lambda < 1e12) {
+      // Damping lambda D, D the diagonal of H bounded below (a direction the observations
+      // barely see, as the depth of a far point, is damped too).
+      Eigen::Matrix3d A = H;
+      A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9 * H.trace());
+      const Eigen::Vector3d delta = A.ldlt().solve(-g);
+      Eigen::Vector4d trial;
+      if (!delta.allFinite() || !chart.Plus(x.data(), delta.data(), trial.data()) ||
+          turnsAnyBehind(problem, observations, from, trial)) {
+        lambda *= 10.0;
+        continue;
+      }
+      const double trial_cost = pointCost(problem, observations, trial, loss);
+      if (!(trial_cost < cost)) {
+        lambda *= 10.0;
+        continue;
+      }
+      const bool converged = cost - trial_cost <= kRefineTolerance * cost;
+      x = trial;
+      cost = trial_cost;
+      lambda = std::max(lambda / 10.0, 1e-8);
+      stepped = true;
+      if (converged) {
+        *X = x;
+        return cost;
+      }
+    }
+    if (!stepped) break;
+  }
+  *X = x;
+  return cost;
+}
+
+// How a position of one point ranks in the structure-first pass: first by the number of its
+// observations that have it behind their camera (fewer is better: a camera cannot see a
+// point behind it; always 0 when the pass does not bring points in front), then by cost.
+struct Score {
+  int behind = 0;
+  double cost = std::numeric_limits<double>::infinity();
+  bool operator<(const Score& o) const {
+    return behind != o.behind ? behind < o.behind : cost < o.cost;
+  }
+  bool operator<=(const Score& o) const { return !(o < *this); }
+};
+
+Score scoreOf(const BalProblem& problem, const std::vector<int>& observations,
+              const Eigen::Vector4d& X, const ceres::LossFunction* loss, bool bring_in_front) {
+  Score s;
+  s.cost = pointCost(problem, observations, X, loss);
+  if (!bring_in_front) return s;
+  for (const int k : observations) {
+    const BalCamera camera(
+        problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
+    if (!camera.inFront(X)) ++s.behind;
+  }
+  return s;
 }
 
 }  // namespace
@@ -129,7 +233,8 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
   return Eigen::Vector4d((sum / n).x(), (sum / n).y(), (sum / n).z(), 0.0);
 }
 
-int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bool at_infinity) {
+int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bool at_infinity,
+                        bool bring_in_front) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
     observations_of[static_cast<std::size_t>(
@@ -138,12 +243,15 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
   }
   int replaced = 0;
   std::vector<std::optional<Eigen::Vector4d>> candidates;
+  std::vector<Score> scores;
+  std::vector<std::size_t> sweep_ends;
+  std::vector<std::pair<Score, Eigen::Vector4d>> basins;
   for (std::size_t j = 0; j < problem->points.size(); ++j) {
     const std::vector<int>& obs = observations_of[j];
     if (obs.size() < 2) continue;
     const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
     const Eigen::Vector4d start = problem->points[j];
-    double best = pointCost(*problem, obs, start, loss);
+    const Score start_score = scoreOf(*problem, obs, start, loss, bring_in_front);
     // The candidates: the linear triangulation; the point at infinity along the mean
     // observed ray (a far point whose triangulation the camera errors have thrown among the
     // cameras fits its rays far better there, and the solve brings it in from infinity);
@@ -151,16 +259,71 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
     // hold w = 0: a Cartesian point there starts from a far stand-in it barely leaves.)
     candidates = {triangulateBal(*problem, obs, anchor, start)};
     if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
-    depthSweep(*problem, obs, &candidates);
-    for (const std::optional<Eigen::Vector4d>& X : candidates) {
-      if (!X || turnsAnyBehind(*problem, obs, start, *X)) continue;
-      const double cost = pointCost(*problem, obs, *X, loss);
-      if (cost < best) {
-        best = cost;
-        problem->points[j] = *X;
+    // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
+    // near the principal plane of one camera may have its basin off the first ray).
+    sweep_ends.clear();
+    const std::size_t sweep_begin = candidates.size();
+    const std::size_t rays = std::min(obs.size(), kSweptRays);
+    for (std::size_t r = 0; r < rays; ++r) {
+      depthSweep(*problem, obs, rays > 1 ? r * (obs.size() - 1) / (rays - 1) : 0, &candidates);
+      sweep_ends.push_back(candidates.size());
+    }
+    scores.assign(candidates.size(), Score{});
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const std::optional<Eigen::Vector4d>& X = candidates[i];
+      if (X && !turnsAnyBehind(*problem, obs, start, *X)) {
+        scores[i] = scoreOf(*problem, obs, *X, loss, bring_in_front);
       }
     }
-    if (problem->points[j] != start) ++replaced;
+    // The basins worth refining: the start, the triangulation, infinity, and each depth of
+    // the sweep that ranks above its neighbours (one per valley along the ray).
+    basins.clear();
+    if (std::isfinite(start_score.cost)) basins.emplace_back(start_score, start);
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      if (!std::isfinite(scores[i].cost)) continue;
+      const bool first = i == sweep_begin ||
+                         std::find(sweep_ends.begin(), sweep_ends.end(), i) != sweep_ends.end();
+      const bool last = std::find(sweep_ends.begin(), sweep_ends.end(), i + 1) != sweep_ends.end();
+      const bool valley = i < sweep_begin || ((first || scores[i] <= scores[i - 1]) &&
+                                              (last || scores[i] <= scores[i + 1]));
+      if (valley) basins.emplace_back(scores[i], *candidates[i]);
+    }
+    const auto by_score = [](const auto& a, const auto& b) { return a.first < b.first; };
+    std::sort(basins.begin(), basins.end(), by_score);
+    // Points that may not reach infinity (Cartesian) keep the best candidate as it is; the
+    // others refine the kRefinedBasins best basins (no step turning a camera behind that
+    // has the basin's point in front) and keep the best result.
+    Score best = start_score;
+    Eigen::Vector4d chosen = start;
+    const std::size_t refined = at_infinity ? std::min(basins.size(), kRefinedBasins) : 0;
+    for (std::size_t b = 0; b < basins.size(); ++b) {
+      Eigen::Vector4d X = basins[b].second;
+      Score score = basins[b].first;
+      if (b < refined) {
+        refinePoint(*problem, obs, basins[b].second, loss, &X, score.cost);
+        score = scoreOf(*problem, obs, X, loss, bring_in_front);
+        // A refinement that the cost drove outward ends at a finite but huge depth (w of
+        // 1e-10 and less): the point at infinity in its direction, when it ranks as well,
+        // is where it belongs (the solve's boundary handling sees w = 0, not w = 1e-10).
+        if (X(3) != 0.0) {
+          const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
+          const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
+          if (d.allFinite() && !turnsAnyBehind(*problem, obs, start, far)) {
+            const Score far_score = scoreOf(*problem, obs, far, loss, bring_in_front);
+            if (far_score <= score) {
+              X = far;
+              score = far_score;
+            }
+          }
+        }
+      }
+      if (score < best) {
+        best = score;
+        chosen = X;
+      }
+    }
+    problem->points[j] = chosen;
+    if (chosen != start) ++replaced;
   }
   return replaced;
 }

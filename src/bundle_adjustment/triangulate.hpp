@@ -44,6 +44,6 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
 /// point model that cannot hold w = 0, as Cartesian points) the candidate at infinity is
 /// not tried. Returns the number of points replaced.
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr,
-                        bool at_infinity = true);
+                        bool at_infinity = true, bool bring_in_front = true);
 
 }  // namespace quatfeat::bundle_adjustment

@@ -51,16 +51,21 @@ TEST(BundleAdjustmentBenchmark, SyntheticCellsReferencesAndSuccesses) {
   for (const BenchmarkReference& reference : results.references) {
     SCOPED_TRACE(toString(reference.mode));
     EXPECT_EQ(reference.bal, "synthetic");
-    // The lowest unperturbed cost among the models that kept every point on its side.
+    // Among the unperturbed models that turned no observation behind: the fewest
+    // observations behind their camera at the end, then the lowest cost.
     std::optional<double> lowest;
     std::optional<PointModel> lowest_model;
+    int fewest_behind = 0;
     for (const BenchmarkCell& cell : results.cells) {
       if (cell.mode != reference.mode || cell.perturb_depth != 1.0) continue;
       ASSERT_EQ(cell.runs.size(), 1u);
       const BenchmarkRun& run = cell.runs.front();
-      if (run.observations_turned_behind == 0 && (!lowest || run.final_cost < *lowest)) {
+      if (run.observations_turned_behind != 0) continue;
+      if (!lowest || run.behind_camera_final < fewest_behind ||
+          (run.behind_camera_final == fewest_behind && run.final_cost < *lowest)) {
         lowest = run.final_cost;
         lowest_model = cell.points;
+        fewest_behind = run.behind_camera_final;
       }
     }
     ASSERT_TRUE(lowest.has_value()) << "the synthetic problem should have a reference";
@@ -166,6 +171,7 @@ TEST(BundleAdjustmentBenchmark, SolveOptionsCarryTheSwitches) {
       options.structure_first = structure_first;
       options.hold_at_infinity = hold_at_infinity;
       options.keep_in_front = !hold_at_infinity;
+      options.bring_in_front = hold_at_infinity;
       options.loss = hold_at_infinity ? "cauchy" : "none";
       options.loss_scale = hold_at_infinity ? 2.0 : 1.0;
       options.cheirality = structure_first ? Cheirality::kEnforce : Cheirality::kIgnore;
@@ -174,6 +180,7 @@ TEST(BundleAdjustmentBenchmark, SolveOptionsCarryTheSwitches) {
         EXPECT_EQ(o.structure_first, structure_first);
         EXPECT_EQ(o.hold_at_infinity, hold_at_infinity);
         EXPECT_EQ(o.keep_in_front, !hold_at_infinity);
+        EXPECT_EQ(o.bring_in_front, hold_at_infinity);
         EXPECT_EQ(o.loss, options.loss);
         EXPECT_EQ(o.loss_scale, options.loss_scale);
         EXPECT_EQ(o.cheirality, options.cheirality);

@@ -153,15 +153,21 @@ SolveOptions problem49Options(PointModel model) {
   return o;
 }
 
-TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
+// The side guarantee on its own: with bring_in_front off the structure-first pass leaves the
+// 10 points that start behind a camera that sees them where they are.
+TEST(BundleAdjustmentCheirality, Problem49KeepsEveryPointOnItsSide) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
   const BalProblem original = readBalFile(path);
   BalProblem cartesian = original;
-  const SolveReport c = solveBundleAdjustment(&cartesian, problem49Options(PointModel::kCartesian));
+  SolveOptions co = problem49Options(PointModel::kCartesian);
+  co.bring_in_front = false;
+  const SolveReport c = solveBundleAdjustment(&cartesian, co);
   for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
     SCOPED_TRACE(toString(model));
     BalProblem p = original;
-    const SolveReport r = solveBundleAdjustment(&p, problem49Options(model));
+    SolveOptions o = problem49Options(model);
+    o.bring_in_front = false;
+    const SolveReport r = solveBundleAdjustment(&p, o);
     EXPECT_EQ(r.points_changed_side, 0);
     EXPECT_EQ(r.observations_turned_behind, 0);
     // Every observation in front at the start is guarded: 31843 minus the 31 behind.
@@ -177,6 +183,7 @@ TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
   // Without cheirality the quaternion solve passes points through infinity.
   BalProblem free = original;
   SolveOptions o = problem49Options(PointModel::kQuaternion);
+  o.bring_in_front = false;
   o.cheirality = Cheirality::kIgnore;
   const SolveReport r = solveBundleAdjustment(&free, o);
   EXPECT_GT(r.points_changed_side, 10);
@@ -185,12 +192,37 @@ TEST(BundleAdjustmentCheirality, Problem49DefaultsKeepEveryPointOnItsSide) {
   EXPECT_GT(r.behind_camera_final, 3 * r.behind_camera_initial);
 }
 
+// The defaults: the structure-first pass brings the 10 points (31 observations) that start
+// behind a camera that sees them in front of every one, and the solve keeps every
+// observation in front; the cost is higher than with those points behind (1.4284e4 against
+// 1.3344e4), and every model ends at the same cost.
+TEST(BundleAdjustmentCheirality, Problem49DefaultsBringEveryObservationInFront) {
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
+  const BalProblem original = readBalFile(path);
+  BalProblem cartesian = original;
+  const SolveReport c = solveBundleAdjustment(&cartesian, problem49Options(PointModel::kCartesian));
+  EXPECT_EQ(c.behind_camera_final, 0);
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
+    SCOPED_TRACE(toString(model));
+    BalProblem p = original;
+    const SolveReport r = solveBundleAdjustment(&p, problem49Options(model));
+    EXPECT_GT(r.behind_camera_initial, 0);
+    EXPECT_EQ(r.behind_camera_final, 0);
+    EXPECT_EQ(r.observations_turned_behind, 0);
+    EXPECT_EQ(r.observations_kept_in_front, r.num_observations);
+    EXPECT_EQ(r.termination, "CONVERGENCE");
+    EXPECT_LE(r.final_cost, c.final_cost * (1.0 + 1e-5));
+    EXPECT_GE(r.final_cost, c.final_cost * (1.0 - 1e-3));
+  }
+}
+
 TEST(BundleAdjustmentCheirality, Problem49WithoutTheActiveSetStallsAbove) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "problem-49-7776-pre.txt");
   const BalProblem original = readBalFile(path);
   for (const PointModel model : {PointModel::kQuaternion, PointModel::kInverseDepth}) {
     SCOPED_TRACE(toString(model));
     SolveOptions o = problem49Options(model);
+    o.bring_in_front = false;
     BalProblem held = original;
     const SolveReport with = solveBundleAdjustment(&held, o);
     o.hold_at_infinity = false;

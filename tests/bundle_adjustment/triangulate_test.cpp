@@ -372,7 +372,8 @@ TEST(BundleAdjustmentRetriangulate, KeepsTheBestDepthAlongTheFirstRayUnderAnOutl
   // 300 px off. The linear triangulation spreads the outlier over all three observations
   // and the mean ray at infinity misses both inliers' parallax, while the first camera's ray
   // at the right depth fits both inliers exactly: the depth sweep along that ray (depths
-  // baseline 10^(i/4), i = -4..20, baseline 2 m here) holds it, at i = 4.
+  // baseline 10^(i/4), i = -4..20, baseline 2 m here) holds it, at i = 4, and the
+  // refinement starts from there.
   BalProblem problem;
   for (const double x : {-1.0, 0.0, 1.0}) {
     const std::vector<double> c = balCamera({x, 0.0, 0.0}, 500.0, 0.0, 0.0);
@@ -404,8 +405,10 @@ TEST(BundleAdjustmentRetriangulate, KeepsTheBestDepthAlongTheFirstRayUnderAnOutl
   const ceres::HuberLoss huber(1.0);
   EXPECT_EQ(retriangulatePoints(&problem, &huber), 1);
   EXPECT_LE(huberCost(problem, 0, problem.points[0]), sweep_best + 1e-9);
+  // The refinement leaves the sweep's depth for the Huber cost's own minimum, which the
+  // outlier's bounded pull moves a little off the truth (2 cm here, at 20 m).
   const Eigen::Vector4d& X = problem.points[0];
-  EXPECT_LE((X.head<3>() / X(3) - truth.head<3>()).norm(), 1e-12 * 20.0);
+  EXPECT_LE((X.head<3>() / X(3) - truth.head<3>()).norm(), 0.05);
 }
 
 TEST(BundleAdjustmentRetriangulate, UndoesADepthPerturbation) {
@@ -499,6 +502,79 @@ TEST(BundleAdjustmentRetriangulate, KeepsTheSideOfThePointsFirstObservingCamera)
   const Eigen::Vector4d& X = problem.points[0];
   EXPECT_LE((X.head<3>() / X(3) - truth.head<3>()).norm(), 1e-9 * truth.norm());
   EXPECT_LT(pointCosts(problem)[0], 1e-12);
+}
+
+// A point's cost 0.5 sum |r|^2 with its position X (finite) in place of the problem's.
+double costAt(BalProblem problem, const Eigen::Vector3d& X) {
+  problem.points[0] = X.homogeneous();
+  return pointCosts(problem)[0];
+}
+
+TEST(BundleAdjustmentRetriangulate, RefinesThePointToItsLeastSquaresPosition) {
+  // Four cameras 1 m apart see a point 15 m ahead with noisy pixels (1-3 px): the linear
+  // triangulation minimizes an algebraic error, not the reprojection error, and no depth of
+  // the sweep lies on its minimum. The pass's refinement (Levenberg-Marquardt with the
+  // cameras held) ends where no move of 1e-6 m along an axis lowers the cost.
+  BalProblem problem;
+  for (const double x : {-1.5, -0.5, 0.5, 1.5}) {
+    const std::vector<double> c = balCamera({x, 0.0, 0.0}, 700.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  problem.points = {Eigen::Vector4d(0.7, -0.4, -15.0, 1.0)};
+  problem.observations = {{0, 0, 0.0, 0.0}, {1, 0, 0.0, 0.0}, {2, 0, 0.0, 0.0}, {3, 0, 0.0, 0.0}};
+  makeObservationsExact(&problem);
+  const double noise[4][2] = {{2.0, -1.0}, {-3.0, 1.5}, {1.0, 2.5}, {-1.5, -3.0}};
+  for (int k = 0; k < 4; ++k) {
+    problem.observations[static_cast<std::size_t>(k)].x += noise[k][0];
+    problem.observations[static_cast<std::size_t>(k)].y += noise[k][1];
+  }
+  problem.points[0] = Eigen::Vector4d(0.1, 0.0, -2.0, 1.0);
+  const std::optional<Eigen::Vector4d> dlt =
+      triangulateBal(problem, {0, 1, 2, 3}, 0, problem.points[0]);
+  ASSERT_TRUE(dlt.has_value());
+  const Eigen::Vector3d p_dlt = dlt->head<3>() / (*dlt)(3);
+
+  EXPECT_EQ(retriangulatePoints(&problem), 1);
+  const Eigen::Vector3d p = problem.points[0].head<3>() / problem.points[0](3);
+  const double cost = costAt(problem, p);
+  EXPECT_LT(cost, costAt(problem, p_dlt) - 1e-3);  // the refinement did something
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double h : {-1e-6, 1e-6}) {
+      EXPECT_GE(costAt(problem, p + h * Eigen::Vector3d::Unit(axis)), cost - 1e-12)
+          << "axis " << axis << " step " << h;
+    }
+  }
+}
+
+TEST(BundleAdjustmentRetriangulate, BringsAPointBehindAnObservingCameraInFront) {
+  // Cameras A (origin) and B (1 m to the right) look down -z; camera C sits 10 m ahead of A,
+  // also looking down -z. The start S at z = -5 fits all three pixels exactly (C's is the
+  // mirrored projection of a point behind it), but C cannot see it. bring_in_front moves it
+  // where all three cameras have it in front (at a cost: A's and B's rays meet only at S);
+  // without it the pass keeps S.
+  BalProblem problem;
+  for (const Eigen::Vector3d& c : {Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(1.0, 0.0, 0.0),
+                                   Eigen::Vector3d(0.0, 0.0, -10.0)}) {
+    const std::vector<double> camera = balCamera(c, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), camera.begin(), camera.end());
+  }
+  problem.points = {Eigen::Vector4d(0.2, 0.1, -5.0, 1.0)};
+  problem.observations = {{0, 0, 0.0, 0.0}, {1, 0, 0.0, 0.0}, {2, 0, 0.0, 0.0}};
+  makeObservationsExact(&problem);
+  const Eigen::Vector4d S = problem.points[0];
+  ASSERT_TRUE(inFront(problem.camera(0), S) && inFront(problem.camera(1), S));
+  ASSERT_FALSE(inFront(problem.camera(2), S));
+  ASSERT_LT(pointCosts(problem)[0], 1e-20);
+
+  BalProblem kept = problem;
+  EXPECT_EQ(retriangulatePoints(&kept, nullptr, true, false), 0);
+  EXPECT_EQ(kept.points[0], S);
+
+  EXPECT_EQ(retriangulatePoints(&problem, nullptr, true, true), 1);
+  const Eigen::Vector4d& X = problem.points[0];
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(inFront(problem.camera(i), X)) << "camera " << i;
+  EXPECT_EQ(countBehindCamera(problem), 0);
+  EXPECT_TRUE(std::isfinite(pointCosts(problem)[0]));
 }
 
 TEST(BundleAdjustmentRetriangulate, DubrovnikCostDoesNotIncrease) {
