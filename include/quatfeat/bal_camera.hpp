@@ -72,7 +72,10 @@ class BalCamera {
   /// The pixel of X; false (u untouched) when P_z == 0, where there is none. Either side of
   /// the camera projects (p is invariant to the scale of X, sign included).
   bool project(const Eigen::Vector4d& X, Eigen::Vector2d* u) const {
-    const Eigen::Vector3d P = cameraPoint(X);
+    return projectCameraPoint(cameraPoint(X), u);
+  }
+  /// The pixel of the camera point P (cameraPoint of some X); false when P_z == 0.
+  bool projectCameraPoint(const Eigen::Vector3d& P, Eigen::Vector2d* u) const {
     if (P(2) == 0.0) return false;
     const Eigen::Vector2d p = -P.head<2>() / P(2);
     const double r2 = p.squaredNorm();

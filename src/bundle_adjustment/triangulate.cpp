@@ -3,13 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
+#include "quatfeat/bal_camera.hpp"
 #include "quatfeat/ceres/bal_reprojection.hpp"
+#include "quatfeat/cheirality.hpp"
 #include "quatfeat/ceres/feature_quaternion_manifold.hpp"
 
 namespace quatfeat::bundle_adjustment {
@@ -19,14 +22,54 @@ namespace {
 constexpr int kSweepFirst = -4;
 constexpr int kSweepLast = 20;
 
+// The cameras of a problem with their rotations computed once: the pass evaluates every
+// observation at some eighty positions of its point, and BalCamera computes R = Exp(omega)
+// on every call.
+class PosedCameras {
+ public:
+  explicit PosedCameras(const BalProblem& problem) : problem_(problem) {
+    R_.reserve(static_cast<std::size_t>(problem.numCameras()));
+    for (int i = 0; i < problem.numCameras(); ++i) {
+      R_.push_back(BalCamera(problem.camera(i)).rotation());
+    }
+  }
+  const BalProblem& problem() const { return problem_; }
+  const BalObservation& observation(int k) const {
+    return problem_.observations[static_cast<std::size_t>(k)];
+  }
+  // P = R x + t w of camera i.
+  Eigen::Vector3d cameraPoint(int i, const Eigen::Vector4d& X) const {
+    return R_[static_cast<std::size_t>(i)] * X.head<3>() +
+           X(3) * BalCamera(problem_.camera(i)).translation();
+  }
+  // BalCamera::inFront of camera i.
+  bool inFront(int i, const Eigen::Vector4d& X) const {
+    Eigen::Vector4d X_C;
+    X_C << cameraPoint(i, X), X(3);
+    return sideOf(X_C, -1) == Side::kInFront;
+  }
+  // |u(X) - u_observed|^2 of observation k; empty where X is on its camera's plane.
+  std::optional<double> squaredError(int k, const Eigen::Vector4d& X) const {
+    const BalObservation& o = observation(k);
+    Eigen::Vector2d u;
+    if (!BalCamera(problem_.camera(o.camera)).projectCameraPoint(cameraPoint(o.camera, X), &u)) {
+      return std::nullopt;
+    }
+    return (u - Eigen::Vector2d(o.x, o.y)).squaredNorm();
+  }
+
+ private:
+  const BalProblem& problem_;
+  std::vector<Eigen::Matrix3d> R_;
+};
+
 // 0.5 sum |r|^2 of one point over the given observations, with X in place of its position;
 // +infinity when an observation cannot be projected.
-double pointCost(const BalProblem& problem, const std::vector<int>& observations,
+double pointCost(const PosedCameras& cameras, const std::vector<int>& observations,
                  const Eigen::Vector4d& X, const ceres::LossFunction* loss) {
   double cost = 0.0;
   for (const int k : observations) {
-    const std::optional<double> e2 =
-        squaredReprojectionError(problem, problem.observations[static_cast<std::size_t>(k)], X);
+    const std::optional<double> e2 = cameras.squaredError(k, X);
     if (!e2) return std::numeric_limits<double>::infinity();
     double rho[3] = {*e2, 1.0, 0.0};
     if (loss != nullptr) loss->Evaluate(*e2, rho);
@@ -37,12 +80,11 @@ double pointCost(const BalProblem& problem, const std::vector<int>& observations
 
 // Whether moving a point from `from` to `to` would put it behind (or on the principal
 // plane of) a camera among `observations` that has it in front now.
-bool turnsAnyBehind(const BalProblem& problem, const std::vector<int>& observations,
+bool turnsAnyBehind(const PosedCameras& cameras, const std::vector<int>& observations,
                     const Eigen::Vector4d& from, const Eigen::Vector4d& to) {
   return std::any_of(observations.begin(), observations.end(), [&](int k) {
-    const BalCamera camera(
-        problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
-    return camera.inFront(from) && !camera.inFront(to);
+    const int i = cameras.observation(k).camera;
+    return cameras.inFront(i, from) && !cameras.inFront(i, to);
   });
 }
 
@@ -87,7 +129,7 @@ constexpr std::size_t kSweptRays = 3;
 // damped by lambda diag. A step is taken only when it lowers pointCost (with the loss) and
 // turns no camera behind that has the point in front at `from` (the pass's rule); otherwise
 // lambda grows. Returns the cost at *X, which is never above `cost` (the cost at *X on entry).
-double refinePoint(const BalProblem& problem, const std::vector<int>& observations,
+double refinePoint(const PosedCameras& cameras, const std::vector<int>& observations,
                    const Eigen::Vector4d& from, const ceres::LossFunction* loss, Eigen::Vector4d* X,
                    double cost) {
   const FeatureQuaternionManifold chart;
@@ -99,9 +141,9 @@ double refinePoint(const BalProblem& problem, const std::vector<int>& observatio
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     for (const int k : observations) {
-      const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
+      const BalObservation& o = cameras.observation(k);
       const BalHomogeneousAnalyticCost residual(o.x, o.y);
-      const double* blocks[2] = {problem.camera(o.camera), x.data()};
+      const double* blocks[2] = {cameras.problem().camera(o.camera), x.data()};
       Eigen::Vector2d r;
       Eigen::Matrix<double, 2, 4, Eigen::RowMajor> J_X;
       double* jacobians[2] = {nullptr, J_X.data()};
@@ -121,11 +163,11 @@ double refinePoint(const BalProblem& problem, const std::vector<int>& observatio
       const Eigen::Vector3d delta = A.ldlt().solve(-g);
       Eigen::Vector4d trial;
       if (!delta.allFinite() || !chart.Plus(x.data(), delta.data(), trial.data()) ||
-          turnsAnyBehind(problem, observations, from, trial)) {
+          turnsAnyBehind(cameras, observations, from, trial)) {
         lambda *= 10.0;
         continue;
       }
-      const double trial_cost = pointCost(problem, observations, trial, loss);
+      const double trial_cost = pointCost(cameras, observations, trial, loss);
       if (!(trial_cost < cost)) {
         lambda *= 10.0;
         continue;
@@ -158,15 +200,20 @@ struct Score {
   bool operator<=(const Score& o) const { return !(o < *this); }
 };
 
-Score scoreOf(const BalProblem& problem, const std::vector<int>& observations,
+// a ranks above b by more than rounding (the pass and its callers evaluate the cost with
+// differently rounded projections: a point at its exact optimum stays where it is).
+bool clearlyBetter(const Score& a, const Score& b) {
+  if (a.behind != b.behind) return a.behind < b.behind;
+  return a.cost < b.cost - (1e-12 * b.cost + 1e-20);
+}
+
+Score scoreOf(const PosedCameras& cameras, const std::vector<int>& observations,
               const Eigen::Vector4d& X, const ceres::LossFunction* loss, bool bring_in_front) {
   Score s;
-  s.cost = pointCost(problem, observations, X, loss);
+  s.cost = pointCost(cameras, observations, X, loss);
   if (!bring_in_front) return s;
   for (const int k : observations) {
-    const BalCamera camera(
-        problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
-    if (!camera.inFront(X)) ++s.behind;
+    if (!cameras.inFront(cameras.observation(k).camera, X)) ++s.behind;
   }
   return s;
 }
@@ -241,6 +288,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
                         problem->observations[static_cast<std::size_t>(k)].point)]
         .push_back(k);
   }
+  const PosedCameras cameras(*problem);
   int replaced = 0;
   std::vector<std::optional<Eigen::Vector4d>> candidates;
   std::vector<Score> scores;
@@ -251,7 +299,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
     if (obs.size() < 2) continue;
     const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
     const Eigen::Vector4d start = problem->points[j];
-    const Score start_score = scoreOf(*problem, obs, start, loss, bring_in_front);
+    const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
     // The candidates: the linear triangulation; the point at infinity along the mean
     // observed ray (a far point whose triangulation the camera errors have thrown among the
     // cameras fits its rays far better there, and the solve brings it in from infinity);
@@ -271,8 +319,8 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
     scores.assign(candidates.size(), Score{});
     for (std::size_t i = 0; i < candidates.size(); ++i) {
       const std::optional<Eigen::Vector4d>& X = candidates[i];
-      if (X && !turnsAnyBehind(*problem, obs, start, *X)) {
-        scores[i] = scoreOf(*problem, obs, *X, loss, bring_in_front);
+      if (X && !turnsAnyBehind(cameras, obs, start, *X)) {
+        scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
       }
     }
     // The basins worth refining: the start, the triangulation, infinity, and each depth of
@@ -300,16 +348,16 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
       Eigen::Vector4d X = basins[b].second;
       Score score = basins[b].first;
       if (b < refined) {
-        refinePoint(*problem, obs, basins[b].second, loss, &X, score.cost);
-        score = scoreOf(*problem, obs, X, loss, bring_in_front);
+        refinePoint(cameras, obs, basins[b].second, loss, &X, score.cost);
+        score = scoreOf(cameras, obs, X, loss, bring_in_front);
         // A refinement that the cost drove outward ends at a finite but huge depth (w of
         // 1e-10 and less): the point at infinity in its direction, when it ranks as well,
         // is where it belongs (the solve's boundary handling sees w = 0, not w = 1e-10).
         if (X(3) != 0.0) {
           const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
           const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
-          if (d.allFinite() && !turnsAnyBehind(*problem, obs, start, far)) {
-            const Score far_score = scoreOf(*problem, obs, far, loss, bring_in_front);
+          if (d.allFinite() && !turnsAnyBehind(cameras, obs, start, far)) {
+            const Score far_score = scoreOf(cameras, obs, far, loss, bring_in_front);
             if (far_score <= score) {
               X = far;
               score = far_score;
@@ -317,7 +365,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
           }
         }
       }
-      if (score < best) {
+      if (clearlyBetter(score, best)) {
         best = score;
         chosen = X;
       }
