@@ -706,8 +706,9 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
   report.structure_first = options.structure_first;
   if (options.structure_first) {
     const auto pass_start = std::chrono::steady_clock::now();
-    report.points_retriangulated = retriangulatePoints(
-        problem, loss.get(), options.points != PointModel::kCartesian, options.bring_in_front);
+    report.points_retriangulated =
+        retriangulatePoints(problem, loss.get(), options.points != PointModel::kCartesian,
+                            options.bring_in_front, options.threads);
     report.structure_first_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - pass_start).count();
   }

@@ -1,9 +1,11 @@
 #include "bundle_adjustment/triangulate.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -281,7 +283,7 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
 }
 
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bool at_infinity,
-                        bool bring_in_front) {
+                        bool bring_in_front, int threads) {
   std::vector<std::vector<int>> observations_of(problem->points.size());
   for (int k = 0; k < problem->numObservations(); ++k) {
     observations_of[static_cast<std::size_t>(
@@ -289,90 +291,102 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         .push_back(k);
   }
   const PosedCameras cameras(*problem);
-  int replaced = 0;
-  std::vector<std::optional<Eigen::Vector4d>> candidates;
-  std::vector<Score> scores;
-  std::vector<std::size_t> sweep_ends;
-  std::vector<std::pair<Score, Eigen::Vector4d>> basins;
-  for (std::size_t j = 0; j < problem->points.size(); ++j) {
-    const std::vector<int>& obs = observations_of[j];
-    if (obs.size() < 2) continue;
-    const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
-    const Eigen::Vector4d start = problem->points[j];
-    const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
-    // The candidates: the linear triangulation; the point at infinity along the mean
-    // observed ray (a far point whose triangulation the camera errors have thrown among the
-    // cameras fits its rays far better there, and the solve brings it in from infinity);
-    // the depth sweep along the first ray. (Not at infinity for a point model that cannot
-    // hold w = 0: a Cartesian point there starts from a far stand-in it barely leaves.)
-    candidates = {triangulateBal(*problem, obs, anchor, start)};
-    if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
-    // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
-    // near the principal plane of one camera may have its basin off the first ray).
-    sweep_ends.clear();
-    const std::size_t sweep_begin = candidates.size();
-    const std::size_t rays = std::min(obs.size(), kSweptRays);
-    for (std::size_t r = 0; r < rays; ++r) {
-      depthSweep(*problem, obs, rays > 1 ? r * (obs.size() - 1) / (rays - 1) : 0, &candidates);
-      sweep_ends.push_back(candidates.size());
-    }
-    scores.assign(candidates.size(), Score{});
-    for (std::size_t i = 0; i < candidates.size(); ++i) {
-      const std::optional<Eigen::Vector4d>& X = candidates[i];
-      if (X && !turnsAnyBehind(cameras, obs, start, *X)) {
-        scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
+  // Every point is its own problem (it reads the cameras and writes its own position):
+  // workers take the next point until none is left.
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> replaced{0};
+  const auto worker = [&] {
+    int replaced_here = 0;
+    std::vector<std::optional<Eigen::Vector4d>> candidates;
+    std::vector<Score> scores;
+    std::vector<std::size_t> sweep_ends;
+    std::vector<std::pair<Score, Eigen::Vector4d>> basins;
+    for (std::size_t j = next++; j < problem->points.size(); j = next++) {
+      const std::vector<int>& obs = observations_of[j];
+      if (obs.size() < 2) continue;
+      const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
+      const Eigen::Vector4d start = problem->points[j];
+      const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
+      // The candidates: the linear triangulation; the point at infinity along the mean
+      // observed ray (a far point whose triangulation the camera errors have thrown among the
+      // cameras fits its rays far better there, and the solve brings it in from infinity);
+      // the depth sweep along the first ray. (Not at infinity for a point model that cannot
+      // hold w = 0: a Cartesian point there starts from a far stand-in it barely leaves.)
+      candidates = {triangulateBal(*problem, obs, anchor, start)};
+      if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
+      // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
+      // near the principal plane of one camera may have its basin off the first ray).
+      sweep_ends.clear();
+      const std::size_t sweep_begin = candidates.size();
+      const std::size_t rays = std::min(obs.size(), kSweptRays);
+      for (std::size_t r = 0; r < rays; ++r) {
+        depthSweep(*problem, obs, rays > 1 ? r * (obs.size() - 1) / (rays - 1) : 0, &candidates);
+        sweep_ends.push_back(candidates.size());
       }
-    }
-    // The basins worth refining: the start, the triangulation, infinity, and each depth of
-    // the sweep that ranks above its neighbours (one per valley along the ray).
-    basins.clear();
-    if (std::isfinite(start_score.cost)) basins.emplace_back(start_score, start);
-    for (std::size_t i = 0; i < candidates.size(); ++i) {
-      if (!std::isfinite(scores[i].cost)) continue;
-      const bool first = i == sweep_begin ||
-                         std::find(sweep_ends.begin(), sweep_ends.end(), i) != sweep_ends.end();
-      const bool last = std::find(sweep_ends.begin(), sweep_ends.end(), i + 1) != sweep_ends.end();
-      const bool valley = i < sweep_begin || ((first || scores[i] <= scores[i - 1]) &&
-                                              (last || scores[i] <= scores[i + 1]));
-      if (valley) basins.emplace_back(scores[i], *candidates[i]);
-    }
-    const auto by_score = [](const auto& a, const auto& b) { return a.first < b.first; };
-    std::sort(basins.begin(), basins.end(), by_score);
-    // Points that may not reach infinity (Cartesian) keep the best candidate as it is; the
-    // others refine the kRefinedBasins best basins (no step turning a camera behind that
-    // has the basin's point in front) and keep the best result.
-    Score best = start_score;
-    Eigen::Vector4d chosen = start;
-    const std::size_t refined = at_infinity ? std::min(basins.size(), kRefinedBasins) : 0;
-    for (std::size_t b = 0; b < basins.size(); ++b) {
-      Eigen::Vector4d X = basins[b].second;
-      Score score = basins[b].first;
-      if (b < refined) {
-        refinePoint(cameras, obs, basins[b].second, loss, &X, score.cost);
-        score = scoreOf(cameras, obs, X, loss, bring_in_front);
-        // A refinement that the cost drove outward ends at a finite but huge depth (w of
-        // 1e-10 and less): the point at infinity in its direction, when it ranks as well,
-        // is where it belongs (the solve's boundary handling sees w = 0, not w = 1e-10).
-        if (X(3) != 0.0) {
-          const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
-          const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
-          if (d.allFinite() && !turnsAnyBehind(cameras, obs, start, far)) {
-            const Score far_score = scoreOf(cameras, obs, far, loss, bring_in_front);
-            if (far_score <= score) {
-              X = far;
-              score = far_score;
+      scores.assign(candidates.size(), Score{});
+      for (std::size_t i = 0; i < candidates.size(); ++i) {
+        const std::optional<Eigen::Vector4d>& X = candidates[i];
+        if (X && !turnsAnyBehind(cameras, obs, start, *X)) {
+          scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
+        }
+      }
+      // The basins worth refining: the start, the triangulation, infinity, and each depth of
+      // the sweep that ranks above its neighbours (one per valley along the ray).
+      basins.clear();
+      if (std::isfinite(start_score.cost)) basins.emplace_back(start_score, start);
+      for (std::size_t i = 0; i < candidates.size(); ++i) {
+        if (!std::isfinite(scores[i].cost)) continue;
+        const bool first = i == sweep_begin ||
+                           std::find(sweep_ends.begin(), sweep_ends.end(), i) != sweep_ends.end();
+        const bool last =
+            std::find(sweep_ends.begin(), sweep_ends.end(), i + 1) != sweep_ends.end();
+        const bool valley = i < sweep_begin || ((first || scores[i] <= scores[i - 1]) &&
+                                                (last || scores[i] <= scores[i + 1]));
+        if (valley) basins.emplace_back(scores[i], *candidates[i]);
+      }
+      const auto by_score = [](const auto& a, const auto& b) { return a.first < b.first; };
+      std::sort(basins.begin(), basins.end(), by_score);
+      // Points that may not reach infinity (Cartesian) keep the best candidate as it is; the
+      // others refine the kRefinedBasins best basins (no step turning a camera behind that
+      // has the basin's point in front) and keep the best result.
+      Score best = start_score;
+      Eigen::Vector4d chosen = start;
+      const std::size_t refined = at_infinity ? std::min(basins.size(), kRefinedBasins) : 0;
+      for (std::size_t b = 0; b < basins.size(); ++b) {
+        Eigen::Vector4d X = basins[b].second;
+        Score score = basins[b].first;
+        if (b < refined) {
+          refinePoint(cameras, obs, basins[b].second, loss, &X, score.cost);
+          score = scoreOf(cameras, obs, X, loss, bring_in_front);
+          // A refinement that the cost drove outward ends at a finite but huge depth (w of
+          // 1e-10 and less): the point at infinity in its direction, when it ranks as well,
+          // is where it belongs (the solve's boundary handling sees w = 0, not w = 1e-10).
+          if (X(3) != 0.0) {
+            const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
+            const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
+            if (d.allFinite() && !turnsAnyBehind(cameras, obs, start, far)) {
+              const Score far_score = scoreOf(cameras, obs, far, loss, bring_in_front);
+              if (far_score <= score) {
+                X = far;
+                score = far_score;
+              }
             }
           }
         }
+        if (clearlyBetter(score, best)) {
+          best = score;
+          chosen = X;
+        }
       }
-      if (clearlyBetter(score, best)) {
-        best = score;
-        chosen = X;
-      }
+      problem->points[j] = chosen;
+      if (chosen != start) ++replaced_here;
     }
-    problem->points[j] = chosen;
-    if (chosen != start) ++replaced;
-  }
+    replaced += replaced_here;
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
   return replaced;
 }
 

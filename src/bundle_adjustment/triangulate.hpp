@@ -1,6 +1,7 @@
 // The structure-first pass of the bundle adjuster: every point re-triangulated from its
 // observations with the cameras held (linear, homogeneous, so far points and points at
-// infinity come out as they are), kept when it fits its observations better than the start.
+// infinity come out as they are), swept in depth, refined on its own, and kept when it ranks
+// above the start (in front of more of its cameras, then a lower cost).
 #pragma once
 
 #include <optional>
@@ -32,18 +33,25 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
 std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
                                                    const std::vector<int>& observations);
 
-/// The structure-first pass: for every point with two or more observations, candidates are
-/// compared with the start and the one with the lowest reprojection cost 0.5 sum |r|^2 is
-/// kept: the triangulated point, the point at infinity along the mean ray
-/// (directionAtInfinity), and points along the first observation's ray at depths
-/// b 10^(i/4), i = -4 .. 20, b the widest distance from that camera's centre to another
-/// observing camera's (a coarse search over the depth that a far point's DLT cannot make).
-/// A candidate is discarded when it would put the point behind a camera that observes it
-/// in front (it may bring it in front of one it was behind). With a `loss` the cost is the
-/// robust one the solver minimizes, 0.5 sum rho(|r|^2). With `at_infinity` false (for a
-/// point model that cannot hold w = 0, as Cartesian points) the candidate at infinity is
-/// not tried. Returns the number of points replaced.
+/// The structure-first pass (docs/cheirality.md section 6), for every point with two or
+/// more observations, the cameras held. Candidates: the triangulated point, the point at
+/// infinity along the mean ray (directionAtInfinity), and points along the rays of up to
+/// three observations (first, middle, last) at depths b 10^(i/4), i = -4 .. 20, b the widest
+/// distance from that observation's camera to another observing camera's (a coarse search
+/// over the depth that a far point's DLT cannot make). A candidate is discarded when it
+/// would put the point behind a camera that observes it in front at the start (it may bring
+/// it in front of one it was behind). Positions rank by the number of the point's
+/// observations that have it behind their camera (with `bring_in_front`; otherwise not at
+/// all), then by the cost 0.5 sum rho(|r|^2) (rho the `loss`, or none). The three best of
+/// the start, the triangulation, infinity and each sweep depth that ranks above both its
+/// neighbours are refined by Levenberg-Marquardt on the point alone (no step turning a
+/// camera behind that has the point in front), and the best result replaces the start when
+/// it ranks above it beyond rounding; a refined result that ranks no worse at infinity in its
+/// direction is put there. With `at_infinity` false (a point model that cannot hold w = 0,
+/// as Cartesian points) neither infinity nor the refinement is tried. `threads` workers
+/// share the points (the result does not depend on it). Returns the number of points
+/// replaced.
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr,
-                        bool at_infinity = true, bool bring_in_front = true);
+                        bool at_infinity = true, bool bring_in_front = true, int threads = 1);
 
 }  // namespace quatfeat::bundle_adjustment

@@ -577,6 +577,19 @@ TEST(BundleAdjustmentRetriangulate, BringsAPointBehindAnObservingCameraInFront) 
   EXPECT_TRUE(std::isfinite(pointCosts(problem)[0]));
 }
 
+TEST(BundleAdjustmentRetriangulate, ThreadsShareThePointsWithoutChangingTheResult) {
+  BalProblem one = makeSyntheticProblem(6, 200, 1.0, 9);
+  perturbDepth(&one, 30.0, 2);
+  BalProblem three = one;
+  const ceres::HuberLoss huber(2.0);
+  const int replaced = retriangulatePoints(&one, &huber, true, true, 1);
+  EXPECT_GT(replaced, 0);
+  EXPECT_EQ(retriangulatePoints(&three, &huber, true, true, 3), replaced);
+  for (std::size_t j = 0; j < one.points.size(); ++j) {
+    EXPECT_EQ(one.points[j], three.points[j]) << "point " << j;
+  }
+}
+
 TEST(BundleAdjustmentRetriangulate, DubrovnikCostDoesNotIncrease) {
   QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
   BalProblem problem = readBalFile(path);
