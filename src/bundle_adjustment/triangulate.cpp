@@ -310,8 +310,8 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
       // The candidates: the linear triangulation; the point at infinity along the mean
       // observed ray (a far point whose triangulation the camera errors have thrown among the
       // cameras fits its rays far better there, and the solve brings it in from infinity);
-      // the depth sweep along the first ray. (Not at infinity for a point model that cannot
-      // hold w = 0: a Cartesian point there starts from a far stand-in it barely leaves.)
+      // the depth sweeps below. (Not at infinity for a point model that cannot hold w = 0:
+      // a Cartesian point there starts from a far stand-in it barely leaves.)
       candidates = {triangulateBal(*problem, obs, anchor, start)};
       if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
       // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
