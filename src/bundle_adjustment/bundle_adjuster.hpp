@@ -62,8 +62,9 @@ struct SolveOptions {
   /// point can still jump a principal plane in one step.
   bool keep_in_front = true;
   /// Structure-first pass before the solve: every point re-triangulated linearly from its
-  /// observations with the cameras as given, kept when it lowers the point's cost (with the
-  /// robust loss, when there is one) and turns it behind no camera that has it in front
+  /// observations with the cameras as given, swept in depth and refined on its own, and
+  /// moved where it ranks best (bring_in_front, then the cost with the robust loss, when
+  /// there is one) without turning behind a camera that has it in front
   /// (retriangulatePoints).
   bool structure_first = true;
   /// With structure_first: positions ranked first by how many of the point's observations

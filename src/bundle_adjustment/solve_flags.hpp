@@ -17,8 +17,9 @@ void addSolveModeFlags(CLI::App& app, Options* o) {
                   "enforce: homogeneous and inverse-depth points stop at infinity instead of "
                   "passing through it to the far side of their cameras; ignore: unconstrained");
   apps::addOnOff(app, "--structure-first", &o->structure_first,
-                 "before each solve, re-triangulate every point from its observations with the "
-                 "cameras as given, keeping it where that lowers its cost and keeps its side");
+                 "before each solve, re-triangulate, sweep and refine every point with the "
+                 "cameras as given, moving it where it ranks best without turning it behind a "
+                 "camera that has it in front");
   apps::addOnOff(app, "--bring-in-front", &o->bring_in_front,
                  "with --structure-first on: a point behind a camera that observes it is moved "
                  "where it is in front of more of them when a candidate is, before lowering "
