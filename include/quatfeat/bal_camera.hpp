@@ -9,9 +9,25 @@
 #include <Eigen/Core>
 
 #include "quatfeat/cheirality.hpp"
+#include "quatfeat/projection.hpp"
 #include "quatfeat/so3.hpp"
 
 namespace quatfeat {
+
+namespace internal {
+/// du/dP of the BAL pixel u = f d p at the camera point P, from p = -P_xy / P_z (px, py),
+/// r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2 and iz = 1 / P_z: du/dp = f (d I + 2 (k1 + 2 k2 r2)
+/// p p^T) times dp/dP = -perspectiveJacobian(-p, 1/P_z). Shared by BalCamera and the
+/// analytic costs (ceres/internal/bal_evaluate.hpp), which have px, py, r2, d at hand.
+inline Eigen::Matrix<double, 2, 3> balPixelJacobian(double f, double k1, double k2, double px,
+                                                    double py, double r2, double d, double iz) {
+  const double g = 2.0 * f * (k1 + 2.0 * k2 * r2);
+  Eigen::Matrix2d M;
+  M << f * d + g * px * px, g * px * py,  //
+      g * px * py, f * d + g * py * py;
+  return M * (-perspectiveJacobian(Eigen::Vector2d(-px, -py), iz));
+}
+}  // namespace internal
 
 /// The BAL camera block: [angle-axis omega (3), translation t (3), f, k1, k2].
 inline constexpr int kBalCameraSize = 9;
@@ -80,6 +96,16 @@ class BalCamera {
     const Eigen::Vector2d p = -P.head<2>() / P(2);
     const double r2 = p.squaredNorm();
     *u = focal() * (1.0 + r2 * (k1() + k2() * r2)) * p;
+    return true;
+  }
+  /// The same, with du/dP (2x3) in *J.
+  bool projectCameraPoint(const Eigen::Vector3d& P, Eigen::Vector2d* u,
+                          Eigen::Matrix<double, 2, 3>* J) const {
+    if (!projectCameraPoint(P, u)) return false;
+    const Eigen::Vector2d p = -P.head<2>() / P(2);
+    const double r2 = p.squaredNorm();
+    *J = internal::balPixelJacobian(focal(), k1(), k2(), p.x(), p.y(), r2,
+                                    1.0 + r2 * (k1() + k2() * r2), 1.0 / P(2));
     return true;
   }
 

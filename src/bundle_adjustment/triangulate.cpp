@@ -44,50 +44,89 @@ class PosedCameras {
     return R_[static_cast<std::size_t>(i)] * X.head<3>() +
            X(3) * BalCamera(problem_.camera(i)).translation();
   }
-  // BalCamera::inFront of camera i.
-  bool inFront(int i, const Eigen::Vector4d& X) const {
+  const Eigen::Matrix3d& rotation(int i) const { return R_[static_cast<std::size_t>(i)]; }
+  // BalCamera::inFront of camera i, from its camera point P of X (weight w).
+  static bool inFront(const Eigen::Vector3d& P, double w) {
     Eigen::Vector4d X_C;
-    X_C << cameraPoint(i, X), X(3);
+    X_C << P, w;
     return sideOf(X_C, -1) == Side::kInFront;
   }
-  // |u(X) - u_observed|^2 of observation k; empty where X is on its camera's plane.
-  std::optional<double> squaredError(int k, const Eigen::Vector4d& X) const {
-    const BalObservation& o = observation(k);
-    Eigen::Vector2d u;
-    if (!BalCamera(problem_.camera(o.camera)).projectCameraPoint(cameraPoint(o.camera, X), &u)) {
-      return std::nullopt;
-    }
-    return (u - Eigen::Vector2d(o.x, o.y)).squaredNorm();
-  }
+  bool inFront(int i, const Eigen::Vector4d& X) const { return inFront(cameraPoint(i, X), X(3)); }
 
  private:
   const BalProblem& problem_;
   std::vector<Eigen::Matrix3d> R_;
 };
 
-// 0.5 sum |r|^2 of one point over the given observations, with X in place of its position;
-// +infinity when an observation cannot be projected.
-double pointCost(const PosedCameras& cameras, const std::vector<int>& observations,
-                 const Eigen::Vector4d& X, const ceres::LossFunction* loss) {
-  double cost = 0.0;
-  for (const int k : observations) {
-    const std::optional<double> e2 = cameras.squaredError(k, X);
-    if (!e2) return std::numeric_limits<double>::infinity();
-    double rho[3] = {*e2, 1.0, 0.0};
-    if (loss != nullptr) loss->Evaluate(*e2, rho);
-    cost += 0.5 * rho[0];
+// Which of a point's observations (the same order) have X in front of their camera.
+std::vector<char> sidesOf(const PosedCameras& cameras, const std::vector<int>& observations,
+                          const Eigen::Vector4d& X) {
+  std::vector<char> front(observations.size());
+  for (std::size_t n = 0; n < observations.size(); ++n) {
+    front[n] = cameras.inFront(cameras.observation(observations[n]).camera, X) ? 1 : 0;
   }
-  return cost;
+  return front;
 }
 
-// Whether moving a point from `from` to `to` would put it behind (or on the principal
-// plane of) a camera among `observations` that has it in front now.
+// Whether X is behind (or on the principal plane of) a camera among `observations` that had
+// the point in front (`front`, from sidesOf at the position it would move from).
 bool turnsAnyBehind(const PosedCameras& cameras, const std::vector<int>& observations,
-                    const Eigen::Vector4d& from, const Eigen::Vector4d& to) {
-  return std::any_of(observations.begin(), observations.end(), [&](int k) {
-    const int i = cameras.observation(k).camera;
-    return cameras.inFront(i, from) && !cameras.inFront(i, to);
-  });
+                    const std::vector<char>& front, const Eigen::Vector4d& X) {
+  for (std::size_t n = 0; n < observations.size(); ++n) {
+    if (front[n] != 0 && !cameras.inFront(cameras.observation(observations[n]).camera, X)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+// How a position of one point ranks in the structure-first pass: first by the number of its
+// observations that have it behind their camera (fewer is better: a camera cannot see a
+// point behind it; always 0 when the pass does not bring points in front), then by cost.
+struct Score {
+  int behind = 0;
+  double cost = std::numeric_limits<double>::infinity();
+  bool operator<(const Score& o) const {
+    return behind != o.behind ? behind < o.behind : cost < o.cost;
+  }
+  bool operator<=(const Score& o) const { return !(o < *this); }
+};
+
+// a ranks above b by more than rounding (the pass and its callers evaluate the cost with
+// differently rounded projections: a point at its exact optimum stays where it is).
+bool clearlyBetter(const Score& a, const Score& b) {
+  if (a.behind != b.behind) return a.behind < b.behind;
+  return a.cost < b.cost - (1e-12 * b.cost + 1e-20);
+}
+
+// The score of X for one point: cost 0.5 sum rho(|r|^2) over its observations (+infinity
+// when one cannot be projected) and, when `count_behind`, how many have it behind.
+Score scoreOf(const PosedCameras& cameras, const std::vector<int>& observations,
+              const Eigen::Vector4d& X, const ceres::LossFunction* loss, bool count_behind) {
+  Score s;
+  s.cost = 0.0;
+  for (const int k : observations) {
+    const BalObservation& o = cameras.observation(k);
+    const Eigen::Vector3d P = cameras.cameraPoint(o.camera, X);
+    if (count_behind && !PosedCameras::inFront(P, X(3))) ++s.behind;
+    Eigen::Vector2d u;
+    if (!BalCamera(cameras.problem().camera(o.camera)).projectCameraPoint(P, &u)) {
+      s.cost = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const double e2 = (u - Eigen::Vector2d(o.x, o.y)).squaredNorm();
+    double rho[3] = {e2, 1.0, 0.0};
+    if (loss != nullptr) loss->Evaluate(e2, rho);
+    s.cost += 0.5 * rho[0];
+  }
+  return s;
+}
+
+// 0.5 sum rho(|r|^2) of one point over the given observations, with X in place of its
+// position; +infinity when an observation cannot be projected.
+double pointCost(const PosedCameras& cameras, const std::vector<int>& observations,
+                 const Eigen::Vector4d& X, const ceres::LossFunction* loss) {
+  return scoreOf(cameras, observations, X, loss, false).cost;
 }
 
 // Candidates along the ray of observation `along` (an index into `observations`): depths from
@@ -135,6 +174,7 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
                    const Eigen::Vector4d& from, const ceres::LossFunction* loss, Eigen::Vector4d* X,
                    double cost) {
   const FeatureQuaternionManifold chart;
+  const std::vector<char> front = sidesOf(cameras, observations, from);
   Eigen::Vector4d x = X->normalized();
   double lambda = 1e-4;
   for (int it = 0; it < kRefineIterations; ++it) {
@@ -144,12 +184,14 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     for (const int k : observations) {
       const BalObservation& o = cameras.observation(k);
-      const BalHomogeneousAnalyticCost residual(o.x, o.y);
-      const double* blocks[2] = {cameras.problem().camera(o.camera), x.data()};
-      Eigen::Vector2d r;
-      Eigen::Matrix<double, 2, 4, Eigen::RowMajor> J_X;
-      double* jacobians[2] = {nullptr, J_X.data()};
-      if (!residual.Evaluate(blocks, r.data(), jacobians)) return cost;
+      const BalCamera camera(cameras.problem().camera(o.camera));
+      Eigen::Vector2d u;
+      Eigen::Matrix<double, 2, 3> du_dP;
+      if (!camera.projectCameraPoint(cameras.cameraPoint(o.camera, x), &u, &du_dP)) return cost;
+      const Eigen::Vector2d r = u - Eigen::Vector2d(o.x, o.y);
+      // d r / d X = (du/dP) [R t], then through the chart: d r / d delta = (d r / d X) F.
+      Eigen::Matrix<double, 2, 4> J_X;
+      J_X << du_dP * cameras.rotation(o.camera), du_dP * camera.translation();
       double rho[3] = {r.squaredNorm(), 1.0, 0.0};
       if (loss != nullptr) loss->Evaluate(rho[0], rho);
       const Eigen::Matrix<double, 2, 3> J = J_X * F;
@@ -165,7 +207,7 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
       const Eigen::Vector3d delta = A.ldlt().solve(-g);
       Eigen::Vector4d trial;
       if (!delta.allFinite() || !chart.Plus(x.data(), delta.data(), trial.data()) ||
-          turnsAnyBehind(cameras, observations, from, trial)) {
+          turnsAnyBehind(cameras, observations, front, trial)) {
         lambda *= 10.0;
         continue;
       }
@@ -188,36 +230,6 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
   }
   *X = x;
   return cost;
-}
-
-// How a position of one point ranks in the structure-first pass: first by the number of its
-// observations that have it behind their camera (fewer is better: a camera cannot see a
-// point behind it; always 0 when the pass does not bring points in front), then by cost.
-struct Score {
-  int behind = 0;
-  double cost = std::numeric_limits<double>::infinity();
-  bool operator<(const Score& o) const {
-    return behind != o.behind ? behind < o.behind : cost < o.cost;
-  }
-  bool operator<=(const Score& o) const { return !(o < *this); }
-};
-
-// a ranks above b by more than rounding (the pass and its callers evaluate the cost with
-// differently rounded projections: a point at its exact optimum stays where it is).
-bool clearlyBetter(const Score& a, const Score& b) {
-  if (a.behind != b.behind) return a.behind < b.behind;
-  return a.cost < b.cost - (1e-12 * b.cost + 1e-20);
-}
-
-Score scoreOf(const PosedCameras& cameras, const std::vector<int>& observations,
-              const Eigen::Vector4d& X, const ceres::LossFunction* loss, bool bring_in_front) {
-  Score s;
-  s.cost = pointCost(cameras, observations, X, loss);
-  if (!bring_in_front) return s;
-  for (const int k : observations) {
-    if (!cameras.inFront(cameras.observation(k).camera, X)) ++s.behind;
-  }
-  return s;
 }
 
 }  // namespace
@@ -307,6 +319,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
       const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
       const Eigen::Vector4d start = problem->points[j];
       const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
+      const std::vector<char> start_front = sidesOf(cameras, obs, start);
       // The candidates: the linear triangulation; the point at infinity along the mean
       // observed ray (a far point whose triangulation the camera errors have thrown among the
       // cameras fits its rays far better there, and the solve brings it in from infinity);
@@ -326,7 +339,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
       scores.assign(candidates.size(), Score{});
       for (std::size_t i = 0; i < candidates.size(); ++i) {
         const std::optional<Eigen::Vector4d>& X = candidates[i];
-        if (X && !turnsAnyBehind(cameras, obs, start, *X)) {
+        if (X && !turnsAnyBehind(cameras, obs, start_front, *X)) {
           scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
         }
       }
@@ -364,7 +377,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
           if (X(3) != 0.0) {
             const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
             const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
-            if (d.allFinite() && !turnsAnyBehind(cameras, obs, start, far)) {
+            if (d.allFinite() && !turnsAnyBehind(cameras, obs, start_front, far)) {
               const Score far_score = scoreOf(cameras, obs, far, loss, bring_in_front);
               if (far_score <= score) {
                 X = far;

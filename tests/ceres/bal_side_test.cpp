@@ -102,6 +102,41 @@ TEST(BalCamera, PointsAtInfinityTakeTheSideOfTheirDirection) {
   }
 }
 
+// du/dP of projectCameraPoint against central differences, at depths 1e-3 to 1e9 in front
+// of the camera and behind it, near the optical axis and far off it (|p| up to 0.6).
+TEST(BalCamera, ProjectionJacobianMatchesCentralDifferences) {
+  test::Random rng(13);
+  std::uniform_real_distribution<double> offset(-0.42, 0.42);
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::vector<double> camera = randomCamera(rng);
+    const BalCamera view(camera.data());
+    for (const double depth : {1e-3, 1.0, 1e3, 1e9, -1e-3, -1.0, -1e9}) {
+      const Eigen::Vector3d P =
+          depth * Eigen::Vector3d(offset(rng.engine()), offset(rng.engine()), -1.0);
+      Eigen::Vector2d u, u_plain;
+      Eigen::Matrix<double, 2, 3> J;
+      ASSERT_TRUE(view.projectCameraPoint(P, &u, &J));
+      ASSERT_TRUE(view.projectCameraPoint(P, &u_plain));
+      EXPECT_EQ(u, u_plain);
+      const double h = 1e-6 * std::abs(depth);
+      Eigen::Matrix<double, 2, 3> J_numeric;
+      for (int c = 0; c < 3; ++c) {
+        Eigen::Vector3d step = Eigen::Vector3d::Zero();
+        step(c) = h;
+        Eigen::Vector2d plus, minus;
+        ASSERT_TRUE(view.projectCameraPoint(P + step, &plus));
+        ASSERT_TRUE(view.projectCameraPoint(P - step, &minus));
+        J_numeric.col(c) = (plus - minus) / (2.0 * h);
+      }
+      EXPECT_LT((J - J_numeric).norm(), 1e-6 * J.norm()) << "depth " << depth;
+    }
+    Eigen::Vector2d u(7.0, 7.0);
+    Eigen::Matrix<double, 2, 3> J = Eigen::Matrix<double, 2, 3>::Constant(7.0);
+    EXPECT_FALSE(view.projectCameraPoint(Eigen::Vector3d(1.0, 2.0, 0.0), &u, &J));
+    EXPECT_EQ(u, Eigen::Vector2d(7.0, 7.0));  // untouched on the principal plane
+  }
+}
+
 // Depths from 1e-3 to 1e9 and infinity, both signs of the stored weight.
 TEST(CeresBalSide, InFrontCostIsTheSameCostInFrontAndFailsElsewhere) {
   test::Random rng(13);

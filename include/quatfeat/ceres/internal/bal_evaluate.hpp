@@ -33,9 +33,9 @@ struct BalRotation : So3Coefficients<double> {
 /// when the point does not meet `side` (balMeets).
 ///
 /// Rotation: d(R x)/d omega = -[R x]x J_l(omega), from Exp(omega + d) = Exp(J_l d) Exp(omega).
-/// Projection: with p = -P/P_z, r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2,
-///   du/dp = f (d I + 2 (k1 + 2 k2 r2) p p^T),  dp/dP = [-1/P_z, 0, P_x/P_z^2; 0, -1/P_z,
-///   P_y/P_z^2], du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p, du/dt = (du/dP) w.
+/// Projection: with p = -P/P_z, r2 = |p|^2, d = 1 + k1 r2 + k2 r2^2, du/dP is
+///   balPixelJacobian (bal_camera.hpp), du/df = d p, du/dk1 = f r2 p, du/dk2 = f r2^2 p,
+///   du/dt = (du/dP) w.
 inline bool balEvaluate(const double* camera, const double* x, double w, const double* observed,
                         double* residual, double* J_r_camera, Eigen::Matrix<double, 2, 3>* J_r_P,
                         Eigen::Matrix3d* R_out, BalSide side = BalSide::kAny) {
@@ -56,15 +56,8 @@ inline bool balEvaluate(const double* camera, const double* x, double w, const d
   residual[1] = f * d * py - observed[1];
   if (J_r_camera == nullptr) return true;
 
-  // du/dp (2x2, symmetric) and dp/dP (2x3): p = -y for the projection y = P_xy / P_z, so
-  // dp/dP = -perspectiveJacobian(y, 1/P_z).
-  const double iz = 1.0 / P(2);
-  const double g = 2.0 * f * (k1 + 2.0 * k2 * r2);
-  Eigen::Matrix2d M;
-  M << f * d + g * px * px, g * px * py,  //
-      g * px * py, f * d + g * py * py;
-  const Eigen::Matrix<double, 2, 3> D = -perspectiveJacobian(Eigen::Vector2d(-px, -py), iz);
-  const Eigen::Matrix<double, 2, 3> A = M * D;  // du/dP
+  const Eigen::Matrix<double, 2, 3> A =
+      balPixelJacobian(f, k1, k2, px, py, r2, d, 1.0 / P(2));  // du/dP
   *J_r_P = A;
 
   const Eigen::Matrix3d K = skew(omega);
