@@ -92,6 +92,7 @@ def main():
     switches = "".join(f", {name} {'on' if data[key] else 'off'}"
                        for name, key in (("structure-first", "structure_first"),
                                          ("bring-in-front", "bring_in_front"),
+                                         ("repair", "repair"),
                                          ("hold-at-infinity", "hold_at_infinity"),
                                          ("keep-in-front", "keep_in_front"))
                        if key in data)

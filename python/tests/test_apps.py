@@ -10,9 +10,8 @@ import pytest
 import quatfeat
 
 # Wall-clock figures, which differ from run to run.
-TIMING_KEYS = {"solve_seconds", "structure_first_seconds", "seconds_per_iteration",
-               "cpu_seconds_per_iteration",
-               "seconds", "cpu_seconds"}
+TIMING_KEYS = {"solve_seconds", "structure_first_seconds", "repair_seconds",
+               "seconds_per_iteration", "cpu_seconds_per_iteration", "seconds", "cpu_seconds"}
 
 
 def _run_cli(binary, args, json_path):

@@ -138,15 +138,14 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
 
   out << format(
       "%s: %zu problem(s), max-iterations %d, seeds %d from %u, threads %d, "
-      "cheirality %s, structure-first %s, bring-in-front %s, hold-at-infinity %s, keep-in-front "
-      "%s, "
-      "loss %s\n  "
+      "cheirality %s, structure-first %s, bring-in-front %s, repair %s, hold-at-infinity %s, "
+      "keep-in-front %s, loss %s\n  "
       "success: final "
       "cost within %g (relative) or %g (absolute) of the reference, no observation that "
       "started in front of its camera ended behind it\n\n",
       kName, problems.size(), options.max_iterations, options.seeds,
       static_cast<unsigned>(options.seed), options.threads, ba::toString(options.cheirality),
-      onOff(options.structure_first), onOff(options.bring_in_front),
+      onOff(options.structure_first), onOff(options.bring_in_front), onOff(options.repair),
       onOff(options.hold_at_infinity), onOff(options.keep_in_front), options.loss.c_str(),
       ba::kSuccessTolerance, ba::kSuccessFloor);
   ba::writeTable(results, out);

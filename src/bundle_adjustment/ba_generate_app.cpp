@@ -198,7 +198,7 @@ void printTable(std::ostream& out, const Options& o, const ba::StressProblem& p,
   const char* row = "  %-50s %d\n";
   out << format(row, "start: observations behind their camera", s.behind_camera_start);
   out << format(row, "start: points behind a camera that sees them", s.points_starting_behind);
-  out << format(row, "start: points not triangulated (perturbed truth)", s.points_not_triangulated);
+  out << format(row, "start: points not triangulated (at infinity)", s.points_not_triangulated);
   out << format("  %-50s %.3f\n", "start: median reprojection error [px]", s.start_median_px);
   out << format("  %-50s %.2f + %.2f\n", "generated + written in [s]", seconds.first,
                 seconds.second);

@@ -83,6 +83,7 @@ SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel p
   o.cheirality = options.cheirality;
   o.structure_first = options.structure_first;
   o.bring_in_front = options.bring_in_front;
+  o.repair = options.repair;
   o.hold_at_infinity = options.hold_at_infinity;
   o.keep_in_front = options.keep_in_front;
   o.max_iterations = options.max_iterations;
@@ -323,6 +324,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["cheirality"] = toString(o.cheirality);
   j["structure_first"] = o.structure_first;
   j["bring_in_front"] = o.bring_in_front;
+  j["repair"] = o.repair;
   j["hold_at_infinity"] = o.hold_at_infinity;
   j["keep_in_front"] = o.keep_in_front;
   j["loss"] = o.loss;

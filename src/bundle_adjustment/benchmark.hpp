@@ -58,6 +58,8 @@ struct BenchmarkOptions {
   bool structure_first = true;
   /// SolveOptions::bring_in_front of every solve.
   bool bring_in_front = true;
+  /// SolveOptions::repair of every solve.
+  bool repair = true;
   /// SolveOptions::hold_at_infinity of every solve (quaternion and inverse-depth points with
   /// cheirality enforced: the active set at infinity).
   bool hold_at_infinity = true;

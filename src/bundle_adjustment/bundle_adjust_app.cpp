@@ -312,6 +312,7 @@ nlohmann::json summaryJson(const Options& f, const Input& in, const Solved& s) {
   j["keep_in_front"] = f.solve.keep_in_front;
   j["structure_first"] = f.solve.structure_first;
   j["bring_in_front"] = f.solve.bring_in_front;
+  j["repair"] = f.solve.repair;
   j["solver"] = f.solve.linear_solver;
   j["threads"] = f.solve.threads;
   j["loss"] = f.solve.loss;

@@ -27,16 +27,26 @@ namespace {
 // The Cartesian model cannot hold a point at infinity: it gets this far surrogate, along
 // the direction, from the first observing camera.
 constexpr double kInfinitySurrogateDistance = 1e8;
+// The repair round (SolveOptions::repair): at most this many resumed solves, each when the
+// point refinement lowers the cost by more than this fraction of it.
+constexpr int kRepairRounds = 2;
+constexpr double kRepairGain = 1e-5;
 
 class TraceCallback final : public ceres::IterationCallback {
  public:
-  TraceCallback(std::vector<IterationRecord>* trace, const std::function<void(int, double)>* hook)
-      : trace_(trace), hook_(hook) {}
+  /// A resumed solve (the repair round) numbers its iterations and times after those of
+  /// the solves before it: `iteration_offset`, `seconds_offset`.
+  TraceCallback(std::vector<IterationRecord>* trace, const std::function<void(int, double)>* hook,
+                int iteration_offset = 0, double seconds_offset = 0.0)
+      : trace_(trace),
+        hook_(hook),
+        iteration_offset_(iteration_offset),
+        seconds_offset_(seconds_offset) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    trace_->push_back({s.iteration, s.cost, s.gradient_max_norm, s.step_norm,
-                       s.cumulative_time_in_seconds, s.step_is_successful});
+    trace_->push_back({s.iteration + iteration_offset_, s.cost, s.gradient_max_norm, s.step_norm,
+                       s.cumulative_time_in_seconds + seconds_offset_, s.step_is_successful});
     if (s.iteration == 0) cpu_at_start_ = std::clock();
-    if (*hook_ && s.iteration > 0) (*hook_)(s.iteration, s.cost);
+    if (*hook_ && s.iteration > 0) (*hook_)(s.iteration + iteration_offset_, s.cost);
     return ceres::SOLVER_CONTINUE;
   }
   /// Process CPU time when iteration 0 (preprocessing, first evaluation) was done.
@@ -46,6 +56,8 @@ class TraceCallback final : public ceres::IterationCallback {
   std::clock_t cpu_at_start_ = 0;
   std::vector<IterationRecord>* trace_;
   const std::function<void(int, double)>* hook_;
+  int iteration_offset_;
+  double seconds_offset_;
 };
 
 std::unique_ptr<ceres::LossFunction> makeLoss(const std::string& name, double scale) {
@@ -482,9 +494,12 @@ ceres::LinearSolverType parseLinearSolver(const std::string& name) {
   return type;
 }
 
-// Joint Levenberg-Marquardt over all cameras and points (one trust region).
+// Joint Levenberg-Marquardt over all cameras and points (one trust region). `report` gets
+// the solve's figures; a resumed solve (the repair round) passes the iterations and seconds
+// of the solves before it.
 void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& options,
-                ceres::LossFunction* loss, SolveReport* report) {
+                ceres::LossFunction* loss, SolveReport* report, int iteration_offset = 0,
+                double seconds_offset = 0.0) {
   const ceres::LinearSolverType linear_solver = parseLinearSolver(options.linear_solver);
   PointManifolds manifolds(options);
   SharedIntrinsics intrinsics(*problem, options);
@@ -534,7 +549,7 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   solver_options.num_threads = options.threads;
   solver_options.minimizer_progress_to_stdout = options.verbose;
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
-  TraceCallback callback(&report->trace, &options.on_progress);
+  TraceCallback callback(&report->trace, &options.on_progress, iteration_offset, seconds_offset);
   solver_options.callbacks.push_back(&callback);
 
   ceres::Solver::Summary summary;
@@ -680,6 +695,61 @@ void validateIntrinsicsGroups(const BalProblem& problem, const SolveOptions& opt
 
 }  // namespace
 
+namespace {
+
+// The repair round (SolveOptions::repair) after a joint solve whose points are in *problem.
+void repairRounds(BalProblem* problem, const SolveOptions& options, ceres::LossFunction* loss,
+                  SolveReport* report) {
+  for (int round = 0; round < kRepairRounds; ++round) {
+    const int left = options.max_iterations - report->iterations;
+    if (left <= 0) return;
+    const std::vector<Eigen::Vector4d> solved = problem->points;
+    int moved = 0;
+    const auto polish_start = std::chrono::steady_clock::now();
+    const double gain =
+        polishPoints(problem, loss, options.bring_in_front, options.threads, &moved);
+    report->repair_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - polish_start).count();
+    if (!(gain > kRepairGain * report->final_cost)) {
+      problem->points = solved;  // not worth a solve: the solve's own result stands
+      return;
+    }
+    PointBlocks points;
+    try {
+      points = toPointBlocks(problem, options.points);
+    } catch (const std::invalid_argument&) {
+      problem->points = solved;  // a point the model cannot hold (on its anchor's plane)
+      return;
+    }
+    report->points_repaired += moved;
+    ++report->repair_rounds;
+    SolveOptions resumed = options;
+    resumed.max_iterations = left;
+    SolveReport next;
+    const double seconds = report->trace.empty() ? 0.0 : report->trace.back().cumulative_seconds;
+    solveJoint(problem, &points, resumed, loss, &next, report->iterations, seconds);
+    fromPointBlocks(points, problem);
+    const int total = report->iterations + next.iterations;
+    if (total > 0) {
+      const auto weighted = [&](double a, double b) {
+        return (a * report->iterations + b * next.iterations) / total;
+      };
+      report->seconds_per_iteration =
+          weighted(report->seconds_per_iteration, next.seconds_per_iteration);
+      report->cpu_seconds_per_iteration =
+          weighted(report->cpu_seconds_per_iteration, next.cpu_seconds_per_iteration);
+    }
+    report->iterations = total;
+    report->final_cost = next.final_cost;
+    report->solve_seconds += next.solve_seconds;
+    report->termination = next.termination;
+    report->message = next.message;
+    report->trace.insert(report->trace.end(), next.trace.begin(), next.trace.end());
+  }
+}
+
+}  // namespace
+
 int progressUnits(const BalProblem& problem, const SolveOptions& options) {
   return options.fix_cameras && options.structure_solver == StructureSolver::kPerPoint
              ? problem.numPoints()
@@ -716,11 +786,15 @@ SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& optio
 
   if (options.fix_cameras && options.structure_solver == StructureSolver::kPerPoint) {
     solvePerPoint(problem, &points, options, loss.get(), &report);
+    fromPointBlocks(points, problem);
   } else {
     solveJoint(problem, &points, options, loss.get(), &report);
+    fromPointBlocks(points, problem);
+    if (options.repair && options.points != PointModel::kCartesian &&
+        options.points != PointModel::kSphere) {
+      repairRounds(problem, options, loss.get(), &report);
+    }
   }
-
-  fromPointBlocks(points, problem);
   report.rms_reprojection_error = rmsReprojectionError(*problem, &report.failed_projections_final);
   report.behind_camera_final = countBehindCamera(*problem);
   report.points_at_infinity_final =

@@ -73,6 +73,13 @@ struct SolveOptions {
   /// solves from any start of the point share one side of every camera); off: by cost only
   /// (a point keeps a cheaper position behind a camera).
   bool bring_in_front = true;
+  /// Joint solves of quaternion and inverse-depth points: the repair round. When the solve
+  /// ends, every point is refined on its own with the cameras held (polishPoints: no step
+  /// turning a camera behind that has it in front); when that lowers the cost by more than
+  /// kRepairGain of it, the solve resumes from there with what is left of max_iterations
+  /// (at most kRepairRounds times). A joint trust region can leave a point on a slope of its
+  /// own cost that the whole cost no longer sees (docs/cheirality.md section 6).
+  bool repair = true;
   bool fix_cameras = false;
   /// Intrinsics (f, k1, k2 of the camera blocks). Empty, BAL's convention: every camera
   /// refines its own. Otherwise one entry per camera, the index of its intrinsics group:
@@ -133,6 +140,9 @@ struct SolveReport {
   int failed_projections_final = 0;  // observations on a camera plane at the end
   int points_at_infinity_final = 0;  // points with w == 0 at the end (neither side)
   int points_retriangulated = 0;     // replaced by the structure-first pass
+  int repair_rounds = 0;             // solves resumed by the repair round
+  int points_repaired = 0;           // points the repair rounds moved (summed over rounds)
+  double repair_seconds = 0.0;       // wall time of the repair rounds' point refinements
   /// Points whose side of some observing camera (in front / behind or on its principal
   /// plane) differs between the start (the input, before the structure-first pass) and the
   /// end, in either direction: a homogeneous point gets there through infinity or across

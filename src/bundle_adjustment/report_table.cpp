@@ -35,6 +35,7 @@ std::vector<ReportItem> reportItems(const SolveReport& r) {
   const std::vector<ReportItem> rest = {
       {"structure_first_seconds", "structure-first time [s]",
        format("%.4f", r.structure_first_seconds), r.structure_first_seconds},
+      {"repair_seconds", "repair time [s]", format("%.4f", r.repair_seconds), r.repair_seconds},
       {"solve_seconds", "solve time [s]", format("%.4f", r.solve_seconds), r.solve_seconds},
       {"seconds_per_iteration", "time per iteration [s]", format("%.5f", r.seconds_per_iteration),
        r.seconds_per_iteration},
@@ -48,6 +49,10 @@ std::vector<ReportItem> reportItems(const SolveReport& r) {
        std::to_string(r.behind_camera_final), r.behind_camera_final},
       {"points_retriangulated", "points re-triangulated first",
        std::to_string(r.points_retriangulated), r.points_retriangulated},
+      {"repair_rounds", "solves resumed by the repair round", std::to_string(r.repair_rounds),
+       r.repair_rounds},
+      {"points_repaired", "points the repair round moved", std::to_string(r.points_repaired),
+       r.points_repaired},
       {"points_at_infinity_final", "points at infinity final",
        std::to_string(r.points_at_infinity_final), r.points_at_infinity_final},
       {"observations_kept_in_front", "observations kept in front",

@@ -24,6 +24,10 @@ void addSolveModeFlags(CLI::App& app, Options* o) {
                  "with --structure-first on: a point behind a camera that observes it is moved "
                  "where it is in front of more of them when a candidate is, before lowering "
                  "its cost");
+  apps::addOnOff(app, "--repair", &o->repair,
+                 "joint solves of quaternion and inverse-depth points: when the solve ends, "
+                 "refine every point alone with the cameras held and resume the solve if that "
+                 "lowered the cost by more than 1e-5 of it (twice at most)");
   apps::addOnOff(app, "--keep-in-front", &o->keep_in_front,
                  "with --cheirality enforce and quaternion or inverse-depth points: no step may "
                  "put an observation that is in front of its camera at the start behind it");

@@ -31,7 +31,6 @@ enum Stream : std::uint64_t {
   kPointStream = 3,
   kObservationStream = 4,
   kKindStream = 5,
-  kPointStartStream = 6,
 };
 
 constexpr int kRigSize = 5;
@@ -238,22 +237,6 @@ std::vector<StressPointKind> pointKinds(const StressOptions& o) {
   return kinds;
 }
 
-// The start of a point that does not triangulate: the truth moved by ~5% of its distance
-// from its first camera, or a direction turned by ~0.01 rad.
-Eigen::Vector4d perturbedTruth(const StressOptions& o, int j, const Eigen::Vector4d& X,
-                               const double* first_camera) {
-  RandomStream rng(o.seed, kPointStartStream, static_cast<std::uint64_t>(j));
-  const Eigen::Vector3d g(rng.normal(), rng.normal(), rng.normal());
-  if (X(3) == 0.0) {
-    Eigen::Vector4d turned;
-    turned << (X.head<3>() + 0.01 * g).normalized(), 0.0;
-    return turned;
-  }
-  const Eigen::Vector3d p = X.head<3>() / X(3);
-  const double distance = (p - cameraCentre(first_camera)).norm();
-  return (p + 0.05 * distance * g / std::sqrt(3.0)).homogeneous();
-}
-
 }  // namespace
 
 const char* toString(StressPointKind kind) {
@@ -364,7 +347,9 @@ StressProblem makeStressProblem(const StressOptions& o, const std::function<void
   begin[kinds.size()] = truth.observations.size();
 
   // The start points: linear triangulation from the perturbed cameras, on the side of the
-  // first observing camera that it looks at; the perturbed truth where that fails.
+  // first observing camera that it looks at; where that fails (a finite point behind that
+  // camera: rays that diverge), the point at infinity along the mean observed ray, as a
+  // pipeline with homogeneous points would start it (nothing of the truth).
   std::vector<int> track;
   for (std::size_t j = 0; j < kinds.size(); ++j) {
     track.resize(begin[j + 1] - begin[j]);
@@ -375,8 +360,8 @@ StressProblem makeStressProblem(const StressOptions& o, const std::function<void
     const std::optional<Eigen::Vector4d> X =
         triangulateBal(start, track, first, Eigen::Vector4d(axis.x(), axis.y(), axis.z(), 0.0));
     s.labels[j].triangulated = X.has_value();
-    const Eigen::Vector4d guess =
-        X ? *X : perturbedTruth(o, static_cast<int>(j), truth.points[j], first_camera);
+    const std::optional<Eigen::Vector4d> far = X ? X : directionAtInfinity(start, track);
+    const Eigen::Vector4d guess = far ? *far : Eigen::Vector4d(axis.x(), axis.y(), axis.z(), 0.0);
     start.points[j] = balFilePoint(guess, first_camera).homogeneous();
     for (const int k : track) {
       const BalObservation& obs = start.observations[static_cast<std::size_t>(k)];

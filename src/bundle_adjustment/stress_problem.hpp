@@ -61,7 +61,7 @@ struct StressPointLabel {
   double depth_ratio = 0.0;  // |depth| / |lateral| there (0 for points at infinity)
   int observations = 0;
   int outliers = 0;            // of its observations
-  bool triangulated = false;   // false: the start is the perturbed truth
+  bool triangulated = false;   // false: the start is at infinity along the mean observed ray
   bool starts_behind = false;  // the start is behind one of its observing cameras
 };
 

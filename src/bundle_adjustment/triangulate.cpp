@@ -204,10 +204,27 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
       // barely see, as the depth of a far point, is damped too).
       Eigen::Matrix3d A = H;
       A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9 * H.trace());
-      const Eigen::Vector3d delta = A.ldlt().solve(-g);
+      Eigen::Vector3d delta = A.ldlt().solve(-g);
       Eigen::Vector4d trial;
-      if (!delta.allFinite() || !chart.Plus(x.data(), delta.data(), trial.data()) ||
-          turnsAnyBehind(cameras, observations, front, trial)) {
+      bool feasible = delta.allFinite() && chart.Plus(x.data(), delta.data(), trial.data()) &&
+                      !turnsAnyBehind(cameras, observations, front, trial);
+      if (!feasible && x(3) == 0.0) {
+        // A point at infinity whose step would pass through it (to the far side of its
+        // cameras) is held there, as the solve's active set holds it: the step solves the
+        // same damped system within the plane at infinity. Exp(d) (x) [v; 0] has weight
+        // -sin|d| (d/|d|) . v (docs/math.md section 2), so the steps d orthogonal to v are
+        // exactly those that keep w = 0.
+        const Eigen::Vector3d n = x.head<3>().normalized();
+        const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
+        delta = (P * A * P + n * n.transpose()).ldlt().solve(-(P * g));
+        feasible = delta.allFinite() && chart.Plus(x.data(), delta.data(), trial.data());
+        if (feasible) {
+          trial(3) = 0.0;
+          trial.normalize();
+          feasible = !turnsAnyBehind(cameras, observations, front, trial);
+        }
+      }
+      if (!feasible) {
         lambda *= 10.0;
         continue;
       }
@@ -231,6 +248,64 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
   *X = x;
   return cost;
 }
+
+// Refines the basin at *X (score *score) by refinePoint and, when the cost drove it outward
+// to a finite but huge depth (w of 1e-10 and less), puts it at infinity in its direction if
+// that ranks as well (the solve's boundary handling sees w = 0, not w = 1e-10). No position
+// it takes is behind a camera that has the point in front at the start (`start_front`).
+void refineBasin(const PosedCameras& cameras, const std::vector<int>& observations,
+                 const std::vector<char>& start_front, const ceres::LossFunction* loss,
+                 bool bring_in_front, Eigen::Vector4d* X, Score* score) {
+  const Eigen::Vector4d from = *X;
+  refinePoint(cameras, observations, from, loss, X, score->cost);
+  *score = scoreOf(cameras, observations, *X, loss, bring_in_front);
+  if ((*X)(3) == 0.0) return;
+  const Eigen::Vector3d d = ((*X)(3) < 0.0 ? -1.0 : 1.0) * X->head<3>().normalized();
+  const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
+  if (!d.allFinite() || turnsAnyBehind(cameras, observations, start_front, far)) return;
+  const Score far_score = scoreOf(cameras, observations, far, loss, bring_in_front);
+  if (far_score <= *score) {
+    *X = far;
+    *score = far_score;
+  }
+}
+
+// Runs body(j, observations of j, scratch) for every point j with two or more observations,
+// `threads` workers taking the next point until none is left (every point is its own
+// problem: it reads the cameras and writes only its own position), each with its own
+// Scratch. Returns the number of calls that returned true.
+template <typename Scratch, typename Body>
+int forEachTrack(const BalProblem& problem, int threads, Body body) {
+  std::vector<std::vector<int>> observations_of(problem.points.size());
+  for (int k = 0; k < problem.numObservations(); ++k) {
+    observations_of[static_cast<std::size_t>(
+                        problem.observations[static_cast<std::size_t>(k)].point)]
+        .push_back(k);
+  }
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> count{0};
+  const auto worker = [&] {
+    Scratch scratch;
+    int here = 0;
+    for (std::size_t j = next++; j < problem.points.size(); j = next++) {
+      if (observations_of[j].size() >= 2 && body(j, observations_of[j], scratch)) ++here;
+    }
+    count += here;
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  return count;
+}
+
+// The structure-first pass's per-worker buffers.
+struct PassScratch {
+  std::vector<std::optional<Eigen::Vector4d>> candidates;
+  std::vector<Score> scores;
+  std::vector<std::size_t> sweep_ends;
+  std::vector<std::pair<Score, Eigen::Vector4d>> basins;
+};
 
 }  // namespace
 
@@ -296,111 +371,98 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
 
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bool at_infinity,
                         bool bring_in_front, int threads) {
-  std::vector<std::vector<int>> observations_of(problem->points.size());
-  for (int k = 0; k < problem->numObservations(); ++k) {
-    observations_of[static_cast<std::size_t>(
-                        problem->observations[static_cast<std::size_t>(k)].point)]
-        .push_back(k);
-  }
   const PosedCameras cameras(*problem);
-  // Every point is its own problem (it reads the cameras and writes its own position):
-  // workers take the next point until none is left.
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> replaced{0};
-  const auto worker = [&] {
-    int replaced_here = 0;
-    std::vector<std::optional<Eigen::Vector4d>> candidates;
-    std::vector<Score> scores;
-    std::vector<std::size_t> sweep_ends;
-    std::vector<std::pair<Score, Eigen::Vector4d>> basins;
-    for (std::size_t j = next++; j < problem->points.size(); j = next++) {
-      const std::vector<int>& obs = observations_of[j];
-      if (obs.size() < 2) continue;
-      const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
-      const Eigen::Vector4d start = problem->points[j];
-      const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
-      const std::vector<char> start_front = sidesOf(cameras, obs, start);
-      // The candidates: the linear triangulation; the point at infinity along the mean
-      // observed ray (a far point whose triangulation the camera errors have thrown among the
-      // cameras fits its rays far better there, and the solve brings it in from infinity);
-      // the depth sweeps below. (Not at infinity for a point model that cannot hold w = 0:
-      // a Cartesian point there starts from a far stand-in it barely leaves.)
-      candidates = {triangulateBal(*problem, obs, anchor, start)};
-      if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
-      // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
-      // near the principal plane of one camera may have its basin off the first ray).
-      sweep_ends.clear();
-      const std::size_t sweep_begin = candidates.size();
-      const std::size_t rays = std::min(obs.size(), kSweptRays);
-      for (std::size_t r = 0; r < rays; ++r) {
-        depthSweep(*problem, obs, rays > 1 ? r * (obs.size() - 1) / (rays - 1) : 0, &candidates);
-        sweep_ends.push_back(candidates.size());
-      }
-      scores.assign(candidates.size(), Score{});
-      for (std::size_t i = 0; i < candidates.size(); ++i) {
-        const std::optional<Eigen::Vector4d>& X = candidates[i];
-        if (X && !turnsAnyBehind(cameras, obs, start_front, *X)) {
-          scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
+  return forEachTrack<PassScratch>(
+      *problem, threads, [&](std::size_t j, const std::vector<int>& obs, PassScratch& scratch) {
+        auto& [candidates, scores, sweep_ends, basins] = scratch;
+        const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
+        const Eigen::Vector4d start = problem->points[j];
+        const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
+        const std::vector<char> start_front = sidesOf(cameras, obs, start);
+        // The candidates: the linear triangulation; the point at infinity along the mean
+        // observed ray (a far point whose triangulation the camera errors have thrown among the
+        // cameras fits its rays far better there, and the solve brings it in from infinity);
+        // the depth sweeps below. (Not at infinity for a point model that cannot hold w = 0:
+        // a Cartesian point there starts from a far stand-in it barely leaves.)
+        candidates = {triangulateBal(*problem, obs, anchor, start)};
+        if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
+        // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
+        // near the principal plane of one camera may have its basin off the first ray).
+        sweep_ends.clear();
+        const std::size_t sweep_begin = candidates.size();
+        const std::size_t rays = std::min(obs.size(), kSweptRays);
+        for (std::size_t r = 0; r < rays; ++r) {
+          depthSweep(*problem, obs, rays > 1 ? r * (obs.size() - 1) / (rays - 1) : 0, &candidates);
+          sweep_ends.push_back(candidates.size());
         }
-      }
-      // The basins worth refining: the start, the triangulation, infinity, and each depth of
-      // the sweep that ranks above its neighbours (one per valley along the ray).
-      basins.clear();
-      if (std::isfinite(start_score.cost)) basins.emplace_back(start_score, start);
-      for (std::size_t i = 0; i < candidates.size(); ++i) {
-        if (!std::isfinite(scores[i].cost)) continue;
-        const bool first = i == sweep_begin ||
-                           std::find(sweep_ends.begin(), sweep_ends.end(), i) != sweep_ends.end();
-        const bool last =
-            std::find(sweep_ends.begin(), sweep_ends.end(), i + 1) != sweep_ends.end();
-        const bool valley = i < sweep_begin || ((first || scores[i] <= scores[i - 1]) &&
-                                                (last || scores[i] <= scores[i + 1]));
-        if (valley) basins.emplace_back(scores[i], *candidates[i]);
-      }
-      const auto by_score = [](const auto& a, const auto& b) { return a.first < b.first; };
-      std::sort(basins.begin(), basins.end(), by_score);
-      // Points that may not reach infinity (Cartesian) keep the best candidate as it is; the
-      // others refine the kRefinedBasins best basins (no step turning a camera behind that
-      // has the basin's point in front) and keep the best result.
-      Score best = start_score;
-      Eigen::Vector4d chosen = start;
-      const std::size_t refined = at_infinity ? std::min(basins.size(), kRefinedBasins) : 0;
-      for (std::size_t b = 0; b < basins.size(); ++b) {
-        Eigen::Vector4d X = basins[b].second;
-        Score score = basins[b].first;
-        if (b < refined) {
-          refinePoint(cameras, obs, basins[b].second, loss, &X, score.cost);
-          score = scoreOf(cameras, obs, X, loss, bring_in_front);
-          // A refinement that the cost drove outward ends at a finite but huge depth (w of
-          // 1e-10 and less): the point at infinity in its direction, when it ranks as well,
-          // is where it belongs (the solve's boundary handling sees w = 0, not w = 1e-10).
-          if (X(3) != 0.0) {
-            const Eigen::Vector3d d = (X(3) < 0.0 ? -1.0 : 1.0) * X.head<3>().normalized();
-            const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
-            if (d.allFinite() && !turnsAnyBehind(cameras, obs, start_front, far)) {
-              const Score far_score = scoreOf(cameras, obs, far, loss, bring_in_front);
-              if (far_score <= score) {
-                X = far;
-                score = far_score;
-              }
-            }
+        scores.assign(candidates.size(), Score{});
+        for (std::size_t i = 0; i < candidates.size(); ++i) {
+          const std::optional<Eigen::Vector4d>& X = candidates[i];
+          if (X && !turnsAnyBehind(cameras, obs, start_front, *X)) {
+            scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
           }
         }
-        if (clearlyBetter(score, best)) {
-          best = score;
-          chosen = X;
+        // The basins worth refining: the start, the triangulation, infinity, and each depth of
+        // the sweep that ranks above its neighbours (one per valley along the ray).
+        basins.clear();
+        if (std::isfinite(start_score.cost)) basins.emplace_back(start_score, start);
+        for (std::size_t i = 0; i < candidates.size(); ++i) {
+          if (!std::isfinite(scores[i].cost)) continue;
+          const bool first = i == sweep_begin ||
+                             std::find(sweep_ends.begin(), sweep_ends.end(), i) != sweep_ends.end();
+          const bool last =
+              std::find(sweep_ends.begin(), sweep_ends.end(), i + 1) != sweep_ends.end();
+          const bool valley = i < sweep_begin || ((first || scores[i] <= scores[i - 1]) &&
+                                                  (last || scores[i] <= scores[i + 1]));
+          if (valley) basins.emplace_back(scores[i], *candidates[i]);
         }
-      }
-      problem->points[j] = chosen;
-      if (chosen != start) ++replaced_here;
-    }
-    replaced += replaced_here;
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  return replaced;
+        const auto by_score = [](const auto& a, const auto& b) { return a.first < b.first; };
+        std::sort(basins.begin(), basins.end(), by_score);
+        // Points that may not reach infinity (Cartesian) keep the best candidate as it is; the
+        // others refine the kRefinedBasins best basins (no step turning a camera behind that
+        // has the basin's point in front) and keep the best result.
+        Score best = start_score;
+        Eigen::Vector4d chosen = start;
+        std::size_t refined_others = 0;
+        for (std::size_t b = 0; b < basins.size(); ++b) {
+          Eigen::Vector4d X = basins[b].second;
+          Score score = basins[b].first;
+          const bool own = X == start || (candidates[0] && X == *candidates[0]);
+          if (at_infinity && (own || refined_others++ < kRefinedBasins)) {
+            refineBasin(cameras, obs, start_front, loss, bring_in_front, &X, &score);
+          }
+          if (clearlyBetter(score, best)) {
+            best = score;
+            chosen = X;
+          }
+        }
+        problem->points[j] = chosen;
+        return chosen != start;
+      });
+}
+
+double polishPoints(BalProblem* problem, const ceres::LossFunction* loss, bool bring_in_front,
+                    int threads, int* moved) {
+  const PosedCameras cameras(*problem);
+  std::vector<double> gain(problem->points.size(), 0.0);
+  struct None {};
+  const int n =
+      forEachTrack<None>(*problem, threads, [&](std::size_t j, const std::vector<int>& obs, None&) {
+        const Eigen::Vector4d start = problem->points[j];
+        const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
+        if (!std::isfinite(start_score.cost)) return false;
+        Eigen::Vector4d X = start;
+        Score score = start_score;
+        refineBasin(cameras, obs, sidesOf(cameras, obs, start), loss, bring_in_front, &X, &score);
+        if (!clearlyBetter(score, start_score)) return false;
+        problem->points[j] = X;
+        gain[j] = start_score.cost - score.cost;
+        return true;
+      });
+  if (moved != nullptr) *moved = n;
+  double total = 0.0;
+  for (const double g : gain) total += g;
+  return total;
 }
 
 }  // namespace quatfeat::bundle_adjustment

@@ -54,4 +54,14 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
 int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss = nullptr,
                         bool at_infinity = true, bool bring_in_front = true, int threads = 1);
 
+/// The repair round's point step (docs/cheirality.md section 6): every point with two or
+/// more observations refined from where it is, the cameras held, as the structure-first pass
+/// refines a basin (no step turning a camera behind that has the point in front; put at
+/// infinity when that ranks as well), and moved when that ranks above its position beyond
+/// rounding. A joint solve ends where the whole cost stops falling; a point the trust region
+/// let wander into a slope of its own cost is left there, which this finds. Returns the
+/// cost 0.5 sum rho(|r|^2) it removed and, in *moved, the number of points moved.
+double polishPoints(BalProblem* problem, const ceres::LossFunction* loss, bool bring_in_front,
+                    int threads, int* moved = nullptr);
+
 }  // namespace quatfeat::bundle_adjustment

@@ -99,10 +99,11 @@ if(TARGET quatfeat-ba-benchmark)
   # The switches reach the header line; the table's last column is the median wall time.
   add_test(NAME BundleAdjustmentBenchmarkApp.SwitchesOff
            COMMAND ${expect} 0
-                   "cheirality enforce, structure-first off, bring-in-front off, hold-at-infinity off, keep-in-front off, loss huber$"
+                   "cheirality enforce, structure-first off, bring-in-front off, repair off, hold-at-infinity off, keep-in-front off, loss huber$"
                    ${app} --quiet --bal ${sample} --points quaternion --perturb-depth 10
                    --seeds 1 --modes structure --max-iterations 5 --structure-first off
-                   --bring-in-front off --hold-at-infinity off --keep-in-front off --loss huber)
+                   --bring-in-front off --repair off --hold-at-infinity off --keep-in-front off
+                   --loss huber)
   add_test(NAME BundleAdjustmentBenchmarkApp.IterationCost
            COMMAND ${expect} 0 "^  dubrovnik-3-7-pre.txt.bz2 +quaternion +[0-9.e+-]+ +[0-9.]+ +[0-9]+/4 *$"
                    ${app} --quiet --bal ${sample} --points cartesian quaternion --perturb-depth 1

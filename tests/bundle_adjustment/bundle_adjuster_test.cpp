@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "bal_test_data.hpp"
+#include "bundle_adjustment/stress_problem.hpp"
 
 namespace quatfeat::bundle_adjustment {
 namespace {
@@ -285,15 +286,62 @@ TEST(BundleAdjustmentCheirality, Problem49NoObservationTurnsBehindWithoutStructu
     EXPECT_LE(r.behind_camera_final, behind_at_start);
     EXPECT_LT(r.final_cost, r.initial_cost);
     // Without the guarded costs some quaternion points jump a principal plane (inverse depth
-    // happens not to on this start).
+    // happens not to on this start). (The repair round would bring them in front again.)
     if (model != PointModel::kQuaternion) continue;
     o.keep_in_front = false;
+    o.repair = false;
     BalProblem unguarded = original;
     perturbDepth(&unguarded, 100.0, 4);
     const SolveReport u = solveBundleAdjustment(&unguarded, o);
     EXPECT_GT(u.observations_turned_behind, 0);
     EXPECT_EQ(u.observations_kept_in_front, 0);
   }
+}
+
+// The repair round on a generated scene (the benchmark's scene 613: 20 cameras, 800 points,
+// 2% outliers, Huber 2 px), structure only in one joint solve. The inverse-depth solve stops
+// with a few points on a slope of their own cost; refining them alone finds that, the solve
+// resumes, and it ends where the quaternion solve ends (which needs no round here). Without
+// the round it stays above, and nothing else differs: every observation keeps its side.
+TEST(BundleAdjustmentRepair, ResumesAJointSolveThatLeftPointsOnASlope) {
+  StressOptions g;
+  g.cameras = 20;
+  g.points = 800;
+  g.rotation_noise_deg = 0.1;
+  g.centre_noise = 0.005;
+  g.seed = 613;
+  const BalProblem start = makeStressProblem(g).start;
+  SolveOptions o;
+  o.fix_cameras = true;
+  o.structure_solver = StructureSolver::kJoint;
+  o.loss = "huber";
+  o.loss_scale = 2.0;
+  o.max_iterations = 100;
+  o.points = PointModel::kQuaternion;
+  BalProblem quaternion = start;
+  const SolveReport q = solveBundleAdjustment(&quaternion, o);
+  o.points = PointModel::kInverseDepth;
+  BalProblem repaired = start;
+  const SolveReport r = solveBundleAdjustment(&repaired, o);
+  o.repair = false;
+  BalProblem unrepaired = start;
+  const SolveReport u = solveBundleAdjustment(&unrepaired, o);
+  EXPECT_EQ(u.repair_rounds, 0);
+  EXPECT_EQ(u.points_repaired, 0);
+  EXPECT_GE(r.repair_rounds, 1);
+  EXPECT_GT(r.points_repaired, 0);
+  EXPECT_GT(r.repair_seconds, 0.0);
+  EXPECT_LT(r.final_cost, u.final_cost * (1.0 - 1e-4));
+  EXPECT_NEAR(r.final_cost, q.final_cost, 1e-5 * q.final_cost);
+  EXPECT_LE(r.iterations, o.max_iterations);
+  EXPECT_EQ(r.observations_turned_behind, 0);
+  EXPECT_EQ(u.observations_turned_behind, 0);
+  // The trace runs on through the resumed solve.
+  for (std::size_t i = 1; i < r.trace.size(); ++i) {
+    EXPECT_GE(r.trace[i].iteration, r.trace[i - 1].iteration);
+    EXPECT_GE(r.trace[i].cumulative_seconds, r.trace[i - 1].cumulative_seconds);
+  }
+  EXPECT_EQ(r.trace.back().iteration, r.iterations);
 }
 
 }  // namespace

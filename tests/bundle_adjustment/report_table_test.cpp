@@ -29,6 +29,9 @@ SolveReport distinctReport() {
   r.failed_projections_final = 0;
   r.points_at_infinity_final = 17;
   r.points_retriangulated = 19;
+  r.repair_rounds = 41;
+  r.points_repaired = 43;
+  r.repair_seconds = 0.0625;
   r.points_changed_side = 2;
   r.final_cost_changed_side = 0.5;
   r.observations_turned_behind = 3;
@@ -64,6 +67,9 @@ TEST(BundleAdjustmentReportTable, EveryKeyOnceWithTheMembersValue) {
   EXPECT_EQ(j.at("failed_projections_final"), 0);
   EXPECT_EQ(j.at("points_at_infinity_final"), 17);
   EXPECT_EQ(j.at("points_retriangulated"), 19);
+  EXPECT_EQ(j.at("repair_rounds"), 41);
+  EXPECT_EQ(j.at("points_repaired"), 43);
+  EXPECT_EQ(j.at("repair_seconds"), 0.0625);
   EXPECT_EQ(j.at("points_changed_side"), 2);
   EXPECT_EQ(j.at("final_cost_changed_side"), 0.5);
   EXPECT_EQ(j.at("observations_turned_behind"), 3);

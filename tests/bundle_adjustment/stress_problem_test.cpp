@@ -1,10 +1,12 @@
 // The stress-problem generator (bundle_adjustment/stress_problem.hpp) and the
 // quatfeat-ba-generate app module.
 #include "bundle_adjustment/stress_problem.hpp"
+#include "bundle_adjustment/triangulate.hpp"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -225,8 +227,25 @@ TEST_F(BundleAdjustmentStress, StartIsPerturbedAndTriangulated) {
   EXPECT_EQ(behind, s.points_starting_behind);
   EXPECT_GT(triangulated, 0.7 * start.numPoints());
   EXPECT_LT(triangulated, start.numPoints());  // some fail: a finite point behind its camera
-  EXPECT_GT(s.start_median_px, 0.5);           // not the truth
-  EXPECT_LT(s.start_median_px, 100.0);         // but a realistic start
+  // Those start at infinity along their mean observed ray (made finite as a BAL file holds
+  // it), nothing of the truth: far out from their first camera, along directionAtInfinity.
+  std::vector<std::vector<int>> tracks(start.points.size());
+  for (int k = 0; k < start.numObservations(); ++k) {
+    tracks[static_cast<std::size_t>(start.observations[static_cast<std::size_t>(k)].point)]
+        .push_back(k);
+  }
+  const std::vector<int> first_camera = firstObservingCameras(start);
+  for (std::size_t j = 0; j < start.points.size(); ++j) {
+    if (p().labels[j].triangulated) continue;
+    const std::optional<Eigen::Vector4d> d = directionAtInfinity(start, tracks[j]);
+    ASSERT_TRUE(d.has_value()) << j;
+    const Eigen::Vector3d c = cameraCentre(start.camera(first_camera[j]));
+    const Eigen::Vector3d x = start.points[j].head<3>() - c;
+    EXPECT_NEAR(x.norm(), kBalInfinityDistance, 1e-6 * kBalInfinityDistance) << j;
+    EXPECT_LT((x.normalized() - d->head<3>()).norm(), 1e-9) << j;
+  }
+  EXPECT_GT(s.start_median_px, 0.5);    // not the truth
+  EXPECT_LT(s.start_median_px, 100.0);  // but a realistic start
   // Every start point is in front of its first observing camera, by construction.
   const std::vector<int> first = firstObservingCameras(start);
   for (std::size_t j = 0; j < start.points.size(); ++j) {

@@ -352,6 +352,54 @@ TEST(BundleAdjustmentRetriangulate, StartsAFarPointWithDivergingRaysAtInfinity) 
   EXPECT_NEAR(totalCost(problem), 0.5 * (4.0 + 4.0), 1e-9);
 }
 
+TEST(BundleAdjustmentPolish, MovesAPointHeldAtInfinityAlongThePlaneAtInfinity) {
+  // The diverging rays above: every finite point fits worse than infinity, so the cost
+  // pushes the point outward (through infinity, behind both cameras) from every direction.
+  // Started at infinity 0.05 rad off -z, the refinement can only move it within the plane
+  // at infinity, and there it reaches -z.
+  BalProblem problem;
+  for (const double x : {-1.0, 1.0}) {
+    const std::vector<double> c = balCamera({x, 0.0, 0.0}, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  const double a = 0.05;  // rad
+  problem.points = {Eigen::Vector4d(std::sin(a), 0.0, -std::cos(a), 0.0)};
+  problem.observations = {{0, 0, -2.0, 0.0}, {1, 0, 2.0, 0.0}};
+  const double before = totalCost(problem);
+  ASSERT_GT(before, 100.0);
+  int moved = 0;
+  const double gain = polishPoints(&problem, nullptr, true, 1, &moved);
+  EXPECT_EQ(moved, 1);
+  const Eigen::Vector4d& X = problem.points[0];
+  EXPECT_EQ(X(3), 0.0);
+  EXPECT_LE((X.head<3>() - Eigen::Vector3d(0.0, 0.0, -1.0)).norm(), 1e-6);
+  EXPECT_TRUE(inFront(problem.camera(0), X) && inFront(problem.camera(1), X));
+  EXPECT_NEAR(totalCost(problem), 4.0, 1e-6);
+  EXPECT_NEAR(gain, before - totalCost(problem), 1e-6);
+}
+
+TEST(BundleAdjustmentPolish, LeavesPointsAtTheirOptimumAndKeepsEverySide) {
+  // Exact observations: every point is at its optimum, and none moves.
+  BalProblem exact = exactSyntheticProblem(5);
+  int moved = -1;
+  EXPECT_EQ(polishPoints(&exact, nullptr, true, 2, &moved), 0.0);
+  EXPECT_EQ(moved, 0);
+  // Noisy pixels and depths off by 30x: points move, the cost falls by what it reports, and
+  // no observation that had its point in front has it behind.
+  BalProblem noisy = makeSyntheticProblem(6, 200, 1.0, 4);
+  perturbDepth(&noisy, 30.0, 3);
+  const std::vector<bool> front = observationsInFront(noisy);
+  const double before = totalCost(noisy);
+  const double gain = polishPoints(&noisy, nullptr, true, 2, &moved);
+  EXPECT_GT(moved, 0);
+  EXPECT_GT(gain, 0.0);
+  EXPECT_NEAR(totalCost(noisy), before - gain, 1e-9 * before);
+  const std::vector<bool> after = observationsInFront(noisy);
+  for (std::size_t k = 0; k < front.size(); ++k) {
+    EXPECT_TRUE(!front[k] || after[k]) << "observation " << k;
+  }
+}
+
 // 0.5 sum rho(|r|^2) of point j at X over its observations (rho: Huber of scale 1 px).
 double huberCost(const BalProblem& problem, int j, const Eigen::Vector4d& X) {
   const ceres::HuberLoss huber(1.0);
