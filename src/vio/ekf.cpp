@@ -293,13 +293,15 @@ void Ekf<Model>::propagateCovariance(const RelativeMotion& rel,
     const Eigen::Matrix<double, 6, kImuDim> CP = C * P_II;
     const Eigen::Matrix<double, 6, kImuDim> BQ = rel.B * Q;
     const Eigen::MatrixXd X = Y + Jp * CP;  // J P_FI + M P_II
-    // Feature-feature block: J P_FF J^T (block diagonal J, rows then columns, in place).
+    // Feature-feature block: J P_FF J^T (block diagonal J), 3 x 3 block by 3 x 3 block in
+    // place, the lower triangle only (the products below read and the mirror copies only
+    // that).
     auto P_FF = P_.bottomRightCorner(nf, nf);
-    for (int k = 0; k < n; ++k) {
-      P_FF.middleRows(3 * k, 3) = (J_f[k] * P_FF.middleRows(3 * k, 3)).eval();
-    }
-    for (int k = 0; k < n; ++k) {
-      P_FF.middleCols(3 * k, 3) = (P_FF.middleCols(3 * k, 3) * J_f[k].transpose()).eval();
+    for (int l = 0; l < n; ++l) {
+      for (int k = l; k < n; ++k) {
+        auto block = P_FF.template block<3, 3>(3 * k, 3 * l);
+        block = (J_f[k] * block * J_f[l].transpose()).eval();
+      }
     }
     // P_FF += X M^T + M Y^T + N Q N^T = Z Jp^T + Jp Z^T + Jp G Jp^T with Z = Y C^T and
     // G = C P_II C^T + B Q B^T (6 x 6), i.e. [Z + Jp G, Jp] [Jp, Z]^T: symmetric as a
@@ -342,7 +344,7 @@ struct Ekf<Model>::BatchGain {
   Eigen::MatrixXd S;                     // H P H^T + R, 2m x 2m, symmetrized
   Eigen::VectorXd r;                     // the stacked innovations
   Eigen::LLT<Eigen::MatrixXd> llt;       // S = L L^T
-  Eigen::MatrixXd V;                     // L^-1 U^T: the optimal gain is K_opt = V^T L^-1
+  Eigen::MatrixXd Vt;                    // V^T = U L^-T (N x 2m): K_opt = V^T L^-1
   std::vector<Eigen::Index> young_rows;  // rows of K^T that were restricted
   Eigen::MatrixXd Kt_young;              // those rows as restricted (young_rows x N)
   Eigen::MatrixXd dKt;                   // what was removed from them (young_rows x N)
@@ -364,7 +366,7 @@ void Ekf<Model>::update(const CameraFrame& frame, std::vector<char>* seen, Frame
     // correct stay exactly unchanged when all measurements are young).
     Eigen::VectorXd r_mature = gain.r;
     r_mature(gain.young_rows).setZero();
-    Eigen::VectorXd dx = gain.V.transpose() * gain.llt.matrixL().solve(r_mature);
+    Eigen::VectorXd dx = gain.Vt * gain.llt.matrixL().solve(r_mature);
     if (!gain.young_rows.empty()) {
       dx.noalias() += gain.Kt_young.transpose() * gain.r(gain.young_rows);
     }
@@ -464,9 +466,12 @@ bool Ekf<Model>::computeGain(const std::vector<Measurement>& meas, BatchGain* ga
   // Cannot happen with R > 0; the update is skipped rather than corrupt P.
   if (gain->llt.info() != Eigen::Success) return false;
   // With S = L L^T: V = L^-1 U^T and K_opt^T = L^-T V; K_opt itself is not formed (only
-  // the rows restrictYoungGain() needs, and K_opt r = V^T L^-1 r).
-  gain->V = U.transpose();
-  gain->llt.matrixL().solveInPlace(gain->V);
+  // the rows restrictYoungGain() needs, and K_opt r = V^T L^-1 r). V^T is solved for
+  // directly, as V^T L^T = U from the right: the N right-hand sides are then contiguous
+  // (solving L V = U^T in place took half as long again), and V^T is the factor that the
+  // covariance update needs.
+  gain->Vt = U;
+  gain->llt.matrixU().template solveInPlace<Eigen::OnTheRight>(gain->Vt);
   return true;
 }
 
@@ -503,11 +508,11 @@ int Ekf<Model>::restrictYoungGain(const std::vector<Measurement>& meas, BatchGai
   if (young_rows.empty()) return 0;
   // The optimal gain's rows for them: row i of K_opt^T = L^-T V is (L^-1 e_i)^T V.
   const Eigen::Index ny = static_cast<Eigen::Index>(young_rows.size());
-  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(gain->V.rows(), ny);
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(gain->Vt.cols(), ny);
   for (Eigen::Index j = 0; j < ny; ++j) E(young_rows[j], j) = 1.0;
   gain->llt.matrixL().solveInPlace(E);
   Eigen::MatrixXd& Kt = gain->Kt_young;
-  Kt.noalias() = E.transpose() * gain->V;
+  Kt.noalias() = E.transpose() * gain->Vt.transpose();
   gain->dKt = Kt;  // the rows as they were
   if (Model::kGlobalAxes) {
     Kt.middleCols<kImuDim - kVel>(kVel).setZero();  // v, b_a, p
@@ -530,7 +535,7 @@ void Ekf<Model>::covarianceUpdate(const BatchGain& gain) {
   // dK non-zero in the restricted columns only, so dK S dK^T = dKt^T S_yy dKt. Both are
   // symmetric: only the lower triangle is computed (a rank-2m update, inner dimension 2m
   // instead of the Joseph form's 4m, and one of the restricted rows' size) and mirrored.
-  P_.selfadjointView<Eigen::Lower>().rankUpdate(gain.V.transpose(), -1.0);
+  P_.selfadjointView<Eigen::Lower>().rankUpdate(gain.Vt, -1.0);
   if (!gain.young_rows.empty()) {
     const Eigen::MatrixXd SdKt = gain.S(gain.young_rows, gain.young_rows) * gain.dKt;
     P_.triangularView<Eigen::Lower>() += gain.dKt.transpose() * SdKt;
