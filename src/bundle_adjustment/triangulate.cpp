@@ -58,14 +58,14 @@ class PosedCameras {
   std::vector<Eigen::Matrix3d> R_;
 };
 
-// Which of a point's observations (the same order) have X in front of their camera.
-std::vector<char> sidesOf(const PosedCameras& cameras, const std::vector<int>& observations,
-                          const Eigen::Vector4d& X) {
-  std::vector<char> front(observations.size());
+// Which of a point's observations (the same order) have X in front of their camera, into
+// *front (a buffer the caller keeps).
+void sidesOf(const PosedCameras& cameras, const std::vector<int>& observations,
+             const Eigen::Vector4d& X, std::vector<char>* front) {
+  front->resize(observations.size());
   for (std::size_t n = 0; n < observations.size(); ++n) {
-    front[n] = cameras.inFront(cameras.observation(observations[n]).camera, X) ? 1 : 0;
+    (*front)[n] = cameras.inFront(cameras.observation(observations[n]).camera, X) ? 1 : 0;
   }
-  return front;
 }
 
 // Whether X is behind (or on the principal plane of) a camera among `observations` that had
@@ -170,11 +170,13 @@ constexpr std::size_t kSweptRays = 3;
 // damped by lambda diag. A step is taken only when it lowers pointCost (with the loss) and
 // turns no camera behind that has the point in front at `from` (the pass's rule); otherwise
 // lambda grows. Returns the cost at *X, which is never above `cost` (the cost at *X on entry).
+// `front` is a buffer for the sides at `from`.
 double refinePoint(const PosedCameras& cameras, const std::vector<int>& observations,
                    const Eigen::Vector4d& from, const ceres::LossFunction* loss, Eigen::Vector4d* X,
-                   double cost) {
+                   double cost, std::vector<char>* front_buffer) {
   const FeatureQuaternionManifold chart;
-  const std::vector<char> front = sidesOf(cameras, observations, from);
+  sidesOf(cameras, observations, from, front_buffer);
+  const std::vector<char>& front = *front_buffer;
   Eigen::Vector4d x = X->normalized();
   double lambda = 1e-4;
   for (int it = 0; it < kRefineIterations; ++it) {
@@ -187,7 +189,10 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
       const BalCamera camera(cameras.problem().camera(o.camera));
       Eigen::Vector2d u;
       Eigen::Matrix<double, 2, 3> du_dP;
-      if (!camera.projectCameraPoint(cameras.cameraPoint(o.camera, x), &u, &du_dP)) return cost;
+      if (!camera.projectCameraPoint(cameras.cameraPoint(o.camera, x), &u, &du_dP)) {
+        *X = x;  // where the last accepted step left it (its cost is `cost`)
+        return cost;
+      }
       const Eigen::Vector2d r = u - Eigen::Vector2d(o.x, o.y);
       // d r / d X = (du/dP) [R t], then through the chart: d r / d delta = (d r / d X) F.
       Eigen::Matrix<double, 2, 4> J_X;
@@ -253,11 +258,12 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
 // to a finite but huge depth (w of 1e-10 and less), puts it at infinity in its direction if
 // that ranks as well (the solve's boundary handling sees w = 0, not w = 1e-10). No position
 // it takes is behind a camera that has the point in front at the start (`start_front`).
+// `front` is refinePoint's buffer.
 void refineBasin(const PosedCameras& cameras, const std::vector<int>& observations,
                  const std::vector<char>& start_front, const ceres::LossFunction* loss,
-                 bool bring_in_front, Eigen::Vector4d* X, Score* score) {
+                 bool bring_in_front, Eigen::Vector4d* X, Score* score, std::vector<char>* front) {
   const Eigen::Vector4d from = *X;
-  refinePoint(cameras, observations, from, loss, X, score->cost);
+  refinePoint(cameras, observations, from, loss, X, score->cost, front);
   *score = scoreOf(cameras, observations, *X, loss, bring_in_front);
   if ((*X)(3) == 0.0) return;
   const Eigen::Vector3d d = ((*X)(3) < 0.0 ? -1.0 : 1.0) * X->head<3>().normalized();
@@ -299,12 +305,27 @@ int forEachTrack(const BalProblem& problem, int threads, Body body) {
   return count;
 }
 
+// A position worth refining, with its score; `own` for the point's start and its linear
+// triangulation, which are always refined.
+struct Basin {
+  Score score;
+  Eigen::Vector4d X;
+  bool own = false;
+};
+
+// The sides of one point's observations: at its start, and refinePoint's buffer.
+struct Sides {
+  std::vector<char> start;
+  std::vector<char> front;
+};
+
 // The structure-first pass's per-worker buffers.
 struct PassScratch {
   std::vector<std::optional<Eigen::Vector4d>> candidates;
   std::vector<Score> scores;
   std::vector<std::size_t> sweep_ends;
-  std::vector<std::pair<Score, Eigen::Vector4d>> basins;
+  std::vector<Basin> basins;
+  Sides sides;
 };
 
 }  // namespace
@@ -374,11 +395,12 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
   const PosedCameras cameras(*problem);
   return forEachTrack<PassScratch>(
       *problem, threads, [&](std::size_t j, const std::vector<int>& obs, PassScratch& scratch) {
-        auto& [candidates, scores, sweep_ends, basins] = scratch;
+        auto& [candidates, scores, sweep_ends, basins, sides] = scratch;
         const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
         const Eigen::Vector4d start = problem->points[j];
         const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
-        const std::vector<char> start_front = sidesOf(cameras, obs, start);
+        sidesOf(cameras, obs, start, &sides.start);
+        const std::vector<char>& start_front = sides.start;
         // The candidates: the linear triangulation; the point at infinity along the mean
         // observed ray (a far point whose triangulation the camera errors have thrown among the
         // cameras fits its rays far better there, and the solve brings it in from infinity);
@@ -405,7 +427,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         // The basins worth refining: the start, the triangulation, infinity, and each depth of
         // the sweep that ranks above its neighbours (one per valley along the ray).
         basins.clear();
-        if (std::isfinite(start_score.cost)) basins.emplace_back(start_score, start);
+        if (std::isfinite(start_score.cost)) basins.push_back({start_score, start, true});
         for (std::size_t i = 0; i < candidates.size(); ++i) {
           if (!std::isfinite(scores[i].cost)) continue;
           const bool first = i == sweep_begin ||
@@ -414,9 +436,13 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
               std::find(sweep_ends.begin(), sweep_ends.end(), i + 1) != sweep_ends.end();
           const bool valley = i < sweep_begin || ((first || scores[i] <= scores[i - 1]) &&
                                                   (last || scores[i] <= scores[i + 1]));
-          if (valley) basins.emplace_back(scores[i], *candidates[i]);
+          // A candidate at the start or at the triangulation (as the generator's starts are)
+          // is that basin again.
+          const Eigen::Vector4d& X = *candidates[i];
+          const bool again = X == start || (i > 0 && candidates[0] && X == *candidates[0]);
+          if (valley && !again) basins.push_back({scores[i], X, i == 0});
         }
-        const auto by_score = [](const auto& a, const auto& b) { return a.first < b.first; };
+        const auto by_score = [](const Basin& a, const Basin& b) { return a.score < b.score; };
         std::sort(basins.begin(), basins.end(), by_score);
         // Points that may not reach infinity (Cartesian) keep the best candidate as it is; the
         // others refine the kRefinedBasins best basins (no step turning a camera behind that
@@ -424,12 +450,11 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         Score best = start_score;
         Eigen::Vector4d chosen = start;
         std::size_t refined_others = 0;
-        for (std::size_t b = 0; b < basins.size(); ++b) {
-          Eigen::Vector4d X = basins[b].second;
-          Score score = basins[b].first;
-          const bool own = X == start || (candidates[0] && X == *candidates[0]);
-          if (at_infinity && (own || refined_others++ < kRefinedBasins)) {
-            refineBasin(cameras, obs, start_front, loss, bring_in_front, &X, &score);
+        for (const Basin& basin : basins) {
+          Eigen::Vector4d X = basin.X;
+          Score score = basin.score;
+          if (at_infinity && (basin.own || refined_others++ < kRefinedBasins)) {
+            refineBasin(cameras, obs, start_front, loss, bring_in_front, &X, &score, &sides.front);
           }
           if (clearlyBetter(score, best)) {
             best = score;
@@ -445,15 +470,15 @@ double polishPoints(BalProblem* problem, const ceres::LossFunction* loss, bool b
                     int threads, int* moved) {
   const PosedCameras cameras(*problem);
   std::vector<double> gain(problem->points.size(), 0.0);
-  struct None {};
-  const int n =
-      forEachTrack<None>(*problem, threads, [&](std::size_t j, const std::vector<int>& obs, None&) {
+  const int n = forEachTrack<Sides>(
+      *problem, threads, [&](std::size_t j, const std::vector<int>& obs, Sides& sides) {
         const Eigen::Vector4d start = problem->points[j];
         const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
         if (!std::isfinite(start_score.cost)) return false;
         Eigen::Vector4d X = start;
         Score score = start_score;
-        refineBasin(cameras, obs, sidesOf(cameras, obs, start), loss, bring_in_front, &X, &score);
+        sidesOf(cameras, obs, start, &sides.start);
+        refineBasin(cameras, obs, sides.start, loss, bring_in_front, &X, &score, &sides.front);
         if (!clearlyBetter(score, start_score)) return false;
         problem->points[j] = X;
         gain[j] = start_score.cost - score.cost;
