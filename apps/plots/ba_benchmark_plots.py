@@ -68,7 +68,7 @@ def main():
                    xticklabels=[f"K = {k:g}" for k in depths])
         reference = next(r for r in data["references"] if r["bal"] == bal and r["mode"] == mode)
         if reference["reference_cost"] is None:
-            bottom.text(0.5, 0.5, "no reference: every unperturbed solution\n"
+            bottom.text(0.5, 0.5, "no reference: every solution\n"
                         "moved a point to the other side of its camera",
                         ha="center", va="center", transform=bottom.transAxes)
         elif not reference["reference_cost"] > 0:

@@ -153,11 +153,14 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
   for (const ba::BenchmarkReference& r : results.references) {
     const std::string label = r.bal + " (" + ba::toString(r.mode) + ")";
     if (r.points) {
-      out << format("reference %s: %s, cost %.6e\n", label.c_str(), ba::toString(*r.points),
-                    *r.cost);
+      const std::string from =
+          r.seed ? format("K %g, seed %u", r.perturb_depth, static_cast<unsigned>(*r.seed))
+                 : std::string("the file's start");
+      out << format("reference %s: %s from %s, cost %.6e\n", label.c_str(), ba::toString(*r.points),
+                    from.c_str(), *r.cost);
     } else {
       out << format("reference %s: none\n", label.c_str());
-      err << kName << ": " << label << ": every unperturbed solution moved a point to "
+      err << kName << ": " << label << ": every solution moved a point to "
           << "the other side of its camera, so there is no reference and no run counts as "
           << "a success\n";
     }

@@ -220,18 +220,22 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
   validate(options);
   BenchmarkResults results;
   results.options = options;
+  // A run and where it ended (cameras and points; the observations are the problem's).
   struct Solved {
     BenchmarkRun run;
-    BalProblem solution;
+    double K = 1.0;
+    std::vector<double> cameras;
+    std::vector<Eigen::Vector4d> points;
   };
   // seed unset: the problem's own start.
   const auto solve = [&](const BalProblem& start, PointModel points, BenchmarkMode mode, double K,
                          std::optional<std::uint32_t> seed) {
-    Solved s{{}, start};
-    if (seed) perturbDepth(&s.solution, K, *seed);
+    BalProblem solution = start;
+    if (seed) perturbDepth(&solution, K, *seed);
     const SolveReport r =
-        solveBundleAdjustment(&s.solution, benchmarkSolveOptions(options, points, mode));
+        solveBundleAdjustment(&solution, benchmarkSolveOptions(options, points, mode));
     if (on_solve) on_solve();
+    Solved s{{}, K, std::move(solution.cameras), std::move(solution.points)};
     BenchmarkRun& run = s.run;
     static_cast<SolveReport&>(run) = r;
     run.trace.clear();
@@ -239,67 +243,96 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
     run.seed = seed;
     return s;
   };
+  const auto solutionOf = [](const Solved& s, const BalProblem& start) {
+    BalProblem solution = start;
+    solution.cameras = s.cameras;
+    solution.points = s.points;
+    return solution;
+  };
   // A failed run: the points that did not return to the reference solution.
-  const auto describeFailure = [](Solved* s, const BalProblem& reference,
+  const auto describeFailure = [](BenchmarkRun* run, const BalProblem& solution,
+                                  const BalProblem& reference,
                                   const std::optional<double>& reference_cost) {
-    if (succeeded(s->run, reference_cost)) return;
-    BenchmarkRun& run = s->run;
-    const std::vector<bool> at = pointsAt(s->solution, reference, kReturnTolerance);
-    const std::vector<double> cost = pointCosts(s->solution);
+    if (succeeded(*run, reference_cost)) return;
+    const std::vector<bool> at = pointsAt(solution, reference, kReturnTolerance);
+    const std::vector<double> cost = pointCosts(solution);
     const std::vector<double> reference_costs = pointCosts(reference);
     for (std::size_t j = 0; j < at.size(); ++j) {
       if (at[j]) continue;
-      ++run.stray_points;
-      run.final_cost_stray += cost[j];
-      run.reference_cost_stray += reference_costs[j];
-      run.strays.push_back({static_cast<int>(j), cost[j], reference_costs[j]});
+      ++run->stray_points;
+      run->final_cost_stray += cost[j];
+      run->reference_cost_stray += reference_costs[j];
+      run->strays.push_back({static_cast<int>(j), cost[j], reference_costs[j]});
     }
-    std::stable_sort(run.strays.begin(), run.strays.end(),
+    std::stable_sort(run->strays.begin(), run->strays.end(),
                      [](const StrayPoint& a, const StrayPoint& b) {
                        return a.final_cost - a.reference_cost > b.final_cost - b.reference_cost;
                      });
-    if (run.strays.size() > kMaxStrayPoints) run.strays.resize(kMaxStrayPoints);
+    if (run->strays.size() > kMaxStrayPoints) run->strays.resize(kMaxStrayPoints);
   };
 
   for (const BenchmarkProblem& problem : problems) {
     for (const BenchmarkMode mode : options.modes) {
-      std::vector<Solved> unperturbed;
-      BenchmarkReference reference{problem.name, mode, std::nullopt, std::nullopt};
-      std::size_t reference_index = 0;
-      int reference_behind = 0;
-      for (const PointModel points : options.points) {
-        Solved s = solve(problem.problem, points, mode, 1.0, std::nullopt);
-        const BenchmarkRun& run = s.run;
-        const bool better =
-            !reference.cost || run.behind_camera_final < reference_behind ||
-            (run.behind_camera_final == reference_behind && run.final_cost < *reference.cost);
-        if (run.observations_turned_behind == 0 && std::isfinite(run.final_cost) && better) {
-          reference.points = points;
-          reference.cost = run.final_cost;
-          reference_behind = run.behind_camera_final;
-          reference_index = unperturbed.size();
+      // Every run of this problem and mode: per model its unperturbed solve, then its seeds
+      // at each K other than 1 (runs[i][0] and runs[i][1 + k * seeds + s]).
+      std::vector<std::vector<Solved>> runs(options.points.size());
+      for (std::size_t i = 0; i < options.points.size(); ++i) {
+        runs[i].push_back(solve(problem.problem, options.points[i], mode, 1.0, std::nullopt));
+      }
+      for (std::size_t i = 0; i < options.points.size(); ++i) {
+        for (const double K : options.perturb_depths) {
+          if (K == 1.0) continue;
+          for (int k = 0; k < options.seeds; ++k) {
+            runs[i].push_back(solve(problem.problem, options.points[i], mode, K,
+                                    options.seed + static_cast<std::uint32_t>(k)));
+          }
         }
-        unperturbed.push_back(std::move(s));
+      }
+      // The reference: the best of every run that turned no observation behind (the
+      // unperturbed runs first, so that they win ties).
+      BenchmarkReference reference{problem.name, mode, std::nullopt,
+                                   std::nullopt, 1.0,  std::nullopt};
+      const Solved* best = nullptr;
+      for (const bool unperturbed : {true, false}) {
+        for (std::size_t i = 0; i < options.points.size(); ++i) {
+          for (const Solved& s : runs[i]) {
+            const BenchmarkRun& run = s.run;
+            if (run.seed.has_value() == unperturbed) continue;
+            const bool better = best == nullptr ||
+                                run.behind_camera_final < best->run.behind_camera_final ||
+                                (run.behind_camera_final == best->run.behind_camera_final &&
+                                 run.final_cost < best->run.final_cost);
+            if (run.observations_turned_behind == 0 && std::isfinite(run.final_cost) && better) {
+              best = &s;
+              reference.points = options.points[i];
+              reference.cost = run.final_cost;
+              reference.perturb_depth = s.K;
+              reference.seed = run.seed;
+            }
+          }
+        }
       }
       results.references.push_back(reference);
       const BalProblem reference_solution =
-          reference.cost ? unperturbed[reference_index].solution : BalProblem{};
-      for (Solved& s : unperturbed) {
-        if (reference.cost) describeFailure(&s, reference_solution, reference.cost);
+          best != nullptr ? solutionOf(*best, problem.problem) : BalProblem{};
+      for (std::vector<Solved>& model_runs : runs) {
+        for (Solved& s : model_runs) {
+          if (best != nullptr) {
+            describeFailure(&s.run, solutionOf(s, problem.problem), reference_solution,
+                            reference.cost);
+          }
+        }
       }
 
       for (std::size_t i = 0; i < options.points.size(); ++i) {
+        std::size_t next = 1;
         for (const double K : options.perturb_depths) {
           BenchmarkCell cell{problem.name, options.points[i], K, mode, reference.cost, {}};
           if (K == 1.0) {
-            cell.runs.push_back(unperturbed[i].run);
+            cell.runs.push_back(std::move(runs[i][0].run));
           } else {
-            for (int k = 0; k < options.seeds; ++k) {
-              Solved s = solve(problem.problem, options.points[i], mode, K,
-                               options.seed + static_cast<std::uint32_t>(k));
-              if (reference.cost) describeFailure(&s, reference_solution, reference.cost);
-              cell.runs.push_back(std::move(s.run));
-            }
+            for (int k = 0; k < options.seeds; ++k)
+              cell.runs.push_back(std::move(runs[i][next++].run));
           }
           results.cells.push_back(std::move(cell));
         }
@@ -338,7 +371,9 @@ nlohmann::json toJson(const BenchmarkResults& results) {
         {{"bal", r.bal},
          {"mode", toString(r.mode)},
          {"reference_points", r.points ? nlohmann::json(toString(*r.points)) : nlohmann::json()},
-         {"reference_cost", orNull(r.cost)}});
+         {"reference_cost", orNull(r.cost)},
+         {"reference_perturb_depth", r.points ? nlohmann::json(r.perturb_depth) : nlohmann::json()},
+         {"reference_seed", r.seed ? nlohmann::json(*r.seed) : nlohmann::json()}});
   }
   j["results"] = nlohmann::json::array();
   for (const BenchmarkCell& cell : results.cells) {

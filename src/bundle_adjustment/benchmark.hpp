@@ -110,16 +110,18 @@ struct BenchmarkRun : SolveReport {
   std::vector<StrayPoint> strays;
 };
 
-/// The reference of one problem and mode: among the parameterizations whose unperturbed
-/// solution turned no observation behind its camera, the one that ends with the fewest
-/// observations behind their camera (a camera cannot see a point behind it: a lower cost
-/// bought so is not a solution), then the lowest final cost. Both fields are empty when no
-/// parameterization qualifies.
+/// The reference of one problem and mode: among all its runs (every parameterization, the
+/// unperturbed start and every K and seed) that turned no observation behind its camera, the
+/// one that ends with the fewest observations behind their camera (a camera cannot see a
+/// point behind it: a lower cost bought so is not a solution), then the lowest final cost;
+/// on a tie an unperturbed run. `points` and `cost` are empty when no run qualifies.
 struct BenchmarkReference {
   std::string bal;
   BenchmarkMode mode = BenchmarkMode::kFull;
   std::optional<PointModel> points;
   std::optional<double> cost;
+  double perturb_depth = 1.0;         // of the run that set it (1: the problem's start)
+  std::optional<std::uint32_t> seed;  // of its perturbation; empty: the problem's start
 };
 
 /// One problem x parameterization x perturbation x mode.

@@ -51,27 +51,37 @@ TEST(BundleAdjustmentBenchmark, SyntheticCellsReferencesAndSuccesses) {
   for (const BenchmarkReference& reference : results.references) {
     SCOPED_TRACE(toString(reference.mode));
     EXPECT_EQ(reference.bal, "synthetic");
-    // Among the unperturbed models that turned no observation behind: the fewest
-    // observations behind their camera at the end, then the lowest cost.
+    // Among all runs (every model, K and seed) that turned no observation behind: the fewest
+    // observations behind their camera at the end, then the lowest cost; the unperturbed
+    // runs first, so that they win ties.
     std::optional<double> lowest;
     std::optional<PointModel> lowest_model;
+    double lowest_K = 0.0;
+    std::optional<std::uint32_t> lowest_seed;
     int fewest_behind = 0;
-    for (const BenchmarkCell& cell : results.cells) {
-      if (cell.mode != reference.mode || cell.perturb_depth != 1.0) continue;
-      ASSERT_EQ(cell.runs.size(), 1u);
-      const BenchmarkRun& run = cell.runs.front();
-      if (run.observations_turned_behind != 0) continue;
-      if (!lowest || run.behind_camera_final < fewest_behind ||
-          (run.behind_camera_final == fewest_behind && run.final_cost < *lowest)) {
-        lowest = run.final_cost;
-        lowest_model = cell.points;
-        fewest_behind = run.behind_camera_final;
+    for (const bool unperturbed : {true, false}) {
+      for (const BenchmarkCell& cell : results.cells) {
+        if (cell.mode != reference.mode || (cell.perturb_depth == 1.0) != unperturbed) continue;
+        ASSERT_EQ(cell.runs.size(), unperturbed ? 1u : 2u);
+        for (const BenchmarkRun& run : cell.runs) {
+          if (run.observations_turned_behind != 0) continue;
+          if (!lowest || run.behind_camera_final < fewest_behind ||
+              (run.behind_camera_final == fewest_behind && run.final_cost < *lowest)) {
+            lowest = run.final_cost;
+            lowest_model = cell.points;
+            lowest_K = cell.perturb_depth;
+            lowest_seed = run.seed;
+            fewest_behind = run.behind_camera_final;
+          }
+        }
       }
     }
     ASSERT_TRUE(lowest.has_value()) << "the synthetic problem should have a reference";
     ASSERT_TRUE(reference.cost.has_value());
     EXPECT_EQ(*reference.cost, *lowest);
     EXPECT_EQ(reference.points, lowest_model);
+    EXPECT_EQ(reference.perturb_depth, lowest_K);
+    EXPECT_EQ(reference.seed, lowest_seed);
   }
 
   for (const BenchmarkCell& cell : results.cells) {
@@ -92,8 +102,8 @@ TEST(BundleAdjustmentBenchmark, SyntheticCellsReferencesAndSuccesses) {
     EXPECT_EQ(s.successes, successes);
     EXPECT_DOUBLE_EQ(s.success_fraction, static_cast<double>(successes) / s.runs);
     // The reference's own run is a success.
-    if (cell.perturb_depth == 1.0 && cell.points == ref.points) {
-      EXPECT_EQ(s.successes, 1);
+    if (cell.perturb_depth == ref.perturb_depth && cell.points == ref.points) {
+      EXPECT_GE(s.successes, 1);
     }
     // Two runs: the median is their mean.
     if (cell.runs.size() == 2) {
@@ -132,6 +142,8 @@ TEST(BundleAdjustmentBenchmark, JsonHasTheKeys) {
     EXPECT_EQ(r["bal"], "synthetic");
     EXPECT_TRUE(r["reference_points"] == "cartesian" || r["reference_points"] == "quaternion");
     EXPECT_TRUE(r["reference_cost"].is_number());
+    EXPECT_TRUE(r["reference_perturb_depth"].is_number());
+    EXPECT_TRUE(r["reference_seed"].is_null() || r["reference_seed"].is_number_unsigned());
   }
   ASSERT_EQ(j["results"].size(), results.cells.size());
   for (const auto& cell : j["results"]) {
@@ -336,7 +348,8 @@ TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {
 
 TEST(BundleAdjustmentBenchmark, TableAndCsvHaveARowPerCell) {
   BenchmarkResults results;
-  results.references.push_back({"dir/a.txt", BenchmarkMode::kFull, std::nullopt, std::nullopt});
+  results.references.push_back(
+      {"dir/a.txt", BenchmarkMode::kFull, std::nullopt, std::nullopt, 1.0, std::nullopt});
   BenchmarkCell cell;
   cell.bal = "dir/a.txt";
   BenchmarkRun run;
