@@ -1,5 +1,21 @@
 # Support code for the apps: one small static library per topic, each with its own tests.
-# Headers are included as "<topic>/<file>.hpp" from this folder.
+# Headers are included as "<topic>/<file>.hpp".
+
+# quatfeat_module_includes(<target>): <target>, and what links it, find the headers of the
+# folder of src/ that defines it as "<folder>/<file>.hpp", and no other folder's. Its include
+# root is a folder of the build tree holding only a link to src/<folder>, so a module that
+# includes another module's header must link that module's library. (The root's path ends in
+# src/ so that clang-tidy's header filter takes these headers as src/'s.)
+function(quatfeat_module_includes target)
+  get_filename_component(folder "${CMAKE_CURRENT_SOURCE_DIR}" NAME)
+  set(root "${PROJECT_BINARY_DIR}/module_roots/${folder}/src")
+  if(NOT EXISTS "${root}/${folder}")
+    file(MAKE_DIRECTORY "${root}")
+    file(CREATE_LINK "${CMAKE_CURRENT_SOURCE_DIR}" "${root}/${folder}" SYMBOLIC)
+  endif()
+  target_include_directories(${target} PUBLIC "${root}")
+endfunction()
+
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)

@@ -2,7 +2,7 @@
 # the Python module and the CLI fuzzer read. It links every app module the build has: the
 # bundle-adjustment apps only with Ceres (src/bundle_adjustment makes its library then).
 add_library(quatfeat_app_registry STATIC registry.cpp)
-target_include_directories(quatfeat_app_registry PUBLIC ${PROJECT_SOURCE_DIR}/src)
+quatfeat_module_includes(quatfeat_app_registry)
 target_link_libraries(quatfeat_app_registry
   PUBLIC quatfeat_common nlohmann_json::nlohmann_json
   PRIVATE quatfeat_triangulation quatfeat_vio quatfeat_linearity quatfeat_numeric_edges)

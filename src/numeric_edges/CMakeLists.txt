@@ -1,7 +1,7 @@
 # quatfeat_numeric_edges: the measurements behind quatfeat-numeric-edges (docs/numeric_edges.md).
 # The Ceres manifold's invariants are measured only when quatfeat::ceres exists.
-add_library(quatfeat_numeric_edges STATIC edges.cpp numeric_edges_app.cpp)
-target_include_directories(quatfeat_numeric_edges PUBLIC ${PROJECT_SOURCE_DIR}/src)
+add_library(quatfeat_numeric_edges STATIC edges.cpp edges_report.cpp numeric_edges_app.cpp)
+quatfeat_module_includes(quatfeat_numeric_edges)
 target_link_libraries(quatfeat_numeric_edges PUBLIC quatfeat::quatfeat quatfeat_common
   nlohmann_json::nlohmann_json)
 if(QUATFEAT_HAVE_CERES)

@@ -5,11 +5,8 @@
 #pragma once
 
 #include <cstdint>
-#include <ostream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace quatfeat::numeric_edges {
 
@@ -55,6 +52,8 @@ enum class Operation {
 std::vector<Operation> allOperations();
 /// Short key for JSON ("round_trip", ...).
 const char* operationKey(Operation op);
+/// Its row label in the tables.
+const char* operationShortName(Operation op);
 /// Human-readable name with its measure ("boxplus/boxminus round trip |...|/|d|").
 const char* operationName(Operation op);
 /// True for the Ceres manifold's invariants: the manifold is double only.
@@ -115,21 +114,5 @@ CellResult measureCell(Operation op, const Edge& edge, long samples, std::uint64
 /// Every applicable (operation, edge) cell of defaultEdges(). Throws std::invalid_argument
 /// for samples < 1 or a threshold that is not positive and finite.
 EdgesReport runEdges(const EdgesConfig& config);
-
-/// Per operation: the first edge of each family where float is not usable, or "usable on
-/// every edge measured".
-std::string floatSummary(const EdgesReport& report, Operation op);
-
-void printTable(std::ostream& os, const EdgesReport& report);
-/// The Markdown tables (summary and per-cell), with the command that made them.
-std::string markdownBody(const EdgesReport& report);
-nlohmann::json toJson(const EdgesReport& report);
-
-/// Writes markdownBody() into the file at path between the lines kMarkdownBegin and
-/// kMarkdownEnd when the file has both (the text around them is kept), else writes the
-/// body between the markers as the whole file. Throws std::runtime_error naming the path.
-void writeMarkdown(const EdgesReport& report, const std::string& path);
-inline constexpr const char* kMarkdownBegin = "<!-- numeric-edges:begin (generated) -->";
-inline constexpr const char* kMarkdownEnd = "<!-- numeric-edges:end -->";
 
 }  // namespace quatfeat::numeric_edges

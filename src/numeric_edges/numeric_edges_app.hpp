@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "numeric_edges/edges.hpp"
+#include "numeric_edges/edges_report.hpp"
 
 namespace quatfeat::apps::numeric_edges {
 

@@ -7,7 +7,7 @@ add_library(quatfeat_triangulation STATIC
   report.cpp
   sweep.cpp
   triangulation_app.cpp)
-target_include_directories(quatfeat_triangulation PUBLIC ${PROJECT_SOURCE_DIR}/src)
+quatfeat_module_includes(quatfeat_triangulation)
 target_link_libraries(quatfeat_triangulation PUBLIC quatfeat::quatfeat quatfeat_common
   nlohmann_json::nlohmann_json Threads::Threads)
 # The SphereManifold<4> baseline exists only with Ceres (sphere_point.hpp).

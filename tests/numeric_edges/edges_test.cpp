@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "numeric_edges/edges.hpp"
+#include "numeric_edges/edges_report.hpp"
 
 namespace quatfeat::numeric_edges {
 namespace {
