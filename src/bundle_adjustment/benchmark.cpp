@@ -317,7 +317,7 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
           best != nullptr ? solutionOf(*best, problem.problem) : BalProblem{};
       for (std::vector<Solved>& model_runs : runs) {
         for (Solved& s : model_runs) {
-          if (best != nullptr) {
+          if (best != nullptr && !succeeded(s.run, reference.cost)) {
             describeFailure(&s.run, solutionOf(s, problem.problem), reference_solution,
                             reference.cost);
           }
