@@ -340,11 +340,10 @@ struct Ekf<Model>::Measurement {
 /// The batch update's quantities for m measurements (2 m rows) and the state dimension N.
 template <typename Model>
 struct Ekf<Model>::BatchGain {
-  Eigen::MatrixXd U;                     // P H^T, N x 2m
   Eigen::MatrixXd S;                     // H P H^T + R, 2m x 2m, symmetrized
   Eigen::VectorXd r;                     // the stacked innovations
   Eigen::LLT<Eigen::MatrixXd> llt;       // S = L L^T
-  Eigen::MatrixXd Vt;                    // V^T = U L^-T (N x 2m): K_opt = V^T L^-1
+  Eigen::MatrixXd Vt;                    // V^T = U L^-T (N x 2m; U = P H^T): K_opt = V^T L^-1
   std::vector<Eigen::Index> young_rows;  // rows of K^T that were restricted
   Eigen::MatrixXd Kt_young;              // those rows as restricted (young_rows x N)
   Eigen::MatrixXd dKt;                   // what was removed from them (young_rows x N)
@@ -432,8 +431,9 @@ bool Ekf<Model>::computeGain(const std::vector<Measurement>& meas, BatchGain* ga
   // axes, the attitude): U = P H^T, S = H U + R, K = U S^-1.
   const Eigen::Index N = P_.rows();
   const Eigen::Index m2 = 2 * static_cast<Eigen::Index>(meas.size());
-  // U's columns, touching only H's non-zero columns of P.
-  Eigen::MatrixXd& U = gain->U;
+  // U's columns, touching only H's non-zero columns of P (U is solved into V^T in place
+  // below).
+  Eigen::MatrixXd& U = gain->Vt;
   U.resize(N, m2);
   for (std::size_t i = 0; i < meas.size(); ++i) {
     const Measurement& m = meas[i];
@@ -470,8 +470,7 @@ bool Ekf<Model>::computeGain(const std::vector<Measurement>& meas, BatchGain* ga
   // directly, as V^T L^T = U from the right: the N right-hand sides are then contiguous
   // (solving L V = U^T in place took half as long again), and V^T is the factor that the
   // covariance update needs.
-  gain->Vt = U;
-  gain->llt.matrixU().template solveInPlace<Eigen::OnTheRight>(gain->Vt);
+  gain->llt.matrixU().template solveInPlace<Eigen::OnTheRight>(U);
   return true;
 }
 
