@@ -153,12 +153,16 @@ def test_adjusted_model_reads_back_in_pycolmap(tmp_path, fmt, points):
         assert list(adjusted.cameras[cid].params) == list(camera.params)
 
 
-def test_same_objective_as_pycolmaps_bundle_adjuster(tmp_path):
+@pytest.mark.parametrize("model", ["SIMPLE_RADIAL", "PINHOLE"])
+def test_same_objective_as_pycolmaps_bundle_adjuster(tmp_path, model):
     """From the same start, with the intrinsics held, pycolmap's bundle_adjustment and
-    quatfeat's Cartesian points reach the same reprojection error: one objective."""
-    start = _synthesize(tmp_path / "in", "binary", seed=5)
+    quatfeat's Cartesian points reach the same reprojection error: one objective, also for
+    a PINHOLE camera with fx != fy."""
+    params = _MODELS["PINHOLE"] if model == "PINHOLE" else None
+    start = _synthesize(tmp_path / "in", "binary", seed=5, camera_model=model, params=params)
     report = quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out",
                                     points="cartesian", max_iterations=100)
+    assert _rms(start) == pytest.approx(report["initial_rms_reprojection_error"], abs=1e-6)
     assert report["termination"] == "CONVERGENCE"
     peer = pycolmap.Reconstruction(str(tmp_path / "in"))
     options = pycolmap.BundleAdjustmentOptions()
@@ -188,6 +192,24 @@ def test_refined_intrinsics_stay_one_per_camera(tmp_path):
     # pycolmap's own adjuster refines the same focal length and radial term by default.
     pycolmap.bundle_adjustment(start, pycolmap.BundleAdjustmentOptions())
     assert _rms(adjusted) == pytest.approx(_rms(start), rel=1e-4)
+
+
+def test_refined_pinhole_focal_lengths_keep_their_ratio(tmp_path):
+    """PINHOLE with fx != fy: --refine-intrinsics moves fx and fy together, fy / fx held."""
+    _synthesize(tmp_path / "in", "text", seed=9, camera_model="PINHOLE",
+                params=[1300.0, 1260.0, 512.0, 384.0])
+    report = quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out",
+                                    refine_intrinsics=True)
+    adjusted = pycolmap.Reconstruction(str(tmp_path / "out"))
+    start = pycolmap.Reconstruction(str(tmp_path / "in"))
+    for cid, camera in adjusted.cameras.items():
+        fx, fy, cx, cy = camera.params
+        fx0, fy0, cx0, cy0 = start.cameras[cid].params
+        assert (cx, cy) == (cx0, cy0)
+        assert fx != fx0
+        assert fy / fx == pytest.approx(fy0 / fx0, rel=1e-14)
+    assert _rms(adjusted) == pytest.approx(report["rms_reprojection_error"], abs=1e-6)
+    assert report["rms_reprojection_error"] < 1.0 < 2.0 < report["initial_rms_reprojection_error"]
 
 
 def test_output_equal_to_input_needs_overwrite(tmp_path):

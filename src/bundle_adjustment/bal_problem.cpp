@@ -253,7 +253,7 @@ std::optional<double> squaredReprojectionError(const BalProblem& problem, const 
                                                const Eigen::Vector4d& X) {
   double u[2];
   if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) return std::nullopt;
-  return (u[0] - o.x) * (u[0] - o.x) + (u[1] - o.y) * (u[1] - o.y);
+  return o.residual(Eigen::Vector2d(u[0], u[1])).squaredNorm();
 }
 
 Eigen::Vector3d balFilePoint(const Eigen::Vector4d& X, const double* first_camera) {
@@ -288,6 +288,11 @@ void checkWritable(const BalProblem& problem) {
     }
     if (!std::isfinite(o.x) || !std::isfinite(o.y)) {
       throw std::invalid_argument("writeBal: an observation is not finite");
+    }
+    if (o.y_scale != 1.0) {
+      throw std::invalid_argument(
+          "writeBal: an observation has y_scale != 1 (two focal lengths), which a BAL file "
+          "cannot hold");
     }
   }
   for (const double v : problem.cameras) {

@@ -18,11 +18,22 @@
 namespace quatfeat::bundle_adjustment {
 
 /// One image measurement: the pixel (origin at the image centre) of a point in a camera.
+/// `y_scale` serves cameras whose two focal lengths differ (a COLMAP PINHOLE with fx != fy,
+/// docs/colmap.md): the camera's BAL focal length is fx, y is the pixel's y divided by
+/// fy / fx = y_scale, and the residual's y row is multiplied by y_scale, so that the
+/// residual is the pixel error exactly. BAL files have y_scale = 1.
 struct BalObservation {
   int camera = 0;
   int point = 0;
   double x = 0.0;
   double y = 0.0;
+  double y_scale = 1.0;
+
+  /// The residual, in pixels, of the projection u (pixels of focal length fx):
+  /// (u_x - x, y_scale (u_y - y)).
+  Eigen::Vector2d residual(const Eigen::Vector2d& u) const {
+    return {u.x() - x, y_scale * (u.y() - y)};
+  }
 };
 
 /// Cameras are BAL blocks [angle-axis, t, f, k1, k2] (P = R X + t, looking down -z).

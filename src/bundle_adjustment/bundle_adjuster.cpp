@@ -7,12 +7,15 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <deque>
 #include <ctime>
 #include <thread>
 #include <atomic>
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
 #include <ceres/ceres.h>
 
@@ -68,11 +71,12 @@ std::unique_ptr<ceres::LossFunction> makeLoss(const std::string& name, double sc
   throw std::invalid_argument("unknown robust loss '" + name + "'");
 }
 
-// The cost of observation o. Inverse-depth points: `anchored` says whether o is made by the
-// point's anchor camera (blocks anchor, q) or by another (blocks camera, anchor, q). `side`:
-// BalSide::kInFront makes the cost fail where the point is not in front of the camera.
-ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObservation& o,
-                              bool anchored, BalSide side) {
+// The BAL cost of observation o (its y_scale aside). Inverse-depth points: `anchored` says
+// whether o is made by the point's anchor camera (blocks anchor, q) or by another (blocks
+// camera, anchor, q). `side`: BalSide::kInFront makes the cost fail where the point is not in
+// front of the camera.
+ceres::CostFunction* makeBalCost(PointModel model, JacobianMode mode, const BalObservation& o,
+                                 bool anchored, BalSide side) {
   const bool autodiff = mode == JacobianMode::kAutodiff;
   switch (model) {
     case PointModel::kCartesian:
@@ -91,6 +95,42 @@ ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObse
   }
   if (autodiff) return BalHomogeneousReprojection::Create(o.x, o.y, side);
   return new BalHomogeneousAnalyticCost(o.x, o.y, side);
+}
+
+// A 2-residual cost whose y residual, and that row of each Jacobian, is the inner cost's
+// times `scale` (BalObservation::y_scale): the pixel error of a camera with fy = scale fx.
+class ScaledYCost final : public ceres::CostFunction {
+ public:
+  ScaledYCost(ceres::CostFunction* inner, double scale) : inner_(inner), scale_(scale) {
+    set_num_residuals(inner->num_residuals());
+    *mutable_parameter_block_sizes() = inner->parameter_block_sizes();
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!inner_->Evaluate(parameters, residuals, jacobians)) return false;
+    residuals[1] *= scale_;
+    if (jacobians == nullptr) return true;
+    const std::vector<std::int32_t>& sizes = parameter_block_sizes();
+    for (std::size_t b = 0; b < sizes.size(); ++b) {
+      if (jacobians[b] == nullptr) continue;
+      double* row_y = jacobians[b] + sizes[b];  // row-major, 2 x size
+      for (std::int32_t k = 0; k < sizes[b]; ++k) row_y[k] *= scale_;
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  double scale_;
+};
+
+// The cost of observation o: makeBalCost's, its y row scaled when o.y_scale != 1.
+ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObservation& o,
+                              bool anchored, BalSide side) {
+  ceres::CostFunction* cost = makeBalCost(model, mode, o, anchored, side);
+  if (o.y_scale == 1.0) return cost;
+  return new ScaledYCost(cost, o.y_scale);
 }
 
 // Whether the points get a cheiral manifold: cheirality enforced on quaternion or

@@ -18,11 +18,13 @@ const Eigen::Matrix3d& flip() {
 }
 
 // The BAL intrinsics [f, k1, k2] of a COLMAP camera and which of them the model has, or a
-// std::invalid_argument naming the camera.
+// std::invalid_argument naming the camera. f is fx; y_scale = fy / fx is the observations'
+// BalObservation::y_scale (1 but for a PINHOLE camera with fx != fy).
 struct BalIntrinsics {
   std::array<double, 3> values{};
   std::array<bool, 3> present{};
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
+  double y_scale = 1.0;
 };
 
 BalIntrinsics balIntrinsics(const Camera& camera) {
@@ -44,20 +46,17 @@ BalIntrinsics balIntrinsics(const Camera& camera) {
       b = {{p[0], p[3], p[4]}, {true, true, true}, {p[1], p[2]}};
       break;
     case CameraModel::kPinhole:
-      if (p[0] != p[1]) {
-        throw std::invalid_argument(
-            "camera " + std::to_string(camera.id) +
-            " is PINHOLE with fx != fy, which the bundle adjuster's BAL projection (one focal "
-            "length) cannot express; it adjusts SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL and "
-            "PINHOLE with fx == fy");
+      if (!(p[0] > 0.0 && p[1] > 0.0 && std::isfinite(p[1] / p[0]) && p[1] / p[0] > 0.0)) {
+        throw std::invalid_argument("camera " + std::to_string(camera.id) +
+                                    " is PINHOLE with a focal length that is not positive");
       }
-      b = {{p[0], 0.0, 0.0}, {true, false, false}, {p[2], p[3]}};
+      b = {{p[0], 0.0, 0.0}, {true, false, false}, {p[2], p[3]}, p[1] / p[0]};
       break;
     case CameraModel::kOpenCv:
       throw std::invalid_argument(
           "camera " + std::to_string(camera.id) +
           " is OPENCV, whose tangential distortion the bundle adjuster's BAL projection cannot "
-          "express; it adjusts SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL and PINHOLE with fx == fy");
+          "express; it adjusts SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL and PINHOLE");
   }
   return b;
 }
@@ -78,9 +77,12 @@ void setIntrinsics(const double* bal_camera, Camera* camera) {
       p[3] = k1;
       p[4] = k2;
       break;
-    case CameraModel::kPinhole:
-      p[0] = p[1] = f;
+    case CameraModel::kPinhole: {  // f is fx; fy keeps its ratio to fx (toBalProblem)
+      const double y_scale = p[1] / p[0];
+      p[0] = f;
+      p[1] = f * y_scale;
       break;
+    }
     case CameraModel::kOpenCv:
       break;  // toBalProblem refuses it
   }
@@ -161,9 +163,10 @@ BalProblem toBalProblem(const Model& model, bool refine_intrinsics, BalMapping* 
       }
       const Image& image = model.images[im->second];
       const Eigen::Vector2d& uv = image.points2d[e.point2d_idx].xy;
-      const Eigen::Vector2d& c = intrinsics[camera_index.at(image.camera_id)].principal_point;
-      problem.observations.push_back(
-          {static_cast<int>(im->second), static_cast<int>(j), uv(0) - c(0), -(uv(1) - c(1))});
+      const BalIntrinsics& b = intrinsics[camera_index.at(image.camera_id)];
+      const Eigen::Vector2d& c = b.principal_point;
+      problem.observations.push_back({static_cast<int>(im->second), static_cast<int>(j),
+                                      uv(0) - c(0), -(uv(1) - c(1)) / b.y_scale, b.y_scale});
     }
   }
   return problem;

@@ -412,7 +412,7 @@ StressSummary summarize(const StressProblem& problem) {
     const Eigen::Vector4d& X = problem.start.points[static_cast<std::size_t>(o.point)];
     double u[2];
     errors.push_back(balProjectHomogeneous(problem.start.camera(o.camera), X.data(), X(3), u)
-                         ? std::hypot(u[0] - o.x, u[1] - o.y)
+                         ? o.residual(Eigen::Vector2d(u[0], u[1])).norm()
                          : std::numeric_limits<double>::infinity());
   }
   if (!errors.empty()) {

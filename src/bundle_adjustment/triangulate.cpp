@@ -114,7 +114,7 @@ Score scoreOf(const PosedCameras& cameras, const std::vector<int>& observations,
       s.cost = std::numeric_limits<double>::infinity();
       continue;
     }
-    const double e2 = (u - Eigen::Vector2d(o.x, o.y)).squaredNorm();
+    const double e2 = o.residual(u).squaredNorm();
     double rho[3] = {e2, 1.0, 0.0};
     if (loss != nullptr) loss->Evaluate(e2, rho);
     s.cost += 0.5 * rho[0];
@@ -193,8 +193,10 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
         *X = x;  // where the last accepted step left it (its cost is `cost`)
         return cost;
       }
-      const Eigen::Vector2d r = u - Eigen::Vector2d(o.x, o.y);
-      // d r / d X = (du/dP) [R t], then through the chart: d r / d delta = (d r / d X) F.
+      const Eigen::Vector2d r = o.residual(u);
+      // d r / d X = diag(1, y_scale) (du/dP) [R t], then through the chart:
+      // d r / d delta = (d r / d X) F.
+      du_dP.row(1) *= o.y_scale;
       Eigen::Matrix<double, 2, 4> J_X;
       J_X << du_dP * cameras.rotation(o.camera), du_dP * camera.translation();
       double rho[3] = {r.squaredNorm(), 1.0, 0.0};

@@ -40,16 +40,16 @@ Eigen::Vector2d colmapProject(const Camera& camera, const Rigid3& pose, const Ei
   throw std::logic_error("not used");
 }
 
-// Three cameras (SIMPLE_RADIAL, RADIAL, PINHOLE with fx == fy), eight images on a line
-// looking along +z, 40 points ahead with noisy pixels; image i uses camera i % 3.
-Model makeModel(std::uint32_t seed) {
+// Three cameras (SIMPLE_RADIAL, RADIAL, PINHOLE with fx = 480 and the given fy), eight images
+// on a line looking along +z, 40 points ahead with noisy pixels; image i uses camera i % 3.
+Model makeModel(std::uint32_t seed, double pinhole_fy = 480.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.5);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   Model m;
   m.cameras.push_back({7, CameraModel::kSimpleRadial, 640, 480, {500.0, 320.0, 240.0, 0.02}});
   m.cameras.push_back({3, CameraModel::kRadial, 640, 480, {520.0, 310.0, 250.0, -0.03, 0.01}});
-  m.cameras.push_back({9, CameraModel::kPinhole, 640, 480, {480.0, 480.0, 330.0, 230.0}});
+  m.cameras.push_back({9, CameraModel::kPinhole, 640, 480, {480.0, pinhole_fy, 330.0, 230.0}});
   for (std::uint32_t i = 0; i < 8; ++i) {
     Image image;
     image.id = 10 + i;
@@ -85,8 +85,27 @@ const Camera& cameraOf(const Model& m, const Image& image) {
   throw std::logic_error("no camera");
 }
 
-TEST(BundleAdjustmentColmap, BalResidualIsColmapsReprojectionError) {
-  const Model m = makeModel(1);
+// 0.5 sum |COLMAP's projection - the pixel|^2 over every track element of the model.
+double colmapCost(const Model& m) {
+  double cost = 0.0;
+  for (const Image& image : m.images) {
+    for (const Point2D& p2 : image.points2d) {
+      for (const Point3D& point : m.points) {
+        if (point.id != p2.point3d_id) continue;
+        cost += 0.5 * (colmapProject(cameraOf(m, image), image.cam_from_world, point.xyz) - p2.xy)
+                          .squaredNorm();
+      }
+    }
+  }
+  return cost;
+}
+
+class BundleAdjustmentColmapFocal : public ::testing::TestWithParam<double> {};
+
+// The residual is COLMAP's pixel error, also for a PINHOLE camera with fy != fx (the y row
+// scaled by fy / fx, BalObservation::y_scale).
+TEST_P(BundleAdjustmentColmapFocal, BalResidualIsColmapsReprojectionError) {
+  const Model m = makeModel(1, GetParam());
   BalMapping mapping;
   const BalProblem p = toBalProblem(m, false, &mapping);
   ASSERT_EQ(p.numCameras(), 8);
@@ -109,6 +128,40 @@ TEST(BundleAdjustmentColmap, BalResidualIsColmapsReprojectionError) {
   for (const auto& refined : mapping.refined_intrinsics)
     EXPECT_EQ(refined, (std::array<bool, 3>{false, false, false}));
 }
+
+// With the intrinsics held, the adjusted model is a minimum of COLMAP's own objective
+// (written from COLMAP's projection, not through the BAL mapping): its gradient with respect
+// to every point, by central differences, vanishes to the solve's stopping tolerance (at most
+// 0.033 px^2/m here). Weighting the y row wrongly (1 instead of fy / fx = 1.025) leaves
+// 3.9 px^2/m.
+TEST_P(BundleAdjustmentColmapFocal, AdjustedModelIsAMinimumOfColmapsObjective) {
+  const Model m = makeModel(8, GetParam());
+  BalMapping mapping;
+  BalProblem p = toBalProblem(m, false, &mapping);
+  SolveOptions options;
+  options.points = PointModel::kCartesian;
+  options.intrinsics_group = mapping.intrinsics_group;
+  options.refined_intrinsics = mapping.refined_intrinsics;
+  options.max_iterations = 100;
+  const SolveReport r = solveBundleAdjustment(&p, options);
+  Model back = m;
+  fromBalProblem(p, mapping, &back);
+  EXPECT_NEAR(colmapCost(back), r.final_cost, 1e-9 * r.final_cost);
+  double worst = 0.0;
+  for (std::size_t j = 0; j < back.points.size(); ++j) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const double h = 1e-6;
+      Model plus = back, minus = back;
+      plus.points[j].xyz(axis) += h;
+      minus.points[j].xyz(axis) -= h;
+      worst = std::max(worst, std::abs(colmapCost(plus) - colmapCost(minus)) / (2.0 * h));
+    }
+  }
+  EXPECT_LT(worst, 0.3) << "largest |d cost / d point| " << worst << " px^2/m";
+}
+
+INSTANTIATE_TEST_SUITE_P(FxEqualsFyAndNot, BundleAdjustmentColmapFocal,
+                         ::testing::Values(480.0, 492.0));
 
 TEST(BundleAdjustmentColmap, BackWithoutSolvingGivesTheModel) {
   const Model m = makeModel(2);
@@ -155,12 +208,13 @@ TEST(BundleAdjustmentColmap, PointAtInfinityIsWrittenFarAlongItsDirection) {
 TEST(BundleAdjustmentColmap, CameraModelsBalCannotExpressAreRefusedByName) {
   BalMapping mapping;
   Model m = makeModel(4);
-  m.cameras[2].params[1] = 481.0;  // PINHOLE, fx != fy
+  m.cameras[2].params[1] = 0.0;  // PINHOLE, fy = 0
   try {
     toBalProblem(m, false, &mapping);
-    FAIL() << "PINHOLE with fx != fy accepted";
+    FAIL() << "PINHOLE with fy = 0 accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("camera 9 is PINHOLE with fx != fy"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("camera 9 is PINHOLE with a focal length that is not positive"));
   }
   m.cameras[2] = {9, CameraModel::kOpenCv, 640, 480, {480, 480, 330, 230, 0, 0, 0, 0}};
   try {
@@ -179,12 +233,13 @@ TEST(BundleAdjustmentColmap, CameraModelsBalCannotExpressAreRefusedByName) {
 }
 
 // Refined f and radial terms, shared by the images of a camera; what the model lacks (k2 of
-// SIMPLE_RADIAL, the distortion of PINHOLE) stays zero; the principal point never moves.
-TEST(BundleAdjustmentColmap, SharedIntrinsicsStayShared) {
-  Model m = makeModel(5);
+// SIMPLE_RADIAL, the distortion of PINHOLE) stays zero; the principal point never moves;
+// PINHOLE's fx and fy move together, their ratio held.
+TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsStayShared) {
+  Model m = makeModel(5, GetParam());
   for (Camera& c : m.cameras) {  // a start away from the optimum
     c.params[0] *= 1.01;
-    if (c.model == CameraModel::kPinhole) c.params[1] = c.params[0];
+    if (c.model == CameraModel::kPinhole) c.params[1] *= 1.01;
   }
   BalMapping mapping;
   BalProblem p = toBalProblem(m, true, &mapping);
@@ -213,18 +268,18 @@ TEST(BundleAdjustmentColmap, SharedIntrinsicsStayShared) {
     const std::size_t cx = m.cameras[c].model == CameraModel::kPinhole ? 2 : 1;
     EXPECT_EQ(back.cameras[c].params[cx], m.cameras[c].params[cx]);
   }
-  EXPECT_EQ(back.cameras[2].params[0], back.cameras[2].params[1]);  // fx == fy still
+  EXPECT_NEAR(back.cameras[2].params[1] / back.cameras[2].params[0], GetParam() / 480.0, 1e-15);
 }
 
 // Every point model minimizes the same objective: with the intrinsics shared and refined they
 // reach the same cost. Inverse-depth residuals whose camera and anchor share a camera's
 // intrinsics hold that block once, with both cameras' Jacobian columns summed (a wrong sum
 // would stop the solve elsewhere).
-TEST(BundleAdjustmentColmap, SharedIntrinsicsSameOptimumForEveryPointModel) {
-  Model m = makeModel(7);
+TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsSameOptimumForEveryPointModel) {
+  Model m = makeModel(7, GetParam());
   for (Camera& c : m.cameras) {
     c.params[0] *= 0.995;
-    if (c.model == CameraModel::kPinhole) c.params[1] = c.params[0];
+    if (c.model == CameraModel::kPinhole) c.params[1] *= 0.995;
   }
   BalMapping mapping;
   const BalProblem start = toBalProblem(m, true, &mapping);
