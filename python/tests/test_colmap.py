@@ -153,12 +153,15 @@ def test_adjusted_model_reads_back_in_pycolmap(tmp_path, fmt, points):
         assert list(adjusted.cameras[cid].params) == list(camera.params)
 
 
-@pytest.mark.parametrize("model", ["SIMPLE_RADIAL", "PINHOLE"])
-def test_same_objective_as_pycolmaps_bundle_adjuster(tmp_path, model):
+@pytest.mark.parametrize("model, params", [
+    ("SIMPLE_RADIAL", None),
+    ("PINHOLE", _MODELS["PINHOLE"]),
+    ("OPENCV", [1280.0, 1250.0, 512.0, 384.0, 0.05, -0.01, 0.0, 0.0]),
+])
+def test_same_objective_as_pycolmaps_bundle_adjuster(tmp_path, model, params):
     """From the same start, with the intrinsics held, pycolmap's bundle_adjustment and
     quatfeat's Cartesian points reach the same reprojection error: one objective, also for
-    a PINHOLE camera with fx != fy."""
-    params = _MODELS["PINHOLE"] if model == "PINHOLE" else None
+    PINHOLE and OPENCV (p1 = p2 = 0) cameras with fx != fy."""
     start = _synthesize(tmp_path / "in", "binary", seed=5, camera_model=model, params=params)
     report = quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out",
                                     points="cartesian", max_iterations=100)
@@ -230,6 +233,6 @@ def test_output_equal_to_input_needs_overwrite(tmp_path):
 def test_camera_model_bal_cannot_express_is_refused_by_name(tmp_path):
     _synthesize(tmp_path / "in", "binary", seed=2, camera_model="OPENCV",
                 params=[1280.0, 1280.0, 512.0, 384.0, 0.01, 0.0, 0.001, 0.0])
-    with pytest.raises(ValueError, match="OPENCV"):
+    with pytest.raises(ValueError, match="OPENCV with tangential distortion"):
         quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out")
     assert not (tmp_path / "out").exists()

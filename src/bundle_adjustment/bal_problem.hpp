@@ -18,9 +18,9 @@
 namespace quatfeat::bundle_adjustment {
 
 /// One image measurement: the pixel (origin at the image centre) of a point in a camera.
-/// `y_scale` serves cameras whose two focal lengths differ (a COLMAP PINHOLE with fx != fy,
-/// docs/colmap.md): the camera's BAL focal length is fx, y is the pixel's y divided by
-/// fy / fx = y_scale, and the residual's y row is multiplied by y_scale, so that the
+/// `y_scale` serves cameras whose two focal lengths differ (COLMAP's PINHOLE and OPENCV with
+/// fx != fy, docs/colmap.md): the camera's BAL focal length is fx, y is the pixel's y divided
+/// by fy / fx = y_scale, and the residual's y row is multiplied by y_scale, so that the
 /// residual is the pixel error exactly. BAL files have y_scale = 1.
 struct BalObservation {
   int camera = 0;

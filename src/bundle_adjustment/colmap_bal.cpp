@@ -19,7 +19,7 @@ const Eigen::Matrix3d& flip() {
 
 // The BAL intrinsics [f, k1, k2] of a COLMAP camera and which of them the model has, or a
 // std::invalid_argument naming the camera. f is fx; y_scale = fy / fx is the observations'
-// BalObservation::y_scale (1 but for a PINHOLE camera with fx != fy).
+// BalObservation::y_scale (1 but for PINHOLE and OPENCV cameras with fx != fy).
 struct BalIntrinsics {
   std::array<double, 3> values{};
   std::array<bool, 3> present{};
@@ -46,17 +46,25 @@ BalIntrinsics balIntrinsics(const Camera& camera) {
       b = {{p[0], p[3], p[4]}, {true, true, true}, {p[1], p[2]}};
       break;
     case CameraModel::kPinhole:
-      if (!(p[0] > 0.0 && p[1] > 0.0 && std::isfinite(p[1] / p[0]) && p[1] / p[0] > 0.0)) {
-        throw std::invalid_argument("camera " + std::to_string(camera.id) +
-                                    " is PINHOLE with a focal length that is not positive");
-      }
-      b = {{p[0], 0.0, 0.0}, {true, false, false}, {p[2], p[3]}, p[1] / p[0]};
+      b = {{p[0], 0.0, 0.0}, {true, false, false}, {p[2], p[3]}, 0.0};
       break;
     case CameraModel::kOpenCv:
-      throw std::invalid_argument(
-          "camera " + std::to_string(camera.id) +
-          " is OPENCV, whose tangential distortion the bundle adjuster's BAL projection cannot "
-          "express; it adjusts SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL and PINHOLE");
+      if (p[6] != 0.0 || p[7] != 0.0) {
+        throw std::invalid_argument(
+            "camera " + std::to_string(camera.id) +
+            " is OPENCV with tangential distortion (p1, p2 not 0), which the bundle adjuster's "
+            "BAL projection cannot express; it adjusts SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL, "
+            "PINHOLE and OPENCV with p1 = p2 = 0");
+      }
+      b = {{p[0], p[4], p[5]}, {true, true, true}, {p[2], p[3]}, 0.0};
+      break;
+  }
+  if (camera.model == CameraModel::kPinhole || camera.model == CameraModel::kOpenCv) {
+    b.y_scale = p[1] / p[0];
+    if (!(p[0] > 0.0 && p[1] > 0.0 && std::isfinite(b.y_scale) && b.y_scale > 0.0)) {
+      throw std::invalid_argument("camera " + std::to_string(camera.id) + " is " + name +
+                                  " with a focal length that is not positive");
+    }
   }
   return b;
 }
@@ -77,14 +85,17 @@ void setIntrinsics(const double* bal_camera, Camera* camera) {
       p[3] = k1;
       p[4] = k2;
       break;
-    case CameraModel::kPinhole: {  // f is fx; fy keeps its ratio to fx (toBalProblem)
+    case CameraModel::kPinhole:
+    case CameraModel::kOpenCv: {  // f is fx; fy keeps its ratio to fx (toBalProblem)
       const double y_scale = p[1] / p[0];
       p[0] = f;
       p[1] = f * y_scale;
+      if (camera->model == CameraModel::kOpenCv) {
+        p[4] = k1;
+        p[5] = k2;  // p1 = p2 = 0 (toBalProblem refuses others) are held
+      }
       break;
     }
-    case CameraModel::kOpenCv:
-      break;  // toBalProblem refuses it
   }
 }
 

@@ -34,21 +34,36 @@ Eigen::Vector2d colmapProject(const Camera& camera, const Rigid3& pose, const Ei
       return p[0] * (1.0 + p[3] * r2) * x + Eigen::Vector2d(p[1], p[2]);
     case CameraModel::kRadial:
       return p[0] * (1.0 + p[3] * r2 + p[4] * r2 * r2) * x + Eigen::Vector2d(p[1], p[2]);
-    case CameraModel::kOpenCv:
-      break;
+    case CameraModel::kOpenCv: {
+      const double d = 1.0 + p[4] * r2 + p[5] * r2 * r2;
+      const double xy = x(0) * x(1);
+      const Eigen::Vector2d xd(d * x(0) + 2.0 * p[6] * xy + p[7] * (r2 + 2.0 * x(0) * x(0)),
+                               d * x(1) + p[6] * (r2 + 2.0 * x(1) * x(1)) + 2.0 * p[7] * xy);
+      return Eigen::Vector2d(p[0] * xd(0) + p[2], p[1] * xd(1) + p[3]);
+    }
   }
   throw std::logic_error("not used");
 }
 
-// Three cameras (SIMPLE_RADIAL, RADIAL, PINHOLE with fx = 480 and the given fy), eight images
+// Three cameras (SIMPLE_RADIAL; RADIAL; PINHOLE with fx = 480 and the given fy), eight images
 // on a line looking along +z, 40 points ahead with noisy pixels; image i uses camera i % 3.
+// With fy != 480 the RADIAL camera is an OPENCV one with the same radial terms, p1 = p2 = 0
+// and the same fy / fx.
 Model makeModel(std::uint32_t seed, double pinhole_fy = 480.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.5);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   Model m;
   m.cameras.push_back({7, CameraModel::kSimpleRadial, 640, 480, {500.0, 320.0, 240.0, 0.02}});
-  m.cameras.push_back({3, CameraModel::kRadial, 640, 480, {520.0, 310.0, 250.0, -0.03, 0.01}});
+  if (pinhole_fy == 480.0) {
+    m.cameras.push_back({3, CameraModel::kRadial, 640, 480, {520.0, 310.0, 250.0, -0.03, 0.01}});
+  } else {
+    m.cameras.push_back({3,
+                         CameraModel::kOpenCv,
+                         640,
+                         480,
+                         {520.0, 520.0 * pinhole_fy / 480.0, 310.0, 250.0, -0.03, 0.01, 0.0, 0.0}});
+  }
   m.cameras.push_back({9, CameraModel::kPinhole, 640, 480, {480.0, pinhole_fy, 330.0, 230.0}});
   for (std::uint32_t i = 0; i < 8; ++i) {
     Image image;
@@ -216,12 +231,12 @@ TEST(BundleAdjustmentColmap, CameraModelsBalCannotExpressAreRefusedByName) {
     EXPECT_THAT(e.what(),
                 HasSubstr("camera 9 is PINHOLE with a focal length that is not positive"));
   }
-  m.cameras[2] = {9, CameraModel::kOpenCv, 640, 480, {480, 480, 330, 230, 0, 0, 0, 0}};
+  m.cameras[2] = {9, CameraModel::kOpenCv, 640, 480, {480, 480, 330, 230, 0, 0, 0.001, 0}};
   try {
     toBalProblem(m, false, &mapping);
     FAIL() << "OPENCV accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("camera 9 is OPENCV"));
+    EXPECT_THAT(e.what(), HasSubstr("camera 9 is OPENCV with tangential distortion"));
   }
   m = makeModel(4);
   Rig rig;
@@ -239,7 +254,7 @@ TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsStayShared) {
   Model m = makeModel(5, GetParam());
   for (Camera& c : m.cameras) {  // a start away from the optimum
     c.params[0] *= 1.01;
-    if (c.model == CameraModel::kPinhole) c.params[1] *= 1.01;
+    if (c.model == CameraModel::kPinhole || c.model == CameraModel::kOpenCv) c.params[1] *= 1.01;
   }
   BalMapping mapping;
   BalProblem p = toBalProblem(m, true, &mapping);
@@ -265,10 +280,18 @@ TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsStayShared) {
   fromBalProblem(p, mapping, &back);
   for (std::size_t c = 0; c < m.cameras.size(); ++c) {
     EXPECT_NE(back.cameras[c].params[0], m.cameras[c].params[0]);
-    const std::size_t cx = m.cameras[c].model == CameraModel::kPinhole ? 2 : 1;
+    const CameraModel model = m.cameras[c].model;
+    const std::size_t cx = model == CameraModel::kPinhole || model == CameraModel::kOpenCv ? 2 : 1;
     EXPECT_EQ(back.cameras[c].params[cx], m.cameras[c].params[cx]);
   }
   EXPECT_NEAR(back.cameras[2].params[1] / back.cameras[2].params[0], GetParam() / 480.0, 1e-15);
+  if (m.cameras[1].model == CameraModel::kOpenCv) {
+    const std::vector<double>& k = back.cameras[1].params;
+    EXPECT_NEAR(k[1] / k[0], GetParam() / 480.0, 1e-15);
+    EXPECT_NE(k[4], m.cameras[1].params[4]);  // k1 refined
+    EXPECT_EQ(k[6], 0.0);                     // p1, p2 held at 0
+    EXPECT_EQ(k[7], 0.0);
+  }
 }
 
 // Every point model minimizes the same objective: with the intrinsics shared and refined they
@@ -279,7 +302,7 @@ TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsSameOptimumForEveryPointMode
   Model m = makeModel(7, GetParam());
   for (Camera& c : m.cameras) {
     c.params[0] *= 0.995;
-    if (c.model == CameraModel::kPinhole) c.params[1] *= 0.995;
+    if (c.model == CameraModel::kPinhole || c.model == CameraModel::kOpenCv) c.params[1] *= 0.995;
   }
   BalMapping mapping;
   const BalProblem start = toBalProblem(m, true, &mapping);
