@@ -2,25 +2,25 @@
 
 #include <string>
 
-namespace quatfeat::python {
+namespace quatfeat::python::detail {
 
 using namespace nb::literals;
 
-std::string shapeText(std::initializer_list<long> shape) {
+std::string shapeText(Shape shape) {
   std::string s = "(";
-  bool first = true;
-  for (long d : shape) {
-    if (!first) s += ", ";
-    first = false;
-    s += d < 0 ? std::string("N") : std::to_string(d);
+  for (std::size_t i = 0; i < shape.ndim; ++i) {
+    if (i > 0) s += ", ";
+    s += shape.dims[i] < 0 ? std::string("N") : std::to_string(shape.dims[i]);
   }
-  if (shape.size() == 1) s += ",";
+  if (shape.ndim == 1) s += ",";
   return s + ")";
 }
 
 namespace {
 
-std::string shapeOf(const nb::ndarray<nb::ro, nb::device::cpu>& a) {
+using AnyArray = nb::ndarray<nb::ro, nb::device::cpu>;
+
+std::string shapeOf(const AnyArray& a) {
   std::string s = "(";
   for (std::size_t i = 0; i < a.ndim(); ++i) {
     if (i > 0) s += ", ";
@@ -64,11 +64,16 @@ nb::object asFloat64(nb::handle obj, const char* name) {
   }
 }
 
-View check(nb::handle obj, const char* name, std::initializer_list<long> shape) {
-  using Array = nb::ndarray<nb::ro, nb::device::cpu>;
-  Array a;
-  if (!nb::try_cast(obj, a, /*convert=*/false)) {
-    throw nb::value_error((std::string(name) + ": expected a CPU array").c_str());
+}  // namespace
+
+nb::object checkedArray(nb::handle obj, const char* name, Shape shape, bool convert_arrays) {
+  AnyArray a;
+  nb::object source = nb::borrow(obj);
+  if (convert_arrays || !nb::try_cast(obj, a, /*convert=*/false)) {
+    source = asFloat64(obj, name);
+    if (!nb::try_cast(source, a, /*convert=*/false)) {
+      throw nb::value_error((std::string(name) + ": expected a CPU array").c_str());
+    }
   }
   const std::string want =
       std::string(name) + ": expected a float64 array of shape " + shapeText(shape);
@@ -77,38 +82,12 @@ View check(nb::handle obj, const char* name, std::initializer_list<long> shape) 
                            " (convert with numpy.asarray(x, dtype=numpy.float64))")
                               .c_str());
   }
-  bool ok = a.ndim() == shape.size();
-  if (ok) {
-    std::size_t i = 0;
-    for (long d : shape) {
-      if (d >= 0 && a.shape(i) != static_cast<std::size_t>(d)) ok = false;
-      ++i;
-    }
+  bool ok = a.ndim() == shape.ndim;
+  for (std::size_t i = 0; ok && i < shape.ndim; ++i) {
+    if (shape.dims[i] >= 0 && a.shape(i) != static_cast<std::size_t>(shape.dims[i])) ok = false;
   }
   if (!ok) throw nb::value_error((want + ", got shape " + shapeOf(a)).c_str());
-  View v;
-  v.data = static_cast<const double*>(a.data());
-  v.ndim = a.ndim();
-  for (std::size_t i = 0; i < a.ndim(); ++i) {
-    v.shape[i] = a.shape(i);
-    v.stride[i] = a.stride(i);
-  }
-  v.array = std::move(a);
-  return v;
+  return source;
 }
 
-}  // namespace
-
-View viewArray(nb::handle obj, const char* name, std::initializer_list<long> shape) {
-  nb::ndarray<nb::ro, nb::device::cpu> probe;
-  if (nb::try_cast(obj, probe, /*convert=*/false)) return check(obj, name, shape);
-  nb::object converted = asFloat64(obj, name);
-  return check(converted, name, shape);
-}
-
-View viewSmall(nb::handle obj, const char* name, std::initializer_list<long> shape) {
-  nb::object converted = asFloat64(obj, name);
-  return check(converted, name, shape);
-}
-
-}  // namespace quatfeat::python
+}  // namespace quatfeat::python::detail

@@ -29,11 +29,11 @@ using FQ = FeatureQuaterniond;
 
 template <int N>
 Eigen::Matrix<double, N, 1> smallVector(nb::handle obj, const char* name) {
-  return vectorOf<N>(viewSmall(obj, name, {N}));
+  return vectorOf<N>(asSmallArray<Float64Array<N>>(obj, name));
 }
 
 Eigen::Matrix3d smallMatrix3(nb::handle obj, const char* name) {
-  return matrix3Of(viewSmall(obj, name, {3, 3}));
+  return matrix3Of(asSmallArray<Float64Array<3, 3>>(obj, name));
 }
 
 std::string repr(const FQ& f) {

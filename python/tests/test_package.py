@@ -24,6 +24,19 @@ def test_py_typed_and_stubs_are_installed_and_parse():
     assert {"boxplus", "boxminus", "transform", "project"} <= _stub_names(pkg / "_quatfeat" / "batch.pyi")
 
 
+def test_batch_signatures_come_from_the_typed_arrays():
+    """The batch functions' first overload is nanobind's own signature of the typed arrays
+    (dtype and shape); the second takes any object."""
+    doc = quatfeat.batch.transform.__doc__
+    first, second = doc.splitlines()[:2]
+    assert first.startswith("transform(F: ndarray[dtype=float64, shape=(*, 4), device='cpu'")
+    assert "R_KJ: ndarray[dtype=float64, shape=(3, 3)" in first
+    assert "-> tuple[numpy.ndarray[dtype=float64, shape=(*, 4)]" in first
+    assert second.startswith("transform(F: object, R_KJ: object, p_J_K: object)")
+    stub = (_package_dir() / "_quatfeat" / "batch.pyi").read_text()
+    assert "def boxplus(F: Annotated[NDArray[numpy.float64], dict(shape=(None, 4)" in stub
+
+
 def test_stub_methods_match_the_module():
     tree = ast.parse((_package_dir() / "_quatfeat" / "__init__.pyi").read_text())
     cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "FeatureQuaternion")
