@@ -349,6 +349,10 @@ TEST(BundleAdjustmentBalWriter, RejectsWhatAFileCannotHold) {
   bad = p;
   bad.observations.clear();
   EXPECT_THROW(writeBal(bad, text), std::invalid_argument);
+  bad = p;
+  bad.observations[3].y_scale = 1.02;  // two focal lengths: BAL has one
+  EXPECT_THROW(writeBal(bad, text), std::invalid_argument);
+  EXPECT_TRUE(text.str().empty());  // nothing written before any of the throws
 }
 
 }  // namespace
