@@ -157,11 +157,12 @@ def test_adjusted_model_reads_back_in_pycolmap(tmp_path, fmt, points):
     ("SIMPLE_RADIAL", None),
     ("PINHOLE", _MODELS["PINHOLE"]),
     ("OPENCV", [1280.0, 1250.0, 512.0, 384.0, 0.05, -0.01, 0.0, 0.0]),
+    ("OPENCV", [1280.0, 1250.0, 512.0, 384.0, 0.05, -0.01, 0.002, -0.001]),
 ])
 def test_same_objective_as_pycolmaps_bundle_adjuster(tmp_path, model, params):
     """From the same start, with the intrinsics held, pycolmap's bundle_adjustment and
     quatfeat's Cartesian points reach the same reprojection error: one objective, also for
-    PINHOLE and OPENCV (p1 = p2 = 0) cameras with fx != fy."""
+    PINHOLE and OPENCV cameras with fx != fy (OPENCV with and without tangential terms)."""
     start = _synthesize(tmp_path / "in", "binary", seed=5, camera_model=model, params=params)
     report = quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out",
                                     points="cartesian", max_iterations=100)
@@ -230,9 +231,15 @@ def test_output_equal_to_input_needs_overwrite(tmp_path):
         report["rms_reprojection_error"], abs=1e-6)
 
 
-def test_camera_model_bal_cannot_express_is_refused_by_name(tmp_path):
-    _synthesize(tmp_path / "in", "binary", seed=2, camera_model="OPENCV",
-                params=[1280.0, 1280.0, 512.0, 384.0, 0.01, 0.0, 0.001, 0.0])
-    with pytest.raises(ValueError, match="OPENCV with tangential distortion"):
+def test_rig_of_several_cameras_is_refused_by_name(tmp_path):
+    pycolmap.set_random_seed(2)
+    options = pycolmap.SyntheticDatasetOptions()
+    options.num_rigs = 1
+    options.num_cameras_per_rig = 2
+    options.num_frames_per_rig = 4
+    options.num_points3D = 50
+    os.makedirs(tmp_path / "in")
+    pycolmap.synthesize_dataset(options).write_binary(str(tmp_path / "in"))
+    with pytest.raises(ValueError, match=r"rig \d+ has 2 sensors"):
         quatfeat.bundle_adjust(colmap=tmp_path / "in", output=tmp_path / "out")
     assert not (tmp_path / "out").exists()

@@ -251,6 +251,13 @@ std::vector<int> firstObservingCameras(const BalProblem& problem) {
 
 std::optional<double> squaredReprojectionError(const BalProblem& problem, const BalObservation& o,
                                                const Eigen::Vector4d& X) {
+  const Tangential& tangential = problem.tangentialOf(o.camera);
+  if (!tangential.none()) {
+    const BalCamera camera(problem.camera(o.camera));
+    Eigen::Vector2d u;
+    if (!tangential.project(camera, camera.cameraPoint(X), &u)) return std::nullopt;
+    return o.residual(u).squaredNorm();
+  }
   double u[2];
   if (!balProjectHomogeneous(problem.camera(o.camera), X.data(), X(3), u)) return std::nullopt;
   return o.residual(Eigen::Vector2d(u[0], u[1])).squaredNorm();
@@ -289,10 +296,10 @@ void checkWritable(const BalProblem& problem) {
     if (!std::isfinite(o.x) || !std::isfinite(o.y)) {
       throw std::invalid_argument("writeBal: an observation is not finite");
     }
-    if (o.y_scale != 1.0) {
+    if (o.y_scale != 1.0 || !problem.tangentialOf(o.camera).none()) {
       throw std::invalid_argument(
-          "writeBal: an observation has y_scale != 1 (two focal lengths), which a BAL file "
-          "cannot hold");
+          "writeBal: an observation has y_scale != 1 (two focal lengths) or its camera "
+          "tangential distortion, which a BAL file cannot hold");
     }
   }
   for (const double v : problem.cameras) {

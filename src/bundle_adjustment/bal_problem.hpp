@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "bundle_adjustment/tangential.hpp"
 #include "quatfeat/bal_camera.hpp"
 
 namespace quatfeat::bundle_adjustment {
@@ -43,6 +44,15 @@ struct BalProblem {
   std::vector<double> cameras;  // kBalCameraSize per camera
   std::vector<Eigen::Vector4d> points;
   std::vector<BalObservation> observations;
+  /// Per camera, the tangential distortion of a COLMAP OPENCV camera (tangential.hpp);
+  /// empty (as for every BAL file) when no camera has any.
+  std::vector<Tangential> tangential;
+
+  /// Camera i's tangential distortion (none when `tangential` is empty).
+  const Tangential& tangentialOf(int i) const {
+    static const Tangential kNone;
+    return tangential.empty() ? kNone : tangential[static_cast<std::size_t>(i)];
+  }
 
   int numCameras() const { return static_cast<int>(cameras.size()) / kBalCameraSize; }
   int numPoints() const { return static_cast<int>(points.size()); }

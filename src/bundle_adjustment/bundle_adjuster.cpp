@@ -125,9 +125,88 @@ class ScaledYCost final : public ceres::CostFunction {
   double scale_;
 };
 
-// The cost of observation o: makeBalCost's, its y row scaled when o.y_scale != 1.
+// A BAL cost with the tangential distortion of its observing camera (tangential.hpp) on top.
+// The inner cost is made for the observation (0, 0) and sees the observing camera (block 0)
+// with f = 1, k1 = k2 = 0, so that it returns the normalized point p and dp/d(blocks); this
+// cost forms u = f (d p + t(p)), the residual (u_x - x, y_scale (u_y - y)) and, by the chain
+// rule, its Jacobians, with d u/d(f, k1, k2) = (d p + t, f r2 p, f r2^2 p) in block 0's
+// intrinsics columns.
+class TangentialCost final : public ceres::CostFunction {
+ public:
+  TangentialCost(ceres::CostFunction* unit_inner, const BalObservation& o, const Tangential& t)
+      : inner_(unit_inner), observed_(o.x, o.y), y_scale_(o.y_scale), tangential_(t) {
+    set_num_residuals(2);
+    *mutable_parameter_block_sizes() = unit_inner->parameter_block_sizes();
+    const std::vector<std::int32_t>& sizes = parameter_block_sizes();
+    if (sizes.size() > 3 || sizes[0] != kBalCameraSize)
+      throw std::logic_error("TangentialCost: a camera block first, at most 3 blocks");
+    for (const std::int32_t n : sizes)
+      if (n > kBalCameraSize) throw std::logic_error("TangentialCost: a block larger than 9");
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const std::vector<std::int32_t>& sizes = parameter_block_sizes();
+    std::array<double, kBalCameraSize> unit_camera{};
+    std::copy_n(parameters[0], kBalCameraSize, unit_camera.begin());
+    const double f = unit_camera[6], k1 = unit_camera[7], k2 = unit_camera[8];
+    unit_camera[6] = 1.0;
+    unit_camera[7] = unit_camera[8] = 0.0;
+    std::array<const double*, 3> inner_parameters{};
+    inner_parameters[0] = unit_camera.data();
+    for (std::size_t b = 1; b < sizes.size(); ++b) inner_parameters[b] = parameters[b];
+    std::array<std::array<double, 2 * kBalCameraSize>, 3> inner_jacobians{};  // blocks <= 9
+    std::array<double*, 3> inner_jacobian_pointers{};
+    if (jacobians != nullptr) {
+      for (std::size_t b = 0; b < sizes.size(); ++b)
+        if (jacobians[b] != nullptr) inner_jacobian_pointers[b] = inner_jacobians[b].data();
+    }
+    Eigen::Vector2d p;
+    if (!inner_->Evaluate(inner_parameters.data(), p.data(),
+                          jacobians != nullptr ? inner_jacobian_pointers.data() : nullptr)) {
+      return false;
+    }
+    const double r2 = p.squaredNorm();
+    const double d = 1.0 + r2 * (k1 + k2 * r2);
+    const Eigen::Vector2d t = tangential_.offset(p);
+    const Eigen::Vector2d u = f * (d * p + t);
+    residuals[0] = u.x() - observed_.x();
+    residuals[1] = y_scale_ * (u.y() - observed_.y());
+    if (jacobians == nullptr) return true;
+    const Eigen::Vector2d scale(1.0, y_scale_);
+    const BalCamera camera(parameters[0]);
+    const Eigen::Matrix2d A = scale.asDiagonal() * tangential_.pixelJacobian(camera, p);
+    for (std::size_t b = 0; b < sizes.size(); ++b) {
+      if (jacobians[b] == nullptr) continue;
+      using RowMajor = Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor>;
+      const Eigen::Map<const RowMajor> J_p(inner_jacobians[b].data(), 2, sizes[b]);
+      Eigen::Map<RowMajor> J(jacobians[b], 2, sizes[b]);
+      J = A * J_p;
+      if (b == 0) {
+        J.col(6) = scale.asDiagonal() * (d * p + t);
+        J.col(7) = scale.asDiagonal() * (f * r2 * p);
+        J.col(8) = scale.asDiagonal() * (f * r2 * r2 * p);
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  Eigen::Vector2d observed_;
+  double y_scale_;
+  Tangential tangential_;
+};
+
+// The cost of observation o: makeBalCost's, its y row scaled when o.y_scale != 1, or with
+// the camera's tangential distortion on top.
 ceres::CostFunction* makeCost(PointModel model, JacobianMode mode, const BalObservation& o,
-                              bool anchored, BalSide side) {
+                              bool anchored, BalSide side, const Tangential& tangential) {
+  if (!tangential.none()) {
+    BalObservation unit = o;
+    unit.x = unit.y = 0.0;
+    return new TangentialCost(makeBalCost(model, mode, unit, anchored, side), o, tangential);
+  }
   ceres::CostFunction* cost = makeBalCost(model, mode, o, anchored, side);
   if (o.y_scale == 1.0) return cost;
   return new ScaledYCost(cost, o.y_scale);
@@ -444,8 +523,8 @@ class SharedIntrinsics {
 // at the start) keep the cost that projects from either side. Returns whether o is kept in
 // front.
 bool addObservation(ceres::Problem* problem, const SolveOptions& options, const BalObservation& o,
-                    ceres::LossFunction* loss, double* camera, double* anchor_camera, double* point,
-                    SharedIntrinsics* intrinsics = nullptr) {
+                    const Tangential& tangential, ceres::LossFunction* loss, double* camera,
+                    double* anchor_camera, double* point, SharedIntrinsics* intrinsics = nullptr) {
   const bool anchored = camera == anchor_camera;
   const bool three_blocks = options.points == PointModel::kInverseDepth && !anchored;
   std::vector<double*> blocks = {camera, point};
@@ -453,12 +532,13 @@ bool addObservation(ceres::Problem* problem, const SolveOptions& options, const 
   std::unique_ptr<ceres::CostFunction> cost;
   bool in_front = false;
   if (keepsObservationsInFront(options)) {
-    cost.reset(makeCost(options.points, options.jacobians, o, anchored, BalSide::kInFront));
+    cost.reset(
+        makeCost(options.points, options.jacobians, o, anchored, BalSide::kInFront, tangential));
     double residual[2];
     in_front = cost->Evaluate(blocks.data(), residual, nullptr);
   }
   if (!in_front)
-    cost.reset(makeCost(options.points, options.jacobians, o, anchored, BalSide::kAny));
+    cost.reset(makeCost(options.points, options.jacobians, o, anchored, BalSide::kAny, tangential));
   if (intrinsics != nullptr && intrinsics->active()) intrinsics->split(&cost, &blocks);
   problem->AddResidualBlock(cost.release(), loss, blocks);
   return in_front;
@@ -546,8 +626,9 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   ceres::Problem ceres_problem(manifolds.problemOptions());
   for (const auto& o : problem->observations) {
     const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
-    if (addObservation(&ceres_problem, options, o, loss, problem->camera(o.camera),
-                       problem->camera(anchor), points->point(o.point), &intrinsics)) {
+    if (addObservation(&ceres_problem, options, o, problem->tangentialOf(o.camera), loss,
+                       problem->camera(o.camera), problem->camera(anchor), points->point(o.point),
+                       &intrinsics)) {
       ++report->observations_kept_in_front;
     }
   }
@@ -647,8 +728,8 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
-        if (addObservation(&local, options, o, loss, o.camera == anchor ? anchor_copy : c,
-                           anchor_copy, points->point(j))) {
+        if (addObservation(&local, options, o, problem->tangentialOf(o.camera), loss,
+                           o.camera == anchor ? anchor_copy : c, anchor_copy, points->point(j))) {
           ++t->kept_in_front;
         }
       }
@@ -712,6 +793,9 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
 }
 
 void validateIntrinsicsGroups(const BalProblem& problem, const SolveOptions& options) {
+  if (!problem.tangential.empty() &&
+      problem.tangential.size() != static_cast<std::size_t>(problem.numCameras()))
+    throw std::invalid_argument("BalProblem::tangential needs one entry per camera or none");
   const auto& groups = options.intrinsics_group;
   if (groups.empty()) return;
   if (groups.size() != static_cast<std::size_t>(problem.numCameras()))

@@ -25,6 +25,7 @@ struct BalIntrinsics {
   std::array<bool, 3> present{};
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
   double y_scale = 1.0;
+  Tangential tangential;  // OPENCV's p1, p2 in BAL's frame: q1 = -p1, q2 = p2
 };
 
 BalIntrinsics balIntrinsics(const Camera& camera) {
@@ -37,26 +38,30 @@ BalIntrinsics balIntrinsics(const Camera& camera) {
   BalIntrinsics b;
   switch (camera.model) {
     case CameraModel::kSimplePinhole:
-      b = {{p[0], 0.0, 0.0}, {true, false, false}, {p[1], p[2]}};
+      b.values = {p[0], 0.0, 0.0};
+      b.present = {true, false, false};
+      b.principal_point = {p[1], p[2]};
       break;
     case CameraModel::kSimpleRadial:
-      b = {{p[0], p[3], 0.0}, {true, true, false}, {p[1], p[2]}};
+      b.values = {p[0], p[3], 0.0};
+      b.present = {true, true, false};
+      b.principal_point = {p[1], p[2]};
       break;
     case CameraModel::kRadial:
-      b = {{p[0], p[3], p[4]}, {true, true, true}, {p[1], p[2]}};
+      b.values = {p[0], p[3], p[4]};
+      b.present = {true, true, true};
+      b.principal_point = {p[1], p[2]};
       break;
     case CameraModel::kPinhole:
-      b = {{p[0], 0.0, 0.0}, {true, false, false}, {p[2], p[3]}, 0.0};
+      b.values = {p[0], 0.0, 0.0};
+      b.present = {true, false, false};
+      b.principal_point = {p[2], p[3]};
       break;
     case CameraModel::kOpenCv:
-      if (p[6] != 0.0 || p[7] != 0.0) {
-        throw std::invalid_argument(
-            "camera " + std::to_string(camera.id) +
-            " is OPENCV with tangential distortion (p1, p2 not 0), which the bundle adjuster's "
-            "BAL projection cannot express; it adjusts SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL, "
-            "PINHOLE and OPENCV with p1 = p2 = 0");
-      }
-      b = {{p[0], p[4], p[5]}, {true, true, true}, {p[2], p[3]}, 0.0};
+      b.values = {p[0], p[4], p[5]};
+      b.present = {true, true, true};
+      b.principal_point = {p[2], p[3]};
+      b.tangential = {-p[6], p[7]};
       break;
   }
   if (camera.model == CameraModel::kPinhole || camera.model == CameraModel::kOpenCv) {
@@ -92,7 +97,7 @@ void setIntrinsics(const double* bal_camera, Camera* camera) {
       p[1] = f * y_scale;
       if (camera->model == CameraModel::kOpenCv) {
         p[4] = k1;
-        p[5] = k2;  // p1 = p2 = 0 (toBalProblem refuses others) are held
+        p[5] = k2;  // p1, p2 are held
       }
       break;
     }
@@ -159,6 +164,7 @@ BalProblem toBalProblem(const Model& model, bool refine_intrinsics, BalMapping* 
     const Eigen::Vector3d w = aa.angle() * aa.axis();
     const Eigen::Vector3d t = flip() * image.cam_from_world.t;
     const BalIntrinsics& b = intrinsics[cam->second];
+    problem.tangential.push_back(b.tangential);
     problem.cameras.insert(problem.cameras.end(), {w(0), w(1), w(2), t(0), t(1), t(2), b.values[0],
                                                    b.values[1], b.values[2]});
   }
@@ -180,6 +186,9 @@ BalProblem toBalProblem(const Model& model, bool refine_intrinsics, BalMapping* 
                                       uv(0) - c(0), -(uv(1) - c(1)) / b.y_scale, b.y_scale});
     }
   }
+  bool any_tangential = false;
+  for (const Tangential& t : problem.tangential) any_tangential = any_tangential || !t.none();
+  if (!any_tangential) problem.tangential.clear();  // BAL's own projection everywhere
   return problem;
 }
 

@@ -6,10 +6,11 @@
 // by pi about x), p = (x_1, -x_2), so a COLMAP image is the BAL camera [R' = F R, t' = F t]
 // with the observation (u - c_x, -(v - c_y)), exactly, for the camera models whose
 // distortion is BAL's radial d = 1 + k1 r^2 + k2 r^4: SIMPLE_PINHOLE (k1 = k2 = 0),
-// SIMPLE_RADIAL (k2 = 0), RADIAL, and PINHOLE with fx == fy. PINHOLE and OPENCV without
-// tangential terms (p1 = p2 = 0), with fx != fy, are the BAL camera with f = fx whose
-// observations carry y_scale = fy / fx (BalObservation): y divided by it, the residual's y row
-// multiplied by it, so the residual is still the pixel error. The principal point is held.
+// SIMPLE_RADIAL (k2 = 0), RADIAL, and PINHOLE with fx == fy. PINHOLE and OPENCV with fx != fy
+// are the BAL camera with f = fx whose observations carry y_scale = fy / fx (BalObservation):
+// y divided by it, the residual's y row multiplied by it, so the residual is still the pixel
+// error. OPENCV's tangential terms are BalProblem::tangential (tangential.hpp). The principal
+// point is held.
 #pragma once
 
 #include <array>
@@ -36,11 +37,10 @@ struct BalMapping {
 /// The BalProblem of `model`: every image a camera, every 3D point a point (w = 1), every
 /// track element an observation, in the model's order.
 /// With refine_intrinsics the focal length and the radial terms the camera model has are
-/// refined (PINHOLE, OPENCV: fx and fy together, their ratio held; OPENCV's p1 = p2 = 0
-/// held); otherwise all intrinsics are held. Throws std::invalid_argument naming the camera
-/// for what BAL's projection cannot express (OPENCV with p1 or p2 not 0) or a PINHOLE or
-/// OPENCV focal length that is not positive, and naming the rig for a rig with more than one
-/// sensor (its images cannot move alone).
+/// refined (PINHOLE, OPENCV: fx and fy together, their ratio held; OPENCV's p1, p2 held);
+/// otherwise all intrinsics are held. Throws std::invalid_argument naming the camera for a
+/// PINHOLE or OPENCV focal length that is not positive, and naming the rig for a rig with
+/// more than one sensor (its images cannot move alone).
 BalProblem toBalProblem(const Model& model, bool refine_intrinsics, BalMapping* mapping);
 
 /// How far from its first observing camera's centre a point at infinity is written (a

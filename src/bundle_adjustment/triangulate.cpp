@@ -110,7 +110,8 @@ Score scoreOf(const PosedCameras& cameras, const std::vector<int>& observations,
     const Eigen::Vector3d P = cameras.cameraPoint(o.camera, X);
     if (count_behind && !PosedCameras::inFront(P, X(3))) ++s.behind;
     Eigen::Vector2d u;
-    if (!BalCamera(cameras.problem().camera(o.camera)).projectCameraPoint(P, &u)) {
+    if (!cameras.problem().tangentialOf(o.camera).project(
+            BalCamera(cameras.problem().camera(o.camera)), P, &u)) {
       s.cost = std::numeric_limits<double>::infinity();
       continue;
     }
@@ -137,7 +138,8 @@ void depthSweep(const BalProblem& problem, const std::vector<int>& observations,
                 std::vector<std::optional<Eigen::Vector4d>>* candidates) {
   const BalObservation& first = problem.observations[static_cast<std::size_t>(observations[along])];
   const BalCamera anchor(problem.camera(first.camera));
-  const std::optional<Eigen::Vector2d> p = anchor.undistort({first.x, first.y});
+  const std::optional<Eigen::Vector2d> p =
+      problem.tangentialOf(first.camera).undistort(anchor, {first.x, first.y});
   if (!p) return;
   const Eigen::Vector3d c = anchor.centre();
   double baseline = 0.0;
@@ -189,7 +191,8 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
       const BalCamera camera(cameras.problem().camera(o.camera));
       Eigen::Vector2d u;
       Eigen::Matrix<double, 2, 3> du_dP;
-      if (!camera.projectCameraPoint(cameras.cameraPoint(o.camera, x), &u, &du_dP)) {
+      if (!cameras.problem().tangentialOf(o.camera).project(
+              camera, cameras.cameraPoint(o.camera, x), &u, &du_dP)) {
         *X = x;  // where the last accepted step left it (its cost is `cost`)
         return cost;
       }
@@ -344,7 +347,8 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
   for (const int k : observations) {
     const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
     const double* camera = problem.camera(o.camera);
-    const std::optional<Eigen::Vector2d> p = BalCamera(camera).undistort({o.x, o.y});
+    const std::optional<Eigen::Vector2d> p =
+        problem.tangentialOf(o.camera).undistort(BalCamera(camera), {o.x, o.y});
     if (!p) continue;
     // [R t] as a 3x4 map of X: P = R x + t w.
     const BalCamera view(camera);
@@ -382,7 +386,8 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
   for (const int k : observations) {
     const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
     const BalCamera camera(problem.camera(o.camera));
-    const std::optional<Eigen::Vector2d> p = camera.undistort({o.x, o.y});
+    const std::optional<Eigen::Vector2d> p =
+        problem.tangentialOf(o.camera).undistort(camera, {o.x, o.y});
     if (!p) continue;
     // The ray of p = -P_xy / P_z in the camera is P ~ (p, -1); in the world, R^T P.
     sum += camera.rotation().transpose() * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized();

@@ -13,6 +13,7 @@ find_package(BZip2 REQUIRED)
 quatfeat_add_test(quatfeat_bundle_adjustment_test
   SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp iteration_cost_test.cpp
           report_table_test.cpp stress_problem_test.cpp triangulate_test.cpp colmap_bal_test.cpp
+          tangential_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
 
 # The app's exit codes: bad files and flags give 2 and a message, the synthetic run 0.
@@ -56,9 +57,12 @@ if(TARGET quatfeat-bundle-adjust)
   add_test(NAME BundleAdjustmentApp.ColmapOutputIsTheInput
            COMMAND ${expect} 2 "is the input model; give --overwrite" ${app} --quiet
                    --colmap ${colmap}/radial/txt --output ${colmap}/radial/txt)
-  add_test(NAME BundleAdjustmentApp.ColmapOpenCvRefusedByName
-           COMMAND ${expect} 2 "camera [0-9]+ is OPENCV" ${app} --quiet
+  add_test(NAME BundleAdjustmentApp.ColmapOpenCvIsAdjusted
+           COMMAND ${expect} 0 "termination +CONVERGENCE" ${app} --quiet
                    --colmap ${colmap}/opencv/txt)
+  add_test(NAME BundleAdjustmentApp.ColmapRigOfTwoCamerasRefusedByName
+           COMMAND ${expect} 2 "rig [0-9]+ has 2 sensors" ${app} --quiet
+                   --colmap ${colmap}/rig2/txt)
   add_test(NAME BundleAdjustmentApp.ColmapMissingModel
            COMMAND ${expect} 2 "/nonexistent: no COLMAP model" ${app} --quiet --colmap /nonexistent)
   add_test(NAME BundleAdjustmentApp.OutputNeedsColmap

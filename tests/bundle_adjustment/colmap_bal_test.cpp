@@ -3,6 +3,7 @@
 #include "bundle_adjustment/colmap_bal.hpp"
 
 #include <cmath>
+#include <functional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -47,8 +48,8 @@ Eigen::Vector2d colmapProject(const Camera& camera, const Rigid3& pose, const Ei
 
 // Three cameras (SIMPLE_RADIAL; RADIAL; PINHOLE with fx = 480 and the given fy), eight images
 // on a line looking along +z, 40 points ahead with noisy pixels; image i uses camera i % 3.
-// With fy != 480 the RADIAL camera is an OPENCV one with the same radial terms, p1 = p2 = 0
-// and the same fy / fx.
+// With fy != 480 the RADIAL camera is an OPENCV one with the same radial terms, the same
+// fy / fx and tangential terms p1 = 0.002, p2 = -0.0015.
 Model makeModel(std::uint32_t seed, double pinhole_fy = 480.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.5);
@@ -58,11 +59,12 @@ Model makeModel(std::uint32_t seed, double pinhole_fy = 480.0) {
   if (pinhole_fy == 480.0) {
     m.cameras.push_back({3, CameraModel::kRadial, 640, 480, {520.0, 310.0, 250.0, -0.03, 0.01}});
   } else {
-    m.cameras.push_back({3,
-                         CameraModel::kOpenCv,
-                         640,
-                         480,
-                         {520.0, 520.0 * pinhole_fy / 480.0, 310.0, 250.0, -0.03, 0.01, 0.0, 0.0}});
+    m.cameras.push_back(
+        {3,
+         CameraModel::kOpenCv,
+         640,
+         480,
+         {520.0, 520.0 * pinhole_fy / 480.0, 310.0, 250.0, -0.03, 0.01, 0.002, -0.0015}});
   }
   m.cameras.push_back({9, CameraModel::kPinhole, 640, 480, {480.0, pinhole_fy, 330.0, 230.0}});
   for (std::uint32_t i = 0; i < 8; ++i) {
@@ -115,6 +117,39 @@ double colmapCost(const Model& m) {
   return cost;
 }
 
+// The model adjusted from m, intrinsics refined or held, 100 iterations at most.
+Model adjusted(const Model& m, bool refine, PointModel points, SolveReport* report) {
+  BalMapping mapping;
+  BalProblem p = toBalProblem(m, refine, &mapping);
+  SolveOptions options;
+  options.points = points;
+  options.intrinsics_group = mapping.intrinsics_group;
+  options.refined_intrinsics = mapping.refined_intrinsics;
+  options.max_iterations = 100;
+  *report = solveBundleAdjustment(&p, options);
+  Model back = m;
+  fromBalProblem(p, mapping, &back);
+  return back;
+}
+
+// |d colmapCost / d t| at t = 0 by central differences, `move` perturbing a copy of m by t.
+double slope(const Model& m, const std::function<void(Model*, double)>& move, double h) {
+  Model plus = m, minus = m;
+  move(&plus, h);
+  move(&minus, -h);
+  return std::abs(colmapCost(plus) - colmapCost(minus)) / (2.0 * h);
+}
+
+// m with every camera's focal length (fx and fy alike) times `factor`: a start away from the
+// optimum for the refined intrinsics.
+Model withFocalScaled(Model m, double factor) {
+  for (Camera& c : m.cameras) {
+    c.params[0] *= factor;
+    if (c.model == CameraModel::kPinhole || c.model == CameraModel::kOpenCv) c.params[1] *= factor;
+  }
+  return m;
+}
+
 class BundleAdjustmentColmapFocal : public ::testing::TestWithParam<double> {};
 
 // The residual is COLMAP's pixel error, also for a PINHOLE camera with fy != fx (the y row
@@ -147,32 +182,75 @@ TEST_P(BundleAdjustmentColmapFocal, BalResidualIsColmapsReprojectionError) {
 // With the intrinsics held, the adjusted model is a minimum of COLMAP's own objective
 // (written from COLMAP's projection, not through the BAL mapping): its gradient with respect
 // to every point, by central differences, vanishes to the solve's stopping tolerance (at most
-// 0.033 px^2/m here). Weighting the y row wrongly (1 instead of fy / fx = 1.025) leaves
-// 3.9 px^2/m.
+// 0.033 px^2/m here). Weighting the y row wrongly (1 instead of fy / fx = 1.025) left
+// 3.9 px^2/m (before the OPENCV camera had tangential terms); q1 = +p1 instead of -p1, 772.
 TEST_P(BundleAdjustmentColmapFocal, AdjustedModelIsAMinimumOfColmapsObjective) {
-  const Model m = makeModel(8, GetParam());
-  BalMapping mapping;
-  BalProblem p = toBalProblem(m, false, &mapping);
-  SolveOptions options;
-  options.points = PointModel::kCartesian;
-  options.intrinsics_group = mapping.intrinsics_group;
-  options.refined_intrinsics = mapping.refined_intrinsics;
-  options.max_iterations = 100;
-  const SolveReport r = solveBundleAdjustment(&p, options);
-  Model back = m;
-  fromBalProblem(p, mapping, &back);
+  SolveReport r;
+  const Model back = adjusted(makeModel(8, GetParam()), false, PointModel::kCartesian, &r);
   EXPECT_NEAR(colmapCost(back), r.final_cost, 1e-9 * r.final_cost);
   double worst = 0.0;
   for (std::size_t j = 0; j < back.points.size(); ++j) {
-    for (int axis = 0; axis < 3; ++axis) {
-      const double h = 1e-6;
-      Model plus = back, minus = back;
-      plus.points[j].xyz(axis) += h;
-      minus.points[j].xyz(axis) -= h;
-      worst = std::max(worst, std::abs(colmapCost(plus) - colmapCost(minus)) / (2.0 * h));
+    for (int a = 0; a < 3; ++a) {
+      const auto shift = [&](Model* x, double t) { x->points[j].xyz(a) += t; };
+      worst = std::max(worst, slope(back, shift, 1e-6));
     }
   }
   EXPECT_LT(worst, 0.3) << "largest |d cost / d point| " << worst << " px^2/m";
+}
+
+// The same with every pose and the intrinsics refined (f with fy / fx held, the radial terms;
+// OPENCV's p1, p2 held): the gradient of COLMAP's cost vanishes with respect to the points,
+// the images' translations and rotations, and each camera's focal length and k1, to the
+// solve's stopping tolerance (at most 0.06, 0.98, 1.2 and 0.3 here). A TangentialCost whose
+// intrinsics columns were the unit inner cost's left 8.3 on the poses and 6.2 on f; one with
+// q1 = +p1 instead of -p1, 436 on the points.
+TEST_P(BundleAdjustmentColmapFocal, RefinedModelIsAMinimumOfColmapsObjective) {
+  const Model m = withFocalScaled(makeModel(9, GetParam()), 1.01);
+  SolveReport r;
+  const Model back = adjusted(m, true, PointModel::kQuaternion, &r);
+  EXPECT_EQ(r.termination, "CONVERGENCE");
+  EXPECT_NEAR(colmapCost(back), r.final_cost, 1e-9 * r.final_cost);
+  using Move = std::function<void(Model*, double)>;
+  double points = 0.0, poses = 0.0, focal = 0.0, k1 = 0.0;
+  const auto keepWorst = [&back](double* worst, const Move& move, double h) {
+    *worst = std::max(*worst, slope(back, move, h));
+  };
+  for (std::size_t j = 0; j < back.points.size(); ++j) {
+    for (int a = 0; a < 3; ++a)
+      keepWorst(
+          &points, [&](Model* x, double t) { x->points[j].xyz(a) += t; }, 1e-6);
+  }
+  for (std::size_t i = 0; i < back.images.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const Move shift = [&](Model* x, double t) { x->images[i].cam_from_world.t(a) += t; };
+      const Move rotate = [&](Model* x, double t) {  // by t radians about axis a
+        Eigen::Vector4d& q = x->images[i].cam_from_world.q_wxyz;
+        const Eigen::Quaterniond r =
+            Eigen::Quaterniond(Eigen::AngleAxisd(t, Eigen::Vector3d::Unit(a))) *
+            Eigen::Quaterniond(q(0), q(1), q(2), q(3));
+        q = Eigen::Vector4d(r.w(), r.x(), r.y(), r.z());
+      };
+      keepWorst(&poses, shift, 1e-7);
+      keepWorst(&poses, rotate, 1e-7);
+    }
+  }
+  for (std::size_t c = 0; c < back.cameras.size(); ++c) {
+    const CameraModel model = back.cameras[c].model;
+    const bool two = model == CameraModel::kPinhole || model == CameraModel::kOpenCv;
+    const Move scale_f = [&](Model* x, double t) {  // f (and fy with it) by 1 + t
+      x->cameras[c].params[0] *= 1.0 + t;
+      if (two) x->cameras[c].params[1] *= 1.0 + t;
+    };
+    keepWorst(&focal, scale_f, 1e-7);
+    const std::size_t k = model == CameraModel::kOpenCv ? 4 : 3;
+    if (model != CameraModel::kPinhole)
+      keepWorst(
+          &k1, [&](Model* x, double t) { x->cameras[c].params[k] += t; }, 1e-7);
+  }
+  EXPECT_LT(points, 0.3) << "px^2/m";
+  EXPECT_LT(poses, 2.5) << "px^2 per m or rad";
+  EXPECT_LT(focal, 2.5) << "px^2 per relative change of f";
+  EXPECT_LT(k1, 2.5) << "px^2 per unit of k1";
 }
 
 INSTANTIATE_TEST_SUITE_P(FxEqualsFyAndNot, BundleAdjustmentColmapFocal,
@@ -220,7 +298,7 @@ TEST(BundleAdjustmentColmap, PointAtInfinityIsWrittenFarAlongItsDirection) {
   EXPECT_EQ(back.points[4].xyz, m.points[4].xyz);
 }
 
-TEST(BundleAdjustmentColmap, CameraModelsBalCannotExpressAreRefusedByName) {
+TEST(BundleAdjustmentColmap, CamerasAndRigsTheAdjusterCannotTakeAreRefusedByName) {
   BalMapping mapping;
   Model m = makeModel(4);
   m.cameras[2].params[1] = 0.0;  // PINHOLE, fy = 0
@@ -231,12 +309,12 @@ TEST(BundleAdjustmentColmap, CameraModelsBalCannotExpressAreRefusedByName) {
     EXPECT_THAT(e.what(),
                 HasSubstr("camera 9 is PINHOLE with a focal length that is not positive"));
   }
-  m.cameras[2] = {9, CameraModel::kOpenCv, 640, 480, {480, 480, 330, 230, 0, 0, 0.001, 0}};
+  m.cameras[2] = {9, CameraModel::kOpenCv, 640, 480, {-480, 480, 330, 230, 0, 0, 0.001, 0}};
   try {
     toBalProblem(m, false, &mapping);
-    FAIL() << "OPENCV accepted";
+    FAIL() << "OPENCV with fx < 0 accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("camera 9 is OPENCV with tangential distortion"));
+    EXPECT_THAT(e.what(), HasSubstr("camera 9 is OPENCV with a focal length that is not positive"));
   }
   m = makeModel(4);
   Rig rig;
@@ -249,13 +327,9 @@ TEST(BundleAdjustmentColmap, CameraModelsBalCannotExpressAreRefusedByName) {
 
 // Refined f and radial terms, shared by the images of a camera; what the model lacks (k2 of
 // SIMPLE_RADIAL, the distortion of PINHOLE) stays zero; the principal point never moves;
-// PINHOLE's fx and fy move together, their ratio held.
+// PINHOLE's and OPENCV's fx and fy move together, their ratio held; OPENCV's p1, p2 are held.
 TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsStayShared) {
-  Model m = makeModel(5, GetParam());
-  for (Camera& c : m.cameras) {  // a start away from the optimum
-    c.params[0] *= 1.01;
-    if (c.model == CameraModel::kPinhole || c.model == CameraModel::kOpenCv) c.params[1] *= 1.01;
-  }
+  const Model m = withFocalScaled(makeModel(5, GetParam()), 1.01);
   BalMapping mapping;
   BalProblem p = toBalProblem(m, true, &mapping);
   SolveOptions options;
@@ -289,8 +363,8 @@ TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsStayShared) {
     const std::vector<double>& k = back.cameras[1].params;
     EXPECT_NEAR(k[1] / k[0], GetParam() / 480.0, 1e-15);
     EXPECT_NE(k[4], m.cameras[1].params[4]);  // k1 refined
-    EXPECT_EQ(k[6], 0.0);                     // p1, p2 held at 0
-    EXPECT_EQ(k[7], 0.0);
+    EXPECT_EQ(k[6], m.cameras[1].params[6]);  // p1, p2 held
+    EXPECT_EQ(k[7], m.cameras[1].params[7]);
   }
 }
 
@@ -299,11 +373,7 @@ TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsStayShared) {
 // intrinsics hold that block once, with both cameras' Jacobian columns summed (a wrong sum
 // would stop the solve elsewhere).
 TEST_P(BundleAdjustmentColmapFocal, SharedIntrinsicsSameOptimumForEveryPointModel) {
-  Model m = makeModel(7, GetParam());
-  for (Camera& c : m.cameras) {
-    c.params[0] *= 0.995;
-    if (c.model == CameraModel::kPinhole || c.model == CameraModel::kOpenCv) c.params[1] *= 0.995;
-  }
+  const Model m = withFocalScaled(makeModel(7, GetParam()), 0.995);
   BalMapping mapping;
   const BalProblem start = toBalProblem(m, true, &mapping);
   std::vector<double> costs;
