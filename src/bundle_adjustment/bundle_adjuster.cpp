@@ -149,7 +149,6 @@ class TangentialCost final : public ceres::CostFunction {
     const std::vector<std::int32_t>& sizes = parameter_block_sizes();
     std::array<double, kBalCameraSize> unit_camera{};
     std::copy_n(parameters[0], kBalCameraSize, unit_camera.begin());
-    const double f = unit_camera[6], k1 = unit_camera[7], k2 = unit_camera[8];
     unit_camera[6] = 1.0;
     unit_camera[7] = unit_camera[8] = 0.0;
     std::array<const double*, 3> inner_parameters{};
@@ -166,16 +165,17 @@ class TangentialCost final : public ceres::CostFunction {
                           jacobians != nullptr ? inner_jacobian_pointers.data() : nullptr)) {
       return false;
     }
-    const double r2 = p.squaredNorm();
-    const double d = 1.0 + r2 * (k1 + k2 * r2);
-    const Eigen::Vector2d t = tangential_.offset(p);
-    const Eigen::Vector2d u = f * (d * p + t);
+    const BalCamera camera(parameters[0]);
+    Eigen::Matrix2d dm_dp;
+    const Eigen::Vector2d m =
+        tangential_.distort(camera, p, jacobians != nullptr ? &dm_dp : nullptr);
+    const Eigen::Vector2d u = camera.focal() * m;
     residuals[0] = u.x() - observed_.x();
     residuals[1] = y_scale_ * (u.y() - observed_.y());
     if (jacobians == nullptr) return true;
     const Eigen::Vector2d scale(1.0, y_scale_);
-    const BalCamera camera(parameters[0]);
-    const Eigen::Matrix2d A = scale.asDiagonal() * tangential_.pixelJacobian(camera, p);
+    const double r2 = p.squaredNorm();
+    const Eigen::Matrix2d A = camera.focal() * scale.asDiagonal() * dm_dp;
     for (std::size_t b = 0; b < sizes.size(); ++b) {
       if (jacobians[b] == nullptr) continue;
       using RowMajor = Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor>;
@@ -183,9 +183,9 @@ class TangentialCost final : public ceres::CostFunction {
       Eigen::Map<RowMajor> J(jacobians[b], 2, sizes[b]);
       J = A * J_p;
       if (b == 0) {
-        J.col(6) = scale.asDiagonal() * (d * p + t);
-        J.col(7) = scale.asDiagonal() * (f * r2 * p);
-        J.col(8) = scale.asDiagonal() * (f * r2 * r2 * p);
+        J.col(6) = scale.asDiagonal() * m;
+        J.col(7) = scale.asDiagonal() * (camera.focal() * r2 * p);
+        J.col(8) = scale.asDiagonal() * (camera.focal() * r2 * r2 * p);
       }
     }
     return true;

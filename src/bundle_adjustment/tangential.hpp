@@ -21,24 +21,22 @@ struct Tangential {
 
   bool none() const { return q1 == 0.0 && q2 == 0.0; }
 
-  /// t(p), and dt/dp in *J when given.
-  Eigen::Vector2d offset(const Eigen::Vector2d& p, Eigen::Matrix2d* J = nullptr) const {
+  /// m = d p + t(p), the pixel before the focal length (u = f m) for the camera's k1, k2, and
+  /// dm/dp in *J when given. The one place the distortion is written.
+  Eigen::Vector2d distort(const BalCamera& camera, const Eigen::Vector2d& p,
+                          Eigen::Matrix2d* J = nullptr) const {
     const double a = p.x(), b = p.y(), r2 = a * a + b * b;
+    const double k1 = camera.k1(), k2 = camera.k2();
+    const double d = 1.0 + r2 * (k1 + k2 * r2);
     if (J != nullptr) {
-      *J << 2.0 * q1 * b + 6.0 * q2 * a, 2.0 * q1 * a + 2.0 * q2 * b,  //
+      Eigen::Matrix2d T;                                              // dt/dp
+      T << 2.0 * q1 * b + 6.0 * q2 * a, 2.0 * q1 * a + 2.0 * q2 * b,  //
           2.0 * q1 * a + 2.0 * q2 * b, 6.0 * q1 * b + 2.0 * q2 * a;
+      *J = d * Eigen::Matrix2d::Identity() + 2.0 * (k1 + 2.0 * k2 * r2) * p * p.transpose() + T;
     }
-    return {2.0 * q1 * a * b + q2 * (r2 + 2.0 * a * a), q1 * (r2 + 2.0 * b * b) + 2.0 * q2 * a * b};
-  }
-
-  /// du/dp of u = f (d p + t(p)) for the camera's f, k1, k2.
-  Eigen::Matrix2d pixelJacobian(const BalCamera& camera, const Eigen::Vector2d& p) const {
-    const double r2 = p.squaredNorm();
-    const double d = 1.0 + r2 * (camera.k1() + camera.k2() * r2);
-    Eigen::Matrix2d T;
-    offset(p, &T);
-    return camera.focal() * (d * Eigen::Matrix2d::Identity() +
-                             2.0 * (camera.k1() + 2.0 * camera.k2() * r2) * p * p.transpose() + T);
+    const Eigen::Vector2d t(2.0 * q1 * a * b + q2 * (r2 + 2.0 * a * a),
+                            q1 * (r2 + 2.0 * b * b) + 2.0 * q2 * a * b);
+    return d * p + t;
   }
 
   /// The pixel of camera point P, and du/dP in *J when given; false when P_z == 0 (as
@@ -49,13 +47,13 @@ struct Tangential {
       return J != nullptr ? camera.projectCameraPoint(P, u, J) : camera.projectCameraPoint(P, u);
     if (P(2) == 0.0) return false;
     const Eigen::Vector2d p = -P.head<2>() / P(2);
-    const double r2 = p.squaredNorm();
-    *u = camera.focal() * ((1.0 + r2 * (camera.k1() + camera.k2() * r2)) * p + offset(p));
+    Eigen::Matrix2d dm_dp;
+    *u = camera.focal() * distort(camera, p, J != nullptr ? &dm_dp : nullptr);
     if (J != nullptr) {
       // dp/dP, the BAL pixel Jacobian of f = 1 without distortion.
       const Eigen::Matrix<double, 2, 3> dp_dP =
-          internal::balPixelJacobian(1.0, 0.0, 0.0, p.x(), p.y(), r2, 1.0, 1.0 / P(2));
-      *J = pixelJacobian(camera, p) * dp_dP;
+          internal::balPixelJacobian(1.0, 0.0, 0.0, p.x(), p.y(), p.squaredNorm(), 1.0, 1.0 / P(2));
+      *J = camera.focal() * dm_dp * dp_dP;
     }
     return true;
   }
@@ -67,15 +65,12 @@ struct Tangential {
                                            const Eigen::Vector2d& u) const {
     std::optional<Eigen::Vector2d> p = camera.undistort(u);
     if (!p || none()) return p;
-    const double f = camera.focal();
-    const Eigen::Vector2d target = u / f;
+    const Eigen::Vector2d target = u / camera.focal();
     const double tolerance = 1e-12 * (1.0 + target.norm());
     for (int i = 0; i < 30; ++i) {
-      const double r2 = p->squaredNorm();
-      const Eigen::Vector2d g =
-          (1.0 + r2 * (camera.k1() + camera.k2() * r2)) * *p + offset(*p) - target;
+      Eigen::Matrix2d J;
+      const Eigen::Vector2d g = distort(camera, *p, &J) - target;
       if (g.norm() <= tolerance) return p;
-      const Eigen::Matrix2d J = pixelJacobian(camera, *p) / f;
       const double det = J.determinant();
       if (!(std::abs(det) > 0.0) || !std::isfinite(det)) return std::nullopt;
       *p -= J.inverse() * g;
