@@ -11,7 +11,8 @@ import quatfeat
 
 # Wall-clock figures, which differ from run to run.
 TIMING_KEYS = {"solve_seconds", "structure_first_seconds", "repair_seconds",
-               "seconds_per_iteration", "cpu_seconds_per_iteration", "seconds", "cpu_seconds"}
+               "seconds_per_iteration", "cpu_seconds_per_iteration", "seconds", "cpu_seconds",
+               "seconds_per_jacobian_evaluation", "seconds_per_linear_solve"}
 
 
 def _run_cli(binary, args, json_path):

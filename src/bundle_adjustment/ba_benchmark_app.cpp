@@ -171,13 +171,15 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
         "\ncost of one iteration: full BA, %d iterations each (convergence tests off), "
         "%d solves per model alternating, %d thread(s), CPU seconds\n",
         f.iteration_cost, f.iteration_repetitions, options.threads);
-    out << format("  %-52s %-14s %12s %8s %9s\n", "bal", "points", "median s/it.", "ratio",
-                  "accepted");
+    out << format("  %-52s %-14s %12s %8s %9s %12s %8s %12s %8s\n", "bal", "points", "median s/it.",
+                  "ratio", "accepted", "s/Jacobian", "ratio", "s/lin. solve", "ratio");
     for (std::size_t i = 0; i < problems.size(); ++i) {
       for (const ba::IterationCostModel& m : iteration_costs[i].models) {
-        out << format("  %-52s %-14s %12.4e %8.3f %5d/%d\n",
+        out << format("  %-52s %-14s %12.4e %8.3f %5d/%-3d %12.4e %8.3f %12.4e %8.3f\n",
                       std::filesystem::path(problems[i].name).filename().string().c_str(),
-                      ba::toString(m.model), m.median, m.ratio, m.accepted_steps, m.iterations);
+                      ba::toString(m.model), m.median, m.ratio, m.accepted_steps, m.iterations,
+                      m.median_jacobian, m.jacobian_ratio, m.median_linear_solve,
+                      m.linear_solve_ratio);
       }
     }
   }
@@ -187,14 +189,21 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
       j["iteration_cost"] = nlohmann::json::array();
       for (std::size_t i = 0; i < problems.size(); ++i) {
         for (const ba::IterationCostModel& m : iteration_costs[i].models) {
-          j["iteration_cost"].push_back({{"bal", problems[i].name},
-                                         {"points", ba::toString(m.model)},
-                                         {"iterations", m.iterations},
-                                         {"accepted_steps", m.accepted_steps},
-                                         {"cpu_seconds_per_iteration", m.cpu_seconds_per_iteration},
-                                         {"median_cpu_seconds_per_iteration", m.median},
-                                         {"ratio", m.ratio},
-                                         {"final_cost", m.final_cost}});
+          j["iteration_cost"].push_back(
+              {{"bal", problems[i].name},
+               {"points", ba::toString(m.model)},
+               {"iterations", m.iterations},
+               {"accepted_steps", m.accepted_steps},
+               {"cpu_seconds_per_iteration", m.cpu_seconds_per_iteration},
+               {"median_cpu_seconds_per_iteration", m.median},
+               {"ratio", m.ratio},
+               {"seconds_per_jacobian_evaluation", m.seconds_per_jacobian_evaluation},
+               {"median_seconds_per_jacobian_evaluation", m.median_jacobian},
+               {"jacobian_ratio", m.jacobian_ratio},
+               {"seconds_per_linear_solve", m.seconds_per_linear_solve},
+               {"median_seconds_per_linear_solve", m.median_linear_solve},
+               {"linear_solve_ratio", m.linear_solve_ratio},
+               {"final_cost", m.final_cost}});
         }
       }
     }

@@ -686,6 +686,10 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
                                           ? static_cast<double>(cpu_end - callback.cpuAtStart()) /
                                                 CLOCKS_PER_SEC / report->iterations
                                           : 0.0;
+  report->jacobian_evaluations = summary.num_jacobian_evaluations;
+  report->jacobian_seconds = summary.jacobian_evaluation_time_in_seconds;
+  report->linear_solves = summary.num_linear_solves;
+  report->linear_solver_seconds = summary.linear_solver_time_in_seconds;
   report->termination = ceres::TerminationTypeToString(summary.termination_type);
   report->message = summary.message;
   if (intrinsics.active()) intrinsics.writeBack(problem);
@@ -866,6 +870,10 @@ void repairRounds(BalProblem* problem, const SolveOptions& options, ceres::LossF
     report->iterations = total;
     report->final_cost = next.final_cost;
     report->solve_seconds += next.solve_seconds;
+    report->jacobian_evaluations += next.jacobian_evaluations;
+    report->jacobian_seconds += next.jacobian_seconds;
+    report->linear_solves += next.linear_solves;
+    report->linear_solver_seconds += next.linear_solver_seconds;
     report->termination = next.termination;
     report->message = next.message;
     report->trace.insert(report->trace.end(), next.trace.begin(), next.trace.end());

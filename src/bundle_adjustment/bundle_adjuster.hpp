@@ -133,6 +133,20 @@ struct SolveReport {
   /// Process CPU time of the iterations / iterations (after Ceres' iteration 0; per-point:
   /// all CPU time / the largest count). Less sensitive than wall time to a loaded machine.
   double cpu_seconds_per_iteration = 0.0;
+  /// Joint solves: Ceres' Jacobian evaluations and linear solves and their wall time
+  /// (Solver::Summary, summed over the repair round's resumed solves; 0 for per-point
+  /// solves). Per evaluation and per solve they compare equal work between point models
+  /// whose solves accept different numbers of steps (docs/bundle_adjustment.md).
+  int jacobian_evaluations = 0;
+  double jacobian_seconds = 0.0;
+  int linear_solves = 0;
+  double linear_solver_seconds = 0.0;
+  double secondsPerJacobianEvaluation() const {
+    return jacobian_evaluations > 0 ? jacobian_seconds / jacobian_evaluations : 0.0;
+  }
+  double secondsPerLinearSolve() const {
+    return linear_solves > 0 ? linear_solver_seconds / linear_solves : 0.0;
+  }
   std::string termination;        // CONVERGENCE, NO_CONVERGENCE, ...
   std::string message;            // Ceres' termination message
   int behind_camera_initial = 0;  // observations behind their camera

@@ -40,7 +40,11 @@ IterationCostReport measureIterationCost(const BalProblem& problem,
   report.iterations = options.iterations;
   report.repetitions = options.repetitions;
   report.num_observations = problem.numObservations();
-  for (const PointModel model : points) report.models.push_back({model, {}, 0.0, 0.0, 0, 0, 0.0});
+  for (const PointModel model : points) {
+    IterationCostModel m;
+    m.model = model;
+    report.models.push_back(m);
+  }
 
   SolveOptions solve = options.solve;
   solve.max_iterations = options.iterations;
@@ -53,6 +57,8 @@ IterationCostReport measureIterationCost(const BalProblem& problem,
       solve.points = m.model;
       const SolveReport s = solveBundleAdjustment(&copy, solve);
       m.cpu_seconds_per_iteration.push_back(s.cpu_seconds_per_iteration);
+      m.seconds_per_jacobian_evaluation.push_back(s.secondsPerJacobianEvaluation());
+      m.seconds_per_linear_solve.push_back(s.secondsPerLinearSolve());
       if (r == 0) {
         m.iterations = s.iterations;
         m.accepted_steps = static_cast<int>(std::count_if(
@@ -62,11 +68,18 @@ IterationCostReport measureIterationCost(const BalProblem& problem,
       }
     }
   }
-  for (IterationCostModel& m : report.models) m.median = median(m.cpu_seconds_per_iteration);
-  const double reference_median =
-      report.models[static_cast<std::size_t>(reference - points.begin())].median;
   for (IterationCostModel& m : report.models) {
-    m.ratio = reference_median > 0.0 ? m.median / reference_median : 0.0;
+    m.median = median(m.cpu_seconds_per_iteration);
+    m.median_jacobian = median(m.seconds_per_jacobian_evaluation);
+    m.median_linear_solve = median(m.seconds_per_linear_solve);
+  }
+  const IterationCostModel ref =
+      report.models[static_cast<std::size_t>(reference - points.begin())];
+  const auto ratio = [](double a, double b) { return b > 0.0 ? a / b : 0.0; };
+  for (IterationCostModel& m : report.models) {
+    m.ratio = ratio(m.median, ref.median);
+    m.jacobian_ratio = ratio(m.median_jacobian, ref.median_jacobian);
+    m.linear_solve_ratio = ratio(m.median_linear_solve, ref.median_linear_solve);
   }
   return report;
 }

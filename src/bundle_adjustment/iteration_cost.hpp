@@ -40,6 +40,15 @@ struct IterationCostModel {
   /// numbers of steps do different work per iteration: compare ratios only where these agree.
   int accepted_steps = 0;
   double final_cost = 0.0;  // the first repetition's final cost
+  /// SolveReport::secondsPerJacobianEvaluation and secondsPerLinearSolve of each repetition
+  /// (Ceres' wall time), their medians and their ratios to the reference model's: the same
+  /// work for every model, whatever steps their solves accept.
+  std::vector<double> seconds_per_jacobian_evaluation;
+  std::vector<double> seconds_per_linear_solve;
+  double median_jacobian = 0.0;
+  double median_linear_solve = 0.0;
+  double jacobian_ratio = 0.0;
+  double linear_solve_ratio = 0.0;
 };
 
 struct IterationCostReport {

@@ -109,7 +109,7 @@ if(TARGET quatfeat-ba-benchmark)
                    --bring-in-front off --repair off --hold-at-infinity off --keep-in-front off
                    --loss huber)
   add_test(NAME BundleAdjustmentBenchmarkApp.IterationCost
-           COMMAND ${expect} 0 "^  dubrovnik-3-7-pre.txt.bz2 +quaternion +[0-9.e+-]+ +[0-9.]+ +[0-9]+/4 *$"
+           COMMAND ${expect} 0 "^  dubrovnik-3-7-pre.txt.bz2 +quaternion +[0-9.e+-]+ +[0-9.]+ +[0-9]+/4 +[0-9.e+-]+ +[0-9.]+ +[0-9.e+-]+ +[0-9.]+$"
                    ${app} --quiet --bal ${sample} --points cartesian quaternion --perturb-depth 1
                    --modes structure --max-iterations 5 --iteration-cost 4
                    --iteration-repetitions 2)

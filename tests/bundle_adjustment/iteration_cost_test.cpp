@@ -34,12 +34,51 @@ TEST(BundleAdjustmentIterationCost, EveryModelRunsTheIterationsAskedForEveryRepe
     ASSERT_EQ(c.cpu_seconds_per_iteration.size(), 3U);
     for (const double s : c.cpu_seconds_per_iteration) EXPECT_GE(s, 0.0);
     EXPECT_EQ(c.median, median(c.cpu_seconds_per_iteration));
+    ASSERT_EQ(c.seconds_per_jacobian_evaluation.size(), 3U);
+    ASSERT_EQ(c.seconds_per_linear_solve.size(), 3U);
+    for (const double s : c.seconds_per_jacobian_evaluation) EXPECT_GT(s, 0.0);
+    for (const double s : c.seconds_per_linear_solve) EXPECT_GT(s, 0.0);
+    EXPECT_EQ(c.median_jacobian, median(c.seconds_per_jacobian_evaluation));
+    EXPECT_EQ(c.median_linear_solve, median(c.seconds_per_linear_solve));
     EXPECT_GT(c.final_cost, 0.0);
   }
   // Ratios are against the reference (cartesian): exactly 1 for it.
   if (r.models[1].median > 0.0) {
     EXPECT_EQ(r.models[1].ratio, 1.0);
     EXPECT_DOUBLE_EQ(r.models[0].ratio, r.models[0].median / r.models[1].median);
+  }
+  EXPECT_EQ(r.models[1].jacobian_ratio, 1.0);
+  EXPECT_EQ(r.models[1].linear_solve_ratio, 1.0);
+  EXPECT_DOUBLE_EQ(r.models[2].jacobian_ratio,
+                   r.models[2].median_jacobian / r.models[1].median_jacobian);
+  EXPECT_DOUBLE_EQ(r.models[0].linear_solve_ratio,
+                   r.models[0].median_linear_solve / r.models[1].median_linear_solve);
+}
+
+TEST(BundleAdjustmentIterationCost,
+     JacobiansAreCountedOncePerAcceptedStepAndLinearSolvesPerIteration) {
+  // Ceres evaluates the Jacobian at the start and after every accepted step, and solves
+  // one linear system per Levenberg-Marquardt iteration: the counts behind the
+  // per-evaluation times are Ceres' own.
+  QUATFEAT_REQUIRE_BAL_SAMPLE(path, "dubrovnik-3-7-pre.txt");
+  const BalProblem problem = readBalFile(path);
+  for (const PointModel model : {PointModel::kQuaternion, PointModel::kCartesian}) {
+    SCOPED_TRACE(toString(model));
+    BalProblem copy = problem;
+    SolveOptions o;
+    o.points = model;
+    o.max_iterations = 6;
+    o.run_all_iterations = true;
+    const SolveReport s = solveBundleAdjustment(&copy, o);
+    ASSERT_EQ(s.iterations, 6);
+    int accepted = 0;
+    for (const IterationRecord& i : s.trace) accepted += i.iteration > 0 && i.step_accepted;
+    EXPECT_EQ(s.jacobian_evaluations, 1 + accepted);
+    EXPECT_EQ(s.linear_solves, s.iterations);
+    EXPECT_GT(s.jacobian_seconds, 0.0);
+    EXPECT_GT(s.linear_solver_seconds, 0.0);
+    EXPECT_DOUBLE_EQ(s.secondsPerJacobianEvaluation(), s.jacobian_seconds / s.jacobian_evaluations);
+    EXPECT_DOUBLE_EQ(s.secondsPerLinearSolve(), s.linear_solver_seconds / s.linear_solves);
   }
 }
 
