@@ -2,6 +2,7 @@
 // (unless the problem does) own each point's manifold; every point must be in the one
 // problem built from problemOptions(); the held decision is the same whoever owns the
 // manifolds.
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -123,6 +124,84 @@ TEST(CeresCheiralityActiveSet, TheHeldSolveIsTheSameWhoeverOwnsTheManifolds) {
   }
   EXPECT_EQ(ends[0], ends[1]);
   EXPECT_EQ(iterations[0], iterations[1]);
+}
+
+// Where the point blocks live in memory does not change which residual blocks the active set
+// finds for each of them (its index looks a block up by address: by arithmetic when the
+// points sit at equal steps, otherwise by search): six points, three ending held at infinity
+// and three released from infinity to their finite optimum, solved with the blocks in one array, in
+// one array between their cameras' blocks, and in separate allocations of unequal sizes.
+TEST(CeresCheiralityActiveSet, FindsEveryPointsResidualsWhereverItsBlockLives) {
+  constexpr int kPoints = 6;
+  const Eigen::Vector4d in_front = Eigen::Vector4d(-0.3, -0.2, -20.0, 1.0).normalized();
+  const std::vector<std::vector<double>> cameras = test::cheiralTestCameras();
+  const auto truth = [&](int j) { return j % 2 == 0 ? test::kBehind : in_front; };
+  Eigen::Vector4d at_infinity_start;
+  at_infinity_start << in_front.head<3>().normalized(), 0.0;
+  enum class Layout { kOneArray, kBetweenCameras, kSeparate };
+  std::vector<std::vector<Eigen::Vector4d>> ends;
+  for (const Layout layout : {Layout::kOneArray, Layout::kBetweenCameras, Layout::kSeparate}) {
+    SCOPED_TRACE(static_cast<int>(layout));
+    constexpr int kCameraSize = 9;
+    const int per_point = layout == Layout::kBetweenCameras ? 4 + 3 * kCameraSize : 4;
+    std::vector<double> array(static_cast<std::size_t>(kPoints * per_point));
+    std::vector<std::unique_ptr<double[]>> separate;
+    std::vector<double*> points;
+    std::vector<std::vector<double*>> point_cameras(kPoints);
+    for (int j = 0; j < kPoints; ++j) {
+      double* block = array.data() + j * per_point;
+      if (layout == Layout::kSeparate) {
+        separate.push_back(std::make_unique<double[]>(4 + 7 * static_cast<std::size_t>(j)));
+        block = separate.back().get();
+      }
+      // The held ones start far in front; the others at infinity along their optimum's ray,
+      // where only their own residual blocks can tell the active set to release them.
+      const Eigen::Vector4d start =
+          j % 2 == 0 ? test::kFarInFront : Eigen::Vector4d(at_infinity_start);
+      std::copy_n(start.data(), 4, block);
+      points.push_back(block);
+      for (int c = 0; c < 3; ++c) {
+        double* camera = const_cast<double*>(cameras[static_cast<std::size_t>(c)].data());
+        if (layout == Layout::kBetweenCameras) {
+          camera = block + 4 + c * kCameraSize;
+          std::copy_n(cameras[static_cast<std::size_t>(c)].data(), kCameraSize, camera);
+        }
+        point_cameras[static_cast<std::size_t>(j)].push_back(camera);
+      }
+    }
+    CheiralityActiveSet active_set;
+    ceres::Problem::Options options;
+    options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(active_set.problemOptions(options));
+    for (int j = 0; j < kPoints; ++j) {
+      const Eigen::Vector4d X = truth(j);
+      for (double* camera : point_cameras[static_cast<std::size_t>(j)]) {
+        double u[2] = {0.0, 0.0};
+        ASSERT_TRUE(balProjectHomogeneous(camera, X.data(), X(3), u));
+        problem.AddResidualBlock(new BalHomogeneousAnalyticCost(u[0], u[1]), nullptr, camera,
+                                 points[static_cast<std::size_t>(j)]);
+        problem.SetParameterBlockConstant(camera);
+      }
+    }
+    for (double* point : points) active_set.addPoint(&problem, point);
+    const ceres::Solver::Summary summary = test::solveTinyProblem(&problem);
+    EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
+    EXPECT_EQ(active_set.numHeld(), kPoints / 2);
+    ends.emplace_back();
+    for (int j = 0; j < kPoints; ++j) {
+      SCOPED_TRACE(j);
+      const Eigen::Map<const Eigen::Vector4d> end(points[static_cast<std::size_t>(j)]);
+      EXPECT_EQ(active_set.isHeld(end.data()), j % 2 == 0);
+      if (j % 2 == 0) {
+        EXPECT_EQ(end(3), 0.0);
+      } else {
+        EXPECT_LT((end - in_front).norm(), 1e-3);  // at its finite optimum, w > 0
+      }
+      ends.back().push_back(end);
+    }
+  }
+  EXPECT_EQ(ends[0], ends[1]);
+  EXPECT_EQ(ends[0], ends[2]);
 }
 
 TEST(CeresCheiralityActiveSet, EveryPointMustBeInTheOneProblem) {

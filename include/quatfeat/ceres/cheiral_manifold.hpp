@@ -3,12 +3,16 @@
 // region healthy while points rest at infinity (docs/cheirality.md).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <ceres/cost_function.h>
@@ -279,9 +283,10 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     if (!evaluate_jacobians || problem_ == nullptr) return;
     if (!indexed_ || problem_->NumResidualBlocks() != indexed_residual_blocks_) index();
     held_count_ = 0;
-    for (Point& p : points_) {
+    for (std::size_t i = 0; i < points_.size(); ++i) {
+      Point& p = points_[i];
       if (p.block[p.coordinate] != 0.0) continue;  // inside: nothing to decide
-      p.held = !inwardLowersCost(p);
+      p.held = !inwardLowersCost(p, i);
       held_count_ += p.held ? 1 : 0;
     }
   }
@@ -305,7 +310,6 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     int coordinate;  // the constrained coordinate k
     double side;     // the domain is side * block[k] >= 0
     bool held;       // read by the point's manifold
-    std::vector<ceres::ResidualBlockId> residuals;
   };
 
   Point& newPoint(ceres::Problem* problem, double* point, int size, int coordinate, double side,
@@ -331,7 +335,7 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     index_of_.emplace(point, points_.size());
     indexed_ = false;
     // A deque: a point stays where its manifold reads its flag.
-    points_.push_back({point, size, coordinate, side, false, {}});
+    points_.push_back({point, size, coordinate, side, false});
     return points_.back();
   }
 
@@ -344,31 +348,73 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     }
   }
 
+  // The residual blocks of every point, in the problem's order, as one flat list:
+  // points_[i]'s are residual_ids_[residual_begin_[i], residual_begin_[i + 1]). One pass over
+  // the residual blocks; a block is looked up by binary search among the points' addresses,
+  // and not at all when it lies outside the range they span (as cameras stored apart do).
   void index() {
-    for (Point& p : points_) p.residuals.clear();
+    constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+    const std::less<const double*> before;
+    std::vector<std::pair<const double*, std::size_t>> sorted;
+    sorted.reserve(points_.size());
+    for (std::size_t i = 0; i < points_.size(); ++i) sorted.emplace_back(points_[i].block, i);
+    std::sort(sorted.begin(), sorted.end(),
+              [&before](const auto& a, const auto& b) { return before(a.first, b.first); });
+    // Points stored at equal steps in one array (as most callers keep them) are found by
+    // arithmetic on the address instead.
+    const auto address = [](const double* b) { return reinterpret_cast<std::uintptr_t>(b); };
+    std::uintptr_t stride = 0;
+    if (sorted.size() >= 2) {
+      stride = address(sorted[1].first) - address(sorted[0].first);
+      for (std::size_t i = 1; i < sorted.size() && stride != 0; ++i) {
+        if (address(sorted[i].first) - address(sorted[i - 1].first) != stride) stride = 0;
+      }
+    }
+    const auto pointOf = [&](const double* b) {
+      if (sorted.empty() || before(b, sorted.front().first) || before(sorted.back().first, b)) {
+        return kNone;
+      }
+      if (stride != 0) {
+        const std::uintptr_t offset = address(b) - address(sorted.front().first);
+        return offset % stride == 0 ? sorted[offset / stride].second : kNone;
+      }
+      const auto it = std::lower_bound(
+          sorted.begin(), sorted.end(), b,
+          [&before](const auto& e, const double* x) { return before(e.first, x); });
+      return it != sorted.end() && it->first == b ? it->second : kNone;
+    };
     std::vector<ceres::ResidualBlockId> ids;
     problem_->GetResidualBlocks(&ids);
+    std::vector<std::pair<std::size_t, ceres::ResidualBlockId>> found;  // (point, block)
     std::vector<double*> blocks;
     for (ceres::ResidualBlockId id : ids) {
       problem_->GetParameterBlocksForResidualBlock(id, &blocks);
       for (double* b : blocks) {
-        const auto it = index_of_.find(b);
-        if (it != index_of_.end()) points_[it->second].residuals.push_back(id);
+        const std::size_t i = pointOf(b);
+        if (i != kNone) found.emplace_back(i, id);
       }
     }
+    // Counting sort by point, stable: each point's blocks keep the problem's order.
+    residual_begin_.assign(points_.size() + 1, 0);
+    for (const auto& [i, id] : found) ++residual_begin_[i + 1];
+    for (std::size_t i = 0; i < points_.size(); ++i) residual_begin_[i + 1] += residual_begin_[i];
+    residual_ids_.resize(found.size());
+    std::vector<std::size_t> next(residual_begin_.begin(), residual_begin_.end() - 1);
+    for (const auto& [i, id] : found) residual_ids_[next[i]++] = id;
     indexed_residual_blocks_ = problem_->NumResidualBlocks();
     indexed_ = true;
   }
 
   // side * dC/dx[k] < 0: the derivative of the point's cost along its constrained
   // coordinate, from each residual block's ambient Jacobian column k.
-  bool inwardLowersCost(const Point& p) const {
+  bool inwardLowersCost(const Point& p, std::size_t index) const {
     const int k = p.coordinate;
     double derivative = 0.0;
     std::vector<double*> blocks;
     std::vector<double*> jacobians;
     std::vector<double> residual, jacobian;
-    for (ceres::ResidualBlockId id : p.residuals) {
+    for (std::size_t r = residual_begin_[index]; r < residual_begin_[index + 1]; ++r) {
+      const ceres::ResidualBlockId id = residual_ids_[r];
       const ceres::CostFunction* cost = problem_->GetCostFunctionForResidualBlock(id);
       problem_->GetParameterBlocksForResidualBlock(id, &blocks);
       const int m = cost->num_residuals();
@@ -404,6 +450,8 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   std::deque<Point> points_;
   std::unordered_map<const double*, std::size_t> index_of_;
   std::vector<std::unique_ptr<ceres::Manifold>> owned_;  // unless the problem owns them
+  std::vector<ceres::ResidualBlockId> residual_ids_;     // index(): every point's residual blocks
+  std::vector<std::size_t> residual_begin_;
   bool indexed_ = false;
   int indexed_residual_blocks_ = 0;
   int held_count_ = 0;
