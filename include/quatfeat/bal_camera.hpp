@@ -84,6 +84,11 @@ class BalCamera {
     return sideOf(X_C, -1);
   }
   bool inFront(const Eigen::Vector4d& X) const { return side(X) == Side::kInFront; }
+  /// The camera's front half-space on the hemisphere w >= 0 (cheiralRepresentative): n with
+  /// n . X = -P_z, positive exactly when X is in front (inFront(X)). frontPlane(R, t, -1).
+  Eigen::Vector4d frontPlane() const {
+    return quatfeat::frontPlane(rotation(), Eigen::Vector3d(translation()), -1);
+  }
 
   /// The pixel of X; false (u untouched) when P_z == 0, where there is none. Either side of
   /// the camera projects (p is invariant to the scale of X, sign included).

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 
 #include <Eigen/Core>
 
@@ -60,22 +61,21 @@ Eigen::Matrix<typename Derived::Scalar, 4, 1> cheiralRepresentative(
 
 namespace internal {
 
-/// cheiralBoxplus once the ordinary step r = boxplusCoeffs(x, d) (|d|^2 = theta2) has left
-/// the hemisphere or is longer than pi, or x is held at infinity: the stopped or projected
-/// step. Kept out of line so that the common case inlines into its callers as boxplus plus
-/// one comparison.
+/// The step cheiralBoxplus takes along its geodesic once the ordinary step (|d|^2 = theta2)
+/// has left the hemisphere or is longer than pi, or x is held at infinity: d itself (the
+/// ordinary step ended at b < 0 only by rounding), s* u (stopped where it reaches infinity),
+/// or d without its component along x_v (*along_infinity: the point moves along the plane at
+/// infinity).
 template <typename DerivedX, typename DerivedD>
-EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusStop(
+Eigen::Matrix<typename DerivedX::Scalar, 3, 1> cheiralStepTaken(
     const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
-    const typename DerivedX::Scalar& theta2, Eigen::Matrix<typename DerivedX::Scalar, 4, 1> r,
-    bool held) {
+    const typename DerivedX::Scalar& theta2, bool held, bool* along_infinity) {
   using Scalar = typename DerivedX::Scalar;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   using std::atan2;
   using std::sqrt;
   const auto v = x.template head<3>();
-  // Held at infinity: every step moves along the plane at infinity (s* = 0).
-  bool along_infinity = held;
+  *along_infinity = true;  // held at infinity: every step moves along the plane at infinity
   if (!held) {
     const Scalar theta = sqrt(theta2);
     const Vector3 u = d / theta;
@@ -84,24 +84,90 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusS
     // leaves at once: s* = 0.
     const Scalar s_star = x(3) == Scalar(0) && !(c < Scalar(0)) ? Scalar(0) : atan2(x(3), c);
     if (s_star > Scalar(0)) {
-      // theta <= s*: the step ended at b < 0 only by rounding; r goes onto the boundary.
-      if (theta > s_star) r = boxplusCoeffs(x, Vector3(s_star * u));
-    } else {
-      along_infinity = true;
+      *along_infinity = false;
+      return theta > s_star ? Vector3(s_star * u) : Vector3(d);
     }
   }
-  if (along_infinity) {
-    // The step's component along v, the only one that changes b to first order, dropped.
-    r = boxplusCoeffs(x, Vector3(d - d.dot(v) * v));
-  }
+  // The step's component along v, the only one that changes b to first order, dropped.
+  return d - d.dot(v) * v;
+}
+
+/// r with b set to 0 and the vector part normalized: a unit point at infinity (x itself in
+/// the unreachable case of a zero vector part).
+template <typename DerivedX>
+Eigen::Matrix<typename DerivedX::Scalar, 4, 1> ontoInfinity(
+    Eigen::Matrix<typename DerivedX::Scalar, 4, 1> r, const Eigen::MatrixBase<DerivedX>& x) {
+  using Scalar = typename DerivedX::Scalar;
+  using std::sqrt;
   r(3) = Scalar(0);
   const Scalar n2 = r.template head<3>().squaredNorm();
   if (n2 > Scalar(0)) {
     r.template head<3>() /= sqrt(n2);
   } else {
-    r = x;  // unreachable for a unit x; kept so that the result is always a unit point
+    r = x;
   }
   return r;
+}
+
+/// cheiralBoxplus once the ordinary step r = boxplusCoeffs(x, d) (|d|^2 = theta2) has left
+/// the hemisphere or is longer than pi, or x is held at infinity: the stopped or projected
+/// step. Kept out of line so that the common case inlines into its callers as boxplus plus
+/// one comparison.
+template <typename DerivedX, typename DerivedD>
+EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusStop(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
+    const typename DerivedX::Scalar& theta2, bool held) {
+  bool along_infinity = false;
+  return ontoInfinity(boxplusCoeffs(x, cheiralStepTaken(x, d, theta2, held, &along_infinity)), x);
+}
+
+/// The step cheiralBoxplus took, stopped short of the first front plane its geodesic leaves
+/// (see cheiralBoxplus with planes). `e` is the step taken (cheiralStepTaken; d itself when
+/// the hemisphere did not stop it), `r` its end point. Returns r unchanged when no plane is
+/// left.
+template <typename DerivedX, typename Planes>
+EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopBeforePlanes(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::Matrix<typename DerivedX::Scalar, 3, 1>& e,
+    bool along_infinity, const Eigen::Matrix<typename DerivedX::Scalar, 4, 1>& r,
+    const Planes& planes, const typename DerivedX::Scalar& fraction, bool* stopped) {
+  using Scalar = typename DerivedX::Scalar;
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  using std::atan2;
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Scalar theta = sqrt(e.squaredNorm());
+  if (!(theta > Scalar(0))) return r;
+  const Vector3 u = e / theta;
+  // The geodesic q(s) = cos(s) x + sin(s) y, y = [u; 0] (x)JPL x.
+  // Written out: u x v of a 3-vector and a block of x trips GCC 12's -Warray-bounds in float.
+  Vector4 y;
+  y << x(3) * u(0) - (u(1) * x(2) - u(2) * x(1)), x(3) * u(1) - (u(2) * x(0) - u(0) * x(2)),
+      x(3) * u(2) - (u(0) * x(1) - u(1) * x(0)), -(u(0) * x(0) + u(1) * x(1) + u(2) * x(2));
+  const Scalar pi = Scalar(kPi<double>);
+  Scalar s_stop = theta;
+  bool crossed = false;
+  for (std::size_t j = 0; j < planes.size(); ++j) {
+    const auto& n = planes[j];
+    const Scalar a = n.dot(x);
+    if (!(a > Scalar(0))) continue;  // not in front at x: nothing to keep
+    const Scalar c = n.dot(y);
+    // n . q(s) = a cos s + c sin s has its zeros pi apart: a step shorter than pi that ends
+    // in front never left.
+    if (theta < pi && a * cos(theta) + c * sin(theta) > Scalar(0)) continue;
+    const Scalar s_star = atan2(a, -c);  // the first zero, in (0, pi)
+    if (!(s_star <= theta)) continue;
+    crossed = true;
+    if (fraction * s_star < s_stop) s_stop = fraction * s_star;
+  }
+  if (!crossed) return r;
+  if (stopped != nullptr) *stopped = true;
+  Vector4 q = boxplusCoeffs(x, Vector3(s_stop * u));
+  // Along the plane at infinity b stays 0; inside it stays > 0 (s_stop is short of the
+  // hemisphere's own stop), except by rounding.
+  if (along_infinity || q(3) < Scalar(0)) q = ontoInfinity(q, x);
+  return q;
 }
 
 }  // namespace internal
@@ -145,7 +211,7 @@ EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplu
   const bool inside = !held && !(r(3) < Scalar(0)) && theta2 < pi * pi;
   if (stopped != nullptr) *stopped = !inside;
   if (inside) return r;
-  return internal::cheiralBoxplusStop(x, d, theta2, r, held);
+  return internal::cheiralBoxplusStop(x, d, theta2, held);
 }
 
 /// cheiralBoxplus for a point that is not held: a point at infinity may step back to finite
@@ -155,6 +221,56 @@ EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplu
     const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
     bool* stopped = nullptr) {
   return cheiralBoxplus(x, d, AtInfinity::kFree, stopped);
+}
+
+/// The front half-space of a camera on the hemisphere b >= 0. For the camera point
+/// X_C = [R v + b t; b] of X = [v; b], n = viewing_sign [R^T e_z; t_z] has n . X =
+/// viewing_sign (X_C)_z, so for b >= 0 n . X > 0 exactly when X is in front
+/// (sideOf(X_C, viewing_sign) == Side::kInFront, a point at infinity by its direction). The
+/// planes cheiralBoxplus stops a step short of.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 4, 1> frontPlane(const Eigen::Matrix<Scalar, 3, 3>& R,
+                                       const Eigen::Matrix<Scalar, 3, 1>& t, int viewing_sign) {
+  Eigen::Matrix<Scalar, 4, 1> n;
+  n << R.row(2).transpose(), t(2);
+  return Scalar(viewing_sign) * n;
+}
+
+/// cheiralBoxplus that also keeps x in front of cameras. Each entry n of `planes` (a range
+/// with size() and operator[] giving 4-vectors; see frontPlane) is a camera's
+/// front half-space on the hemisphere: x is in front of the camera exactly when n . x > 0.
+/// Along the step's geodesic q(s) (cheiralBoxplus's, after its own stop at infinity) n . q(s)
+/// = a cos s + c sin s is a sinusoid, so the first s at which it would reach 0 is known in
+/// closed form, s* = atan2(a, -c) (a = n . x > 0). A step that would leave any half-space
+/// (s* within the step) stops at `fraction` (in (0, 1)) of the arc to the first such s*,
+/// short of the principal plane where the camera has no projection; a step that leaves
+/// none is cheiralBoxplus's, bit for bit, at the cost of one dot product per plane. A plane
+/// with n . x <= 0 (x not in front of it) is ignored. docs/cheirality.md section 7.
+template <typename DerivedX, typename DerivedD, typename Planes>
+Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
+    AtInfinity at_infinity, const Planes& planes, const typename DerivedX::Scalar& fraction,
+    bool* stopped = nullptr) {
+  using Scalar = typename DerivedX::Scalar;
+  bool hemisphere_stopped = false;
+  Eigen::Matrix<Scalar, 4, 1> r = cheiralBoxplus(x, d, at_infinity, &hemisphere_stopped);
+  if (stopped != nullptr) *stopped = hemisphere_stopped;
+  if (planes.size() == 0) return r;
+  if (!hemisphere_stopped) {
+    // The ordinary step, shorter than pi: it left a half-space only if it ends outside it.
+    bool left = false;
+    for (std::size_t j = 0; j < planes.size() && !left; ++j) {
+      left = !(planes[j].dot(r) > Scalar(0)) && planes[j].dot(x) > Scalar(0);
+    }
+    if (!left) return r;
+    return internal::stopBeforePlanes(x, Eigen::Matrix<Scalar, 3, 1>(d), false, r, planes, fraction,
+                                      stopped);
+  }
+  bool along_infinity = false;
+  const bool held = at_infinity == AtInfinity::kHeld && x(3) == Scalar(0);
+  const Eigen::Matrix<Scalar, 3, 1> e =
+      internal::cheiralStepTaken(x, d, d.squaredNorm(), held, &along_infinity);
+  return internal::stopBeforePlanes(x, e, along_infinity, r, planes, fraction, stopped);
 }
 
 }  // namespace quatfeat

@@ -569,8 +569,31 @@ class PointManifolds {
     return hold_at_infinity_ ? active_set_.problemOptions(o) : o;
   }
 
-  /// Sets the manifold of point block p (already in *problem).
-  void set(ceres::Problem* problem, double* p) {
+  /// Whether set() takes the cameras a point must stay in front of: cheirality enforced
+  /// with observations kept in front and points held at infinity (the active set keeps the
+  /// cameras' poses).
+  bool keepsPointsInFrontOfCameras() const {
+    return hold_at_infinity_ && keepsObservationsInFront(options_);
+  }
+
+  /// The solve's `count` BAL camera blocks, stored one after another from `cameras`, whose
+  /// principal planes every step of a point stops short of (set()'s `in_front_of` and
+  /// `anchor` index them; docs/cheirality.md section 7). Call once, before set(), when
+  /// keepsPointsInFrontOfCameras().
+  void keepInFrontOfCameras(const double* cameras, int count) {
+    active_set_.keepInFrontOfCameras(static_cast<std::size_t>(count), -1,
+                                     [cameras, count](CameraPose* poses) {
+                                       for (int c = 0; c < count; ++c) {
+                                         const BalCamera camera(cameras + kBalCameraSize * c);
+                                         poses[c] = {camera.rotation(), camera.translation()};
+                                       }
+                                     });
+  }
+
+  /// Sets the manifold of point block p (already in *problem). `in_front_of`: the cameras
+  /// (of keepInFrontOfCameras) whose principal planes every step of the point stops short
+  /// of; `anchor`: an inverse-depth point's anchor among them.
+  void set(ceres::Problem* problem, double* p, std::vector<int> in_front_of = {}, int anchor = -1) {
     static FeatureQuaternionManifold quaternion;
     static CheiralFeatureQuaternionManifold cheiral_quaternion;
     static CheiralInverseDepthManifold cheiral_inverse_depth[2] = {
@@ -580,9 +603,9 @@ class PointManifolds {
     const double side = !quaternion_points && p[2] < 0.0 ? -1.0 : 1.0;
     if (hold_at_infinity_) {
       if (quaternion_points) {
-        active_set_.addPoint(problem, p);
+        active_set_.addPoint(problem, p, std::move(in_front_of));
       } else {
-        active_set_.addInverseDepthPoint(problem, p, side);
+        active_set_.addInverseDepthPoint(problem, p, side, anchor, std::move(in_front_of));
       }
     } else if (quaternion_points) {
       problem->SetManifold(
@@ -624,20 +647,29 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   PointManifolds manifolds(options);
   SharedIntrinsics intrinsics(*problem, options);
   ceres::Problem ceres_problem(manifolds.problemOptions());
+  const bool in_front_of_cameras = manifolds.keepsPointsInFrontOfCameras();
+  std::vector<std::vector<int>> in_front_of(
+      in_front_of_cameras ? static_cast<std::size_t>(problem->numPoints()) : 0);
   for (const auto& o : problem->observations) {
     const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
     if (addObservation(&ceres_problem, options, o, problem->tangentialOf(o.camera), loss,
                        problem->camera(o.camera), problem->camera(anchor), points->point(o.point),
                        &intrinsics)) {
       ++report->observations_kept_in_front;
+      if (in_front_of_cameras) in_front_of[static_cast<std::size_t>(o.point)].push_back(o.camera);
     }
   }
+  if (in_front_of_cameras)
+    manifolds.keepInFrontOfCameras(problem->camera(0), problem->numCameras());
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int j = 0; j < problem->numPoints(); ++j) {
     double* p = points->point(j);
     if (!ceres_problem.HasParameterBlock(p)) continue;  // a point without observations
     ordering->AddElementToGroup(p, 0);
-    manifolds.set(&ceres_problem, p);
+    manifolds.set(&ceres_problem, p,
+                  in_front_of_cameras ? std::move(in_front_of[static_cast<std::size_t>(j)])
+                                      : std::vector<int>(),
+                  points->anchor[static_cast<std::size_t>(j)]);
   }
   for (int i = 0; i < problem->numCameras(); ++i) {
     double* c = problem->camera(i);
@@ -723,25 +755,34 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       ceres::Problem local(manifolds.problemOptions());
       const int anchor = points->anchor[static_cast<std::size_t>(j)];
       double* anchor_copy = nullptr;
+      int anchor_index = -1;  // of the copy
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
         std::copy_n(problem->camera(o.camera), kBalCameraSize, c);
-        if (o.camera == anchor && anchor_copy == nullptr) anchor_copy = c;
+        if (o.camera == anchor && anchor_copy == nullptr) {
+          anchor_copy = c;
+          anchor_index = static_cast<int>(k);
+        }
       }
+      std::vector<int> in_front_of;  // indices of the copies
       for (std::size_t k = 0; k < obs.size(); ++k) {
         const BalObservation& o = problem->observations[static_cast<std::size_t>(obs[k])];
         double* c = cameras.data() + k * kBalCameraSize;
         if (addObservation(&local, options, o, problem->tangentialOf(o.camera), loss,
                            o.camera == anchor ? anchor_copy : c, anchor_copy, points->point(j))) {
           ++t->kept_in_front;
+          if (manifolds.keepsPointsInFrontOfCameras()) in_front_of.push_back(static_cast<int>(k));
         }
+      }
+      if (manifolds.keepsPointsInFrontOfCameras()) {
+        manifolds.keepInFrontOfCameras(cameras.data(), static_cast<int>(obs.size()));
       }
       for (std::size_t k = 0; k < obs.size(); ++k) {
         double* c = cameras.data() + k * kBalCameraSize;
         if (local.HasParameterBlock(c)) local.SetParameterBlockConstant(c);
       }
-      manifolds.set(&local, points->point(j));
+      manifolds.set(&local, points->point(j), std::move(in_front_of), anchor_index);
       ceres::Solver::Options so;
       so.linear_solver_type = ceres::DENSE_QR;
       so.max_num_iterations = options.max_iterations;

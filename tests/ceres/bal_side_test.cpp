@@ -102,6 +102,26 @@ TEST(BalCamera, PointsAtInfinityTakeTheSideOfTheirDirection) {
   }
 }
 
+// frontPlane: on the hemisphere w >= 0 its sign is the side, at finite depth and at infinity.
+TEST(BalCamera, FrontPlaneIsPositiveExactlyInFront) {
+  test::Random rng(13);
+  std::normal_distribution<double> n(0.0, 1.0);
+  int front = 0, behind = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const std::vector<double> camera = randomCamera(rng);
+    const BalCamera view(camera.data());
+    Eigen::Vector4d X(n(rng.engine()), n(rng.engine()), n(rng.engine()), n(rng.engine()));
+    if (trial % 4 == 0) X(3) = 0.0;  // at infinity
+    X = cheiralRepresentative(X);
+    const double value = view.frontPlane().dot(X);
+    EXPECT_EQ(value > 0.0, view.inFront(X));
+    EXPECT_NEAR(value, -view.cameraPoint(X)(2), 1e-12 * (1.0 + X.norm()));
+    (value > 0.0 ? front : behind) += 1;
+  }
+  EXPECT_GT(front, 100);
+  EXPECT_GT(behind, 100);
+}
+
 // du/dP of projectCameraPoint against central differences, at depths 1e-3 to 1e9 in front
 // of the camera and behind it, near the optical axis and far off it (|p| up to 0.6).
 TEST(BalCamera, ProjectionJacobianMatchesCentralDifferences) {

@@ -3,7 +3,9 @@
 // problem built from problemOptions(); the held decision is the same whoever owns the
 // manifolds.
 #include <algorithm>
+#include <cmath>
 #include <memory>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -11,10 +13,12 @@
 
 #include <ceres/ceres.h>
 
+#include "quatfeat/bal_camera.hpp"
 #include "quatfeat/ceres.hpp"
 #include "quatfeat/ceres/bal_inverse_depth.hpp"
 #include "quatfeat/ceres/cheiral_manifold.hpp"
 #include "cheiral_test_problem.hpp"
+#include "support/test_utils.hpp"
 
 namespace quatfeat {
 namespace {
@@ -245,6 +249,130 @@ TEST(CeresCheiralityActiveSet, RejectsWhatItCannotHold) {
   options.evaluation_callback = &other;
   EXPECT_THROW(active_set.problemOptions(options), std::invalid_argument);
   EXPECT_EQ(other.problemOptions(options).evaluation_callback, &other);
+}
+
+// keepInFrontOfCameras: the planes are the cameras' at the last linearization (zero, and so
+// ignored, before the first), and a step that would cross one of the point's cameras'
+// principal planes stops at kFrontPlaneFraction of the arc to it.
+TEST(CeresCheiralityActiveSet, KeepsEachStepShortOfThePrincipalPlanesOfItsCameras) {
+  Tiny tiny(test::kFarInFront, Eigen::Vector4d(-0.3, -0.2, -4.0, 1.0).normalized());
+  CheiralityActiveSet active_set;
+  ceres::Problem problem(active_set.problemOptions());
+  tiny.addTo(&problem);
+  int refreshed = 0;
+  active_set.keepInFrontOfCameras(3, -1, [&](CameraPose* poses) {
+    for (int c = 0; c < 3; ++c) {
+      const BalCamera camera(tiny.cameras[static_cast<std::size_t>(c)].data());
+      poses[c] = {camera.rotation(), camera.translation()};
+    }
+    ++refreshed;
+  });
+  EXPECT_THROW(active_set.keepInFrontOfCameras(3, -1, [](CameraPose*) {}), std::logic_error);
+  EXPECT_THROW(active_set.addPoint(&problem, tiny.point.data(), {0, 3}), std::invalid_argument);
+  EXPECT_THROW(active_set.addPoint(&problem, tiny.point.data(), {-1}), std::invalid_argument);
+  const CheiralFeatureQuaternionManifold& manifold =
+      active_set.addPoint(&problem, tiny.point.data(), {0, 1, 2});
+  const Eigen::Vector4d x = tiny.point;
+  std::vector<Eigen::Vector4d> planes;
+  for (auto& c : tiny.cameras) planes.push_back(BalCamera(c.data()).frontPlane());
+  for (const Eigen::Vector4d& n : planes) ASSERT_GT(n.dot(x), 0.0);
+  // A step to a point behind camera 0 (on the hemisphere, well short of pi).
+  test::Random rng(3);
+  Eigen::Vector4d y;
+  Eigen::Vector3d d;
+  do {
+    y = cheiralRepresentative(
+        Eigen::Vector4d(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalized());
+    manifold.Minus(y.data(), x.data(), d.data());
+  } while (!(planes[0].dot(y) < -0.1 && y(3) > 0.1 && d.norm() < 2.5));
+  Eigen::Vector4d r;
+  ASSERT_TRUE(manifold.Plus(x.data(), d.data(), r.data()));
+  EXPECT_EQ(r, cheiralBoxplus(x, d));  // no linearization yet: no planes
+  active_set.PrepareForEvaluation(/*evaluate_jacobians=*/false, true);
+  EXPECT_EQ(refreshed, 0);  // a cost-only evaluation (a trial step) leaves them
+  active_set.PrepareForEvaluation(/*evaluate_jacobians=*/true, true);
+  EXPECT_EQ(refreshed, 1);
+  ASSERT_TRUE(manifold.Plus(x.data(), d.data(), r.data()));
+  EXPECT_EQ(r, cheiralBoxplus(x, d, AtInfinity::kFree, planes, kFrontPlaneFraction));
+  EXPECT_NE(r, cheiralBoxplus(x, d));
+  for (const Eigen::Vector4d& n : planes) EXPECT_GT(n.dot(r), 0.0);
+  // A short step that leaves no plane is the hemisphere's.
+  const Eigen::Vector3d small = 1e-3 * d;
+  ASSERT_TRUE(manifold.Plus(x.data(), small.data(), r.data()));
+  EXPECT_EQ(r, cheiralBoxplus(x, small));
+  // The solve itself: the point returns to its truth, in front of every camera.
+  const ceres::Solver::Summary summary = test::solveTinyProblem(&problem);
+  EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
+  EXPECT_GT(refreshed, 1);
+  for (auto& c : tiny.cameras) EXPECT_TRUE(BalCamera(c.data()).inFront(tiny.point));
+}
+
+// The same for an inverse-depth point: in q a camera's front half-space is affine, so the
+// cut step ends where side * frontPlane . X(q) is (1 - kFrontPlaneFraction) of its value at
+// the start (X from balInverseDepthWorldPoint, independent of the manifold's algebra).
+TEST(CeresCheiralityActiveSet, InverseDepthStepStopsShortOfThePrincipalPlanesOfItsCameras) {
+  test::Random rng(8);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int cut = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    // Two random cameras: the anchor (0) and another (1).
+    std::vector<std::vector<double>> cameras(2);
+    for (auto& c : cameras) {
+      const Eigen::Vector3d omega = 1.5 * rng.unitVector();
+      c = {omega(0),
+           omega(1),
+           omega(2),
+           normal(rng.engine()),
+           normal(rng.engine()),
+           normal(rng.engine()),
+           500.0,
+           0.0,
+           0.0};
+    }
+    const double side = trial % 2 == 0 ? 1.0 : -1.0;
+    Eigen::Vector3d q(0.5 * normal(rng.engine()), 0.5 * normal(rng.engine()),
+                      side * std::exp(normal(rng.engine())));
+    const auto value = [&](const Eigen::Vector3d& at) {  // side * n_1 . X(at)
+      Eigen::Vector4d X;
+      balInverseDepthWorldPoint(cameras[0].data(), at.data(), X.data());
+      X(3) = at(2);
+      return side * BalCamera(cameras[1].data()).frontPlane().dot(X);
+    };
+    if (!(value(q) > 0.0)) continue;  // the point must start in front of camera 1
+    CheiralityActiveSet active_set;
+    ceres::Problem problem(active_set.problemOptions());
+    problem.AddParameterBlock(q.data(), 3);
+    active_set.keepInFrontOfCameras(2, -1, [&](CameraPose* poses) {
+      for (int c = 0; c < 2; ++c) {
+        const BalCamera camera(cameras[static_cast<std::size_t>(c)].data());
+        poses[c] = {camera.rotation(), camera.translation()};
+      }
+    });
+    EXPECT_THROW(active_set.addInverseDepthPoint(&problem, q.data(), side, 2, {1}),
+                 std::invalid_argument);
+    const CheiralInverseDepthManifold& manifold =
+        active_set.addInverseDepthPoint(&problem, q.data(), side, 0, {0, 1});
+    active_set.PrepareForEvaluation(true, true);
+    const Eigen::Vector3d d =
+        2.0 * Eigen::Vector3d(normal(rng.engine()), normal(rng.engine()), normal(rng.engine()));
+    Eigen::Vector3d plain, r;
+    ASSERT_TRUE(CheiralInverseDepthManifold(side).Plus(q.data(), d.data(), plain.data()));
+    ASSERT_TRUE(manifold.Plus(q.data(), d.data(), r.data()));
+    if (value(plain) > 0.0) {
+      EXPECT_EQ(r, plain);  // the step stays in front: not cut
+      continue;
+    }
+    EXPECT_NEAR(value(r), (1.0 - kFrontPlaneFraction) * value(q), 1e-9 * (1.0 + value(q)));
+    EXPECT_GE(side * r(2), 0.0);
+    // On the segment from q to the plain (clamped) step.
+    const Eigen::Vector3d along = plain - q;
+    const double s = (r - q).dot(along) / along.squaredNorm();
+    EXPECT_LT((q + s * along - r).norm(), 1e-12 * (1.0 + q.norm()));
+    EXPECT_GT(s, 0.0);
+    EXPECT_LT(s, 1.0);
+    ++cut;
+  }
+  EXPECT_GT(cut, 20);
 }
 
 TEST(CeresCheiralityActiveSet, InverseDepthPointKeepsItsSide) {

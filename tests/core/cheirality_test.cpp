@@ -1,6 +1,8 @@
 // Cheirality in the core (docs/cheirality.md): sideOf, cheiralRepresentative and
 // cheiralBoxplus, typed over float and double.
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -196,6 +198,129 @@ TYPED_TEST(CoreCheirality, StopIsContinuousInTheStep) {
   EXPECT_LE((before - after).norm(), 3 * eps);
   EXPECT_EQ(after, far_after);  // every longer step stops at the same point
   EXPECT_EQ(after(3), Scalar(0));
+}
+
+// Front planes of a few cameras that have x in front: n . x > 0 (x on the hemisphere).
+template <typename Scalar>
+std::vector<Eigen::Matrix<Scalar, 4, 1>> frontPlanesOf(const Eigen::Vector4d& x, Random* rng,
+                                                       int count) {
+  std::vector<Eigen::Matrix<Scalar, 4, 1>> planes;
+  while (static_cast<int>(planes.size()) < count) {
+    Eigen::Vector4d n =
+        Eigen::Vector4d(rng->normal(), rng->normal(), rng->normal(), rng->normal()).normalized();
+    if (n.dot(x) < 0.0) n = -n;
+    if (n.dot(x) > 0.05) planes.push_back(n.cast<Scalar>());
+  }
+  return planes;
+}
+
+TYPED_TEST(CoreCheirality, StepThatLeavesNoFrontPlaneIsTheHemisphereStepBitForBit) {
+  using Scalar = TypeParam;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  Random rng(17);
+  int compared = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector4d xd = cheiralRepresentative(rng.unitQuaternion());
+    const auto planes = frontPlanesOf<Scalar>(xd, &rng, 1 + i % 4);
+    const V4 x = xd.cast<Scalar>();
+    const V3 d = (rng.gaussian3() * rng.uniform(0.0, 0.6)).cast<Scalar>();
+    const AtInfinity at = i % 2 == 0 ? AtInfinity::kFree : AtInfinity::kHeld;
+    bool hemisphere_stopped = false;
+    const V4 plain = cheiralBoxplus(x, d, at, &hemisphere_stopped);
+    if (hemisphere_stopped) continue;
+    bool left = false;
+    for (const V4& n : planes) left = left || !(n.dot(plain) > Scalar(0));
+    if (left) continue;
+    bool stopped = true;
+    EXPECT_EQ(cheiralBoxplus(x, d, at, planes, Scalar(0.5), &stopped), plain);
+    EXPECT_FALSE(stopped);
+    ++compared;
+  }
+  EXPECT_GT(compared, 1000);
+  // No planes: the hemisphere step itself.
+  const V4 x = V4(Scalar(0.1), Scalar(0.2), Scalar(0.3), Scalar(0.9)).normalized();
+  const V3 d(Scalar(0.3), Scalar(-0.2), Scalar(2.0));
+  EXPECT_EQ(cheiralBoxplus(x, d, AtInfinity::kFree, std::vector<V4>(), Scalar(0.5)),
+            cheiralBoxplus(x, d));
+}
+
+TYPED_TEST(CoreCheirality, StepStopsHalfwayToTheFirstFrontPlaneItWouldLeave) {
+  using Scalar = TypeParam;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  Random rng(23);
+  const bool is_float = std::is_same<Scalar, float>::value;
+  const double tol = is_float ? 2e-5 : 1e-9;
+  int checked = 0, at_infinity = 0;
+  for (int i = 0; i < 1500; ++i) {
+    Eigen::Vector4d xd = cheiralRepresentative(rng.unitQuaternion());
+    const bool start_at_infinity = i % 3 == 0;
+    if (start_at_infinity) {
+      xd(3) = 0.0;
+      xd.head<3>().normalize();
+    }
+    const auto planes = frontPlanesOf<Scalar>(xd, &rng, 1 + i % 5);
+    const Eigen::Vector3d dd = rng.gaussian3().normalized() * rng.uniform(0.2, 5.0);
+    const AtInfinity at = i % 2 == 0 ? AtInfinity::kFree : AtInfinity::kHeld;
+    const V4 x = xd.cast<Scalar>();
+    const V3 d = dd.cast<Scalar>();
+    bool stopped = false;
+    const V4 r = cheiralBoxplus(x, d, at, planes, Scalar(0.5), &stopped);
+    // Always a unit point on the hemisphere, in front of every plane.
+    ASSERT_GE(r(3), Scalar(0));
+    ASSERT_NEAR(static_cast<double>(r.norm()), 1.0, tol);
+    for (const V4& n : planes) ASSERT_GT(n.dot(r), Scalar(0)) << "x " << xd.transpose();
+    // The reference, in double: the geodesic of the step the hemisphere takes (d, cut at
+    // infinity, or along the plane at infinity), sampled for the first s where a plane is
+    // reached.
+    bool hemisphere_stopped = false;
+    cheiralBoxplus(xd, dd, at, &hemisphere_stopped);
+    bool along_infinity = false;
+    const bool held = at == AtInfinity::kHeld && xd(3) == 0.0;
+    const Eigen::Vector3d e =
+        hemisphere_stopped
+            ? internal::cheiralStepTaken(xd, dd, dd.squaredNorm(), held, &along_infinity)
+            : dd;
+    const double length = e.norm();
+    if (length < 1e-6 || length >= M_PI) continue;
+    const Eigen::Vector3d u = e / length;
+    const auto on_geodesic = [&](double s) -> Eigen::Vector4d {
+      return boxplusCoeffs(xd, Eigen::Vector3d(s * u));
+    };
+    double first = length + 1.0;
+    for (const V4& nf : planes) {
+      const Eigen::Vector4d n = nf.template cast<double>();
+      for (int k = 1; k <= 2000; ++k) {
+        const double s = length * k / 2000.0;
+        if (!(n.dot(on_geodesic(s)) > 0.0)) {
+          double lo = length * (k - 1) / 2000.0, hi = s;
+          for (int b = 0; b < 60; ++b) {
+            const double mid = 0.5 * (lo + hi);
+            (n.dot(on_geodesic(mid)) > 0.0 ? lo : hi) = mid;
+          }
+          first = std::min(first, hi);
+          break;
+        }
+      }
+    }
+    if (first > length) {
+      EXPECT_EQ(r, cheiralBoxplus(x, d, at)) << "x " << xd.transpose() << " d " << dd.transpose();
+      continue;
+    }
+    EXPECT_TRUE(stopped);
+    Eigen::Vector4d expected = on_geodesic(0.5 * first);
+    if (along_infinity) {
+      expected(3) = 0.0;
+      expected.head<3>().normalize();
+      ++at_infinity;
+    }
+    EXPECT_LE((r.template cast<double>() - expected).norm(), 1e3 * tol)
+        << "x " << xd.transpose() << " d " << dd.transpose();
+    ++checked;
+  }
+  EXPECT_GT(checked, 300);
+  EXPECT_GT(at_infinity, 50);  // held or outward points at infinity, moving along it
 }
 
 }  // namespace

@@ -64,6 +64,17 @@ namespace quatfeat {
 /// every unit y with b_y >= 0 other than y = -x (|Minus| = pi: the geodesic may leave the
 /// hemisphere); Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
 /// b >= 0. For a stopped step Minus(Plus(x, d), x) is the step to the boundary point.
+/// Where a step that would cross a camera's principal plane stops: this fraction of the way
+/// (the arc, for quaternion points) to the plane (docs/cheirality.md section 7).
+inline constexpr double kFrontPlaneFraction = 0.5;
+
+/// A camera's pose as CheiralityActiveSet::keepInFrontOfCameras keeps it: the camera point of
+/// the homogeneous world point [x; w] is R x + t w.
+struct CameraPose {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+
 class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
  public:
   /// Never held: may be shared by any number of parameter blocks.
@@ -71,6 +82,16 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   /// Held at infinity while *held is true and b = 0. *held belongs to one point and must
   /// outlive this manifold's use; CheiralityActiveSet::addPoint makes such manifolds.
   explicit CheiralFeatureQuaternionManifold(const bool* held) : held_(held) {}
+  /// Held as above, and kept in front of cameras: Plus stops a step at kFrontPlaneFraction
+  /// of the arc to the first principal plane of the cameras `cameras` (indices into
+  /// *camera_planes, their front planes n with n . x > 0 in front) that it would cross
+  /// (cheiralBoxplus with planes). *camera_planes must outlive this manifold's use and keep
+  /// its size; CheiralityActiveSet::addPoint makes such manifolds and keeps the planes at the
+  /// cameras' values of the last linearization.
+  CheiralFeatureQuaternionManifold(const bool* held,
+                                   const std::vector<Eigen::Vector4d>* camera_planes,
+                                   std::vector<int> cameras)
+      : held_(held), planes_{camera_planes, std::move(cameras)} {}
   CheiralFeatureQuaternionManifold(const CheiralFeatureQuaternionManifold&) = delete;
   CheiralFeatureQuaternionManifold& operator=(const CheiralFeatureQuaternionManifold&) = delete;
 
@@ -84,10 +105,15 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
     // the common case reads x in place). A point with b < 0 is not at infinity: not held.
     if (x[3] < 0.0) {
       const Eigen::Vector4d flipped = -Eigen::Map<const Eigen::Vector4d>(x);
-      out = cheiralBoxplus(flipped, d);
+      out = planes_.size() == 0
+                ? cheiralBoxplus(flipped, d)
+                : cheiralBoxplus(flipped, d, AtInfinity::kFree, planes_, kFrontPlaneFraction);
     } else {
-      out = cheiralBoxplus(Eigen::Map<const Eigen::Vector4d>(x), d,
-                           held(x) ? AtInfinity::kHeld : AtInfinity::kFree);
+      const AtInfinity at_infinity = held(x) ? AtInfinity::kHeld : AtInfinity::kFree;
+      const Eigen::Map<const Eigen::Vector4d> point(x);
+      out = planes_.size() == 0
+                ? cheiralBoxplus(point, d, at_infinity)
+                : cheiralBoxplus(point, d, at_infinity, planes_, kFrontPlaneFraction);
     }
     return true;
   }
@@ -128,7 +154,18 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
  private:
   bool held(const double* x) const { return held_ != nullptr && x[3] == 0.0 && *held_; }
 
+  // The front planes of the point's cameras, as the range cheiralBoxplus reads.
+  struct Planes {
+    const std::vector<Eigen::Vector4d>* table = nullptr;
+    std::vector<int> cameras;
+    std::size_t size() const { return cameras.size(); }
+    const Eigen::Vector4d& operator[](std::size_t j) const {
+      return (*table)[static_cast<std::size_t>(cameras[j])];
+    }
+  };
+
   const bool* held_ = nullptr;
+  Planes planes_;
   FeatureQuaternionManifold base_;
 };
 
@@ -140,7 +177,9 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
 /// ray. This is the projection Ceres' own bounds perform; made by
 /// CheiralityActiveSet::addInverseDepthPoint it can also be held at infinity (PlusJacobian's
 /// rho column zero, the step's rho dropped) while the cost pushes the point outward, which
-/// Ceres' bounds cannot do.
+/// Ceres' bounds cannot do, and kept in front of cameras: in q the front half-space of a
+/// camera is affine (docs/cheirality.md section 7), so a step that would leave one stops at
+/// kFrontPlaneFraction of the way to it.
 class CheiralInverseDepthManifold final : public ceres::Manifold {
  public:
   /// Never held, for points with side * rho >= 0 (side +1 or -1): may be shared.
@@ -150,6 +189,18 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
   /// manifolds.
   CheiralInverseDepthManifold(double side, const bool* held)
       : side_(side < 0.0 ? -1.0 : 1.0), held_(held) {}
+  /// Held as above, and kept in front of the cameras `cameras`: (*poses)[anchor] is the
+  /// anchor's pose and (*planes)[c] camera c's front plane (frontPlane), both at the last
+  /// linearization; both tables must outlive this manifold's use and keep their sizes.
+  CheiralInverseDepthManifold(double side, const bool* held, const std::vector<CameraPose>* poses,
+                              const std::vector<Eigen::Vector4d>* planes, int anchor,
+                              std::vector<int> cameras)
+      : side_(side < 0.0 ? -1.0 : 1.0),
+        held_(held),
+        poses_(poses),
+        planes_(planes),
+        anchor_(anchor),
+        cameras_(std::move(cameras)) {}
   CheiralInverseDepthManifold(const CheiralInverseDepthManifold&) = delete;
   CheiralInverseDepthManifold& operator=(const CheiralInverseDepthManifold&) = delete;
 
@@ -161,10 +212,10 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
     const bool hold = held(x);
-    x_plus_delta[0] = x[0] + delta[0];
-    x_plus_delta[1] = x[1] + delta[1];
     const double rho = hold ? 0.0 : x[2] + delta[2];
-    x_plus_delta[2] = side_ * rho < 0.0 ? 0.0 : rho;
+    Eigen::Vector3d p(x[0] + delta[0], x[1] + delta[1], side_ * rho < 0.0 ? 0.0 : rho);
+    if (!cameras_.empty()) p = stopShortOfPlanes(Eigen::Map<const Eigen::Vector3d>(x), p);
+    for (int i = 0; i < 3; ++i) x_plus_delta[i] = p(i);  // may alias x: p is a copy
     return true;
   }
   bool PlusJacobian(const double* x, double* jacobian) const override {
@@ -194,8 +245,34 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
  private:
   bool held(const double* x) const { return held_ != nullptr && x[2] == 0.0 && *held_; }
 
+  // The segment from x to p (the step after the clamp of rho) cut at kFrontPlaneFraction of
+  // the way to the first front plane it would leave. With the anchor's pose (R_a, t_a) the
+  // world point is X(q) = [R_a^T (m - rho t_a); rho], m = [alpha, beta, -1], so for the plane
+  // n = [n_v; n_w] side * n . X(q) = G . q + h with w = R_a n_v, G = side [w_0, w_1,
+  // n_w - w . t_a], h = -side w_2: affine in q, and on the segment linear in its parameter.
+  Eigen::Vector3d stopShortOfPlanes(const Eigen::Vector3d& x, const Eigen::Vector3d& p) const {
+    const CameraPose& anchor = (*poses_)[static_cast<std::size_t>(anchor_)];
+    double cut = 1.0;
+    for (const int c : cameras_) {
+      const Eigen::Vector4d& n = (*planes_)[static_cast<std::size_t>(c)];
+      const Eigen::Vector3d w = anchor.R * n.head<3>();
+      const Eigen::Vector3d G = side_ * Eigen::Vector3d(w(0), w(1), n(3) - w.dot(anchor.t));
+      const double h = -side_ * w(2);
+      const double at_x = G.dot(x) + h;
+      if (!(at_x > 0.0)) continue;  // not in front at x (or a zero plane): nothing to keep
+      const double at_p = G.dot(p) + h;
+      if (at_p > 0.0) continue;
+      cut = std::min(cut, kFrontPlaneFraction * at_x / (at_x - at_p));
+    }
+    return cut < 1.0 ? Eigen::Vector3d(x + cut * (p - x)) : p;
+  }
+
   double side_;
   const bool* held_ = nullptr;
+  const std::vector<CameraPose>* poses_ = nullptr;
+  const std::vector<Eigen::Vector4d>* planes_ = nullptr;
+  int anchor_ = -1;
+  std::vector<int> cameras_;
 };
 
 /// Holds points at infinity while their cost pushes them outward, and gives each of its
@@ -259,28 +336,71 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   /// while its cost pushes outward, and returns it. Throws std::logic_error before
   /// problemOptions(), std::invalid_argument when `problem` is not the problem of the first
   /// call, the block is not in it or has not 4 entries, or it was added before.
-  const CheiralFeatureQuaternionManifold& addPoint(ceres::Problem* problem, double* point) {
+  ///
+  /// `in_front_of` (cameras of keepInFrontOfCameras) lists the cameras the point must stay in
+  /// front of: each step stops short of their principal planes. Throws std::invalid_argument
+  /// for an index outside keepInFrontOfCameras' count.
+  const CheiralFeatureQuaternionManifold& addPoint(ceres::Problem* problem, double* point,
+                                                   std::vector<int> in_front_of = {}) {
+    checkCameras(in_front_of, "addPoint");
     Point& p = newPoint(problem, point, 4, 3, 1.0, "addPoint");
-    auto manifold = std::make_unique<CheiralFeatureQuaternionManifold>(&p.held);
+    auto manifold = in_front_of.empty()
+                        ? std::make_unique<CheiralFeatureQuaternionManifold>(&p.held)
+                        : std::make_unique<CheiralFeatureQuaternionManifold>(
+                              &p.held, &camera_planes_, std::move(in_front_of));
     const CheiralFeatureQuaternionManifold& result = *manifold;
     setManifold(point, std::move(manifold));
     return result;
   }
 
   /// The same for the anchored inverse-depth block `point` = [alpha beta rho] (3 entries)
-  /// kept on side `side` of its anchor (side * rho >= 0; +1 in front, -1 behind).
+  /// kept on side `side` of its anchor (side * rho >= 0; +1 in front, -1 behind), in front of
+  /// the cameras `in_front_of` (with `anchor`, the anchor's index, both of
+  /// keepInFrontOfCameras; none by default).
   const CheiralInverseDepthManifold& addInverseDepthPoint(ceres::Problem* problem, double* point,
-                                                          double side) {
+                                                          double side, int anchor = -1,
+                                                          std::vector<int> in_front_of = {}) {
+    checkCameras(in_front_of, "addInverseDepthPoint");
+    if (!in_front_of.empty()) checkCameras({anchor}, "addInverseDepthPoint");
     const double sign = side < 0.0 ? -1.0 : 1.0;
     Point& p = newPoint(problem, point, 3, 2, sign, "addInverseDepthPoint");
-    auto manifold = std::make_unique<CheiralInverseDepthManifold>(sign, &p.held);
+    auto manifold =
+        in_front_of.empty()
+            ? std::make_unique<CheiralInverseDepthManifold>(sign, &p.held)
+            : std::make_unique<CheiralInverseDepthManifold>(
+                  sign, &p.held, &camera_poses_, &camera_planes_, anchor, std::move(in_front_of));
     const CheiralInverseDepthManifold& result = *manifold;
     setManifold(point, std::move(manifold));
     return result;
   }
 
+  /// Keeps points in front of `cameras` cameras that look along viewing_sign * z (-1 for BAL,
+  /// whose inverse-depth points this manifold's convention follows): at every
+  /// linearization, before the holds are decided and with the blocks at the point being
+  /// linearized, `refresh` writes poses[c] for every c < cameras, and each step of a point
+  /// stops short of the principal planes of the cameras its addPoint / addInverseDepthPoint
+  /// named (docs/cheirality.md section 7). Until the first linearization no step is cut. Call
+  /// once, before adding the points.
+  void keepInFrontOfCameras(std::size_t cameras, int viewing_sign,
+                            std::function<void(CameraPose* poses)> refresh) {
+    if (!camera_poses_.empty()) {
+      throw std::logic_error("CheiralityActiveSet::keepInFrontOfCameras: called twice");
+    }
+    camera_poses_.assign(cameras, CameraPose());
+    camera_planes_.assign(cameras, Eigen::Vector4d::Zero());
+    viewing_sign_ = viewing_sign < 0 ? -1 : 1;
+    refresh_poses_ = std::move(refresh);
+  }
+
   void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_evaluation_point*/) override {
-    if (!evaluate_jacobians || problem_ == nullptr) return;
+    if (!evaluate_jacobians) return;
+    if (refresh_poses_) {
+      refresh_poses_(camera_poses_.data());
+      for (std::size_t c = 0; c < camera_poses_.size(); ++c) {
+        camera_planes_[c] = frontPlane(camera_poses_[c].R, camera_poses_[c].t, viewing_sign_);
+      }
+    }
+    if (problem_ == nullptr) return;
     if (!indexed_ || problem_->NumResidualBlocks() != indexed_residual_blocks_) index();
     held_count_ = 0;
     for (std::size_t i = 0; i < points_.size(); ++i) {
@@ -311,6 +431,17 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     double side;     // the domain is side * block[k] >= 0
     bool held;       // read by the point's manifold
   };
+
+  void checkCameras(const std::vector<int>& cameras, const char* caller) const {
+    for (const int c : cameras) {
+      if (c < 0 || static_cast<std::size_t>(c) >= camera_poses_.size()) {
+        throw std::invalid_argument(std::string("CheiralityActiveSet::") + caller + ": camera " +
+                                    std::to_string(c) + " is not one of the " +
+                                    std::to_string(camera_poses_.size()) +
+                                    " cameras of keepInFrontOfCameras");
+      }
+    }
+  }
 
   Point& newPoint(ceres::Problem* problem, double* point, int size, int coordinate, double side,
                   const char* caller) {
@@ -454,6 +585,11 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   std::vector<std::size_t> residual_begin_;
   bool indexed_ = false;
   int indexed_residual_blocks_ = 0;
+  // keepInFrontOfCameras: every camera's pose and front plane, read by the points' manifolds.
+  std::vector<CameraPose> camera_poses_;
+  std::vector<Eigen::Vector4d> camera_planes_;
+  int viewing_sign_ = 1;
+  std::function<void(CameraPose* poses)> refresh_poses_;
   int held_count_ = 0;
 };
 
