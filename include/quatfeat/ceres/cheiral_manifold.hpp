@@ -1,6 +1,7 @@
 // quatfeat: the feature quaternion on the closed hemisphere b >= 0, a ceres::Manifold whose
 // Plus never carries a point through infinity, and the active set that keeps Ceres' trust
-// region healthy while points rest at infinity (docs/cheirality.md).
+// region healthy while points rest at infinity and keeps each step short of the principal
+// planes of the cameras a point must stay in front of (docs/cheirality.md).
 #pragma once
 
 #include <algorithm>
@@ -29,6 +30,17 @@
 #include "quatfeat/jpl.hpp"
 
 namespace quatfeat {
+
+/// Where a step that would cross a camera's principal plane stops: this fraction of the way
+/// (the arc, for quaternion points) to the plane (docs/cheirality.md section 7).
+inline constexpr double kFrontPlaneFraction = 0.5;
+
+/// A camera's pose as CheiralityActiveSet::keepInFrontOfCameras keeps it: the camera point of
+/// the homogeneous world point [x; w] is R x + t w.
+struct CameraPose {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
 
 /// FeatureQuaternionManifold restricted to the closed hemisphere b >= 0.
 ///
@@ -64,17 +76,6 @@ namespace quatfeat {
 /// every unit y with b_y >= 0 other than y = -x (|Minus| = pi: the geodesic may leave the
 /// hemisphere); Minus(Plus(x, d), x) = d whenever Exp(d) (x)JPL x has
 /// b >= 0. For a stopped step Minus(Plus(x, d), x) is the step to the boundary point.
-/// Where a step that would cross a camera's principal plane stops: this fraction of the way
-/// (the arc, for quaternion points) to the plane (docs/cheirality.md section 7).
-inline constexpr double kFrontPlaneFraction = 0.5;
-
-/// A camera's pose as CheiralityActiveSet::keepInFrontOfCameras keeps it: the camera point of
-/// the homogeneous world point [x; w] is R x + t w.
-struct CameraPose {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
-};
-
 class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
  public:
   /// Never held: may be shared by any number of parameter blocks.
