@@ -231,8 +231,17 @@ TEST(BundleAdjustmentBenchmark, StructureFirstReachesTheSolver) {
     if (a.perturb_depth == 1.0) continue;
     ++perturbed;
     // Seeds from K = 10 start orders of magnitude above the optimum; the triangulated
-    // start is close to it.
-    EXPECT_LT(10.0 * summarize(a).median_final_cost, summarize(b).median_final_cost);
+    // start is close to it: the pass changes where Ceres starts, seed by seed.
+    ASSERT_EQ(a.runs.size(), b.runs.size());
+    for (std::size_t k = 0; k < a.runs.size(); ++k) {
+      EXPECT_TRUE(a.runs[k].structure_first);
+      EXPECT_FALSE(b.runs[k].structure_first);
+      EXPECT_LT(10.0 * a.runs[k].initial_cost, b.runs[k].initial_cost) << "seed " << k;
+    }
+    // And the solves from there end no higher. (Not by a fixed factor: since steps stop short
+    // of principal planes, some solves without the pass reach the optimum too,
+    // docs/cheirality.md section 7.)
+    EXPECT_LE(summarize(a).median_final_cost, summarize(b).median_final_cost);
   }
   EXPECT_EQ(perturbed, 4);
 }
