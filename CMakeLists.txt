@@ -9,6 +9,7 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
 endif()
 
 option(QUATFEAT_BUILD_TESTS "Build the unit tests" ${QUATFEAT_IS_TOP_LEVEL})
+option(QUATFEAT_UNITY_TESTS "Compile the files of each test executable four to a unit (a unity build)" ON)
 option(QUATFEAT_BUILD_APPS "Build the apps and their support library" ${QUATFEAT_IS_TOP_LEVEL})
 option(QUATFEAT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${QUATFEAT_IS_TOP_LEVEL})
 option(QUATFEAT_SANITIZE "Build our own tests and apps with AddressSanitizer and UBSan" OFF)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (fuzz/, Clang with ASan + UBSan) and runs each for
-# SECONDS_PER_TARGET seconds (default 60) on a scratch copy of its seed corpus, one job at
-# a time. Prints libFuzzer's "Done N runs in S second(s)" line per target and exits
+# SECONDS_PER_TARGET seconds (default 60) on a scratch copy of its seed corpus, one target
+# per core at a time. Prints libFuzzer's "Done N runs in S second(s)" line per target and exits
 # non-zero on any finding (crash, sanitizer report, leak, timeout, out-of-memory); the
 # input that caused it is kept and its path printed.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
@@ -32,25 +32,42 @@ work="${QUATFEAT_FUZZ_WORK:-$(mktemp -d "${TMPDIR:-/tmp}/quatfeat-fuzz.XXXXXX")}
 mkdir -p "$work"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-failed=()
-for exe in "$build"/fuzz/quatfeat-fuzz-*; do
-  [ -x "$exe" ] || continue
+# fuzz_one EXE: runs one target on its corpus and writes its exit status to <log>.status.
+fuzz_one() {
+  local exe="$1" target what corpus artifacts log status=0
   target="$(basename "$exe")"
   what="${target#quatfeat-fuzz-}"
   corpus="$work/corpus/$target"
   artifacts="$work/findings/$target"
+  log="$work/$target.log"
   mkdir -p "$corpus" "$artifacts"
   cp -r "$root/fuzz/corpus/$target/." "$corpus/" 2>/dev/null || true
-  dict=()
+  local dict=()
   [ -f "$root/fuzz/$what.dict" ] && dict=(-dict="$root/fuzz/$what.dict")
-  log="$work/$target.log"
-  status=0
   # shellcheck disable=SC2086
   "$exe" "$corpus" "${dict[@]}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
          -artifact_prefix="$artifacts/" -print_final_stats=1 ${QUATFEAT_FUZZ_ARGS:-} \
          >"$log" 2>&1 || status=$?
+  echo "$status" >"$log.status"
+}
+# One target per core at a time: each still fuzzes for SECONDS_PER_TARGET on a core of its own.
+jobs="$(nproc 2>/dev/null || echo 2)"
+targets=()
+for exe in "$build"/fuzz/quatfeat-fuzz-*; do
+  [ -x "$exe" ] || continue
+  targets+=("$exe")
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
+  fuzz_one "$exe" &
+done
+wait
+failed=()
+for exe in "${targets[@]}"; do
+  target="$(basename "$exe")"
+  artifacts="$work/findings/$target"
+  log="$work/$target.log"
+  status="$(cat "$log.status" 2>/dev/null || echo "none")"
   done_line="$(grep -E '^Done [0-9]+ runs in [0-9]+ second' "$log" | tail -n 1 || true)"
-  if [ "$status" -eq 0 ] && [ -n "$done_line" ]; then
+  if [ "$status" = 0 ] && [ -n "$done_line" ]; then
     echo "$target: $done_line"
   else
     echo "$target: FINDING (exit $status); log $log" >&2

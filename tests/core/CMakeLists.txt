@@ -1,9 +1,12 @@
 # Core tests: the math of include/quatfeat/*.hpp, typed over float and double.
 # Test suites are named Core* so that `ctest -R Core` selects them.
-foreach(name jpl so3 feature_quaternion transform measurement parameterizations initialization
-        cheirality readme_example)
-  quatfeat_add_test(core_${name}_test SOURCES ${name}_test.cpp)
-endforeach()
+# One executable, so that the files share their units (QUATFEAT_UNITY_TESTS); the README
+# example has its own, so that it compiles with its own includes only.
+quatfeat_add_test(core_test
+  SOURCES jpl_test.cpp so3_test.cpp feature_quaternion_test.cpp transform_test.cpp
+          measurement_test.cpp parameterizations_test.cpp initialization_test.cpp
+          cheirality_test.cpp)
+quatfeat_add_test(core_readme_example_test SOURCES readme_example_test.cpp)
 
 # ceres::Jet through the core (autodiff against the analytic Jacobians). Ceres is linked
 # into this executable only: the core itself is Eigen-only.
