@@ -146,7 +146,15 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopBeforePlane
   y << x(3) * u(0) - (u(1) * x(2) - u(2) * x(1)), x(3) * u(1) - (u(2) * x(0) - u(0) * x(2)),
       x(3) * u(2) - (u(0) * x(1) - u(1) * x(0)), -(u(0) * x(0) + u(1) * x(1) + u(2) * x(2));
   const Scalar pi = Scalar(kPi<double>);
-  Scalar s_stop = theta;
+  // The end of the step, once for every plane (the compiler does not hoist libm's calls).
+  const bool shorter_than_pi = theta < pi;
+  const Scalar cos_theta = shorter_than_pi ? Scalar(cos(theta)) : Scalar(0);
+  const Scalar sin_theta = shorter_than_pi ? Scalar(sin(theta)) : Scalar(0);
+  // Of the planes the step leaves, the first has the smallest zero s* = atan2(a, -c) in
+  // (0, pi); cot s* = -c / a falls on (0, pi), so it is the one with the largest -c / a,
+  // compared as products (a > 0): one atan2 per step, not one per plane.
+  Scalar a_first(0);
+  Scalar c_first(0);
   bool crossed = false;
   for (std::size_t j = 0; j < planes.size(); ++j) {
     const auto& n = planes[j];
@@ -155,13 +163,17 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopBeforePlane
     const Scalar c = n.dot(y);
     // n . q(s) = a cos s + c sin s has its zeros pi apart: a step shorter than pi that ends
     // in front never left.
-    if (theta < pi && a * cos(theta) + c * sin(theta) > Scalar(0)) continue;
-    const Scalar s_star = atan2(a, -c);  // the first zero, in (0, pi)
-    if (!(s_star <= theta)) continue;
-    crossed = true;
-    if (fraction * s_star < s_stop) s_stop = fraction * s_star;
+    if (shorter_than_pi && a * cos_theta + c * sin_theta > Scalar(0)) continue;
+    if (!crossed || -c * a_first > -c_first * a) {
+      a_first = a;
+      c_first = c;
+      crossed = true;
+    }
   }
   if (!crossed) return r;
+  const Scalar s_star = atan2(a_first, -c_first);  // the first zero
+  if (!(s_star <= theta)) return r;                // ends in front but by rounding
+  const Scalar s_stop = fraction * s_star;
   if (stopped != nullptr) *stopped = true;
   Vector4 q = boxplusCoeffs(x, Vector3(s_stop * u));
   // Along the plane at infinity b stays 0; inside it stays > 0 (s_stop is short of the

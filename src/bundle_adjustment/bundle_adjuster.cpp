@@ -593,7 +593,8 @@ class PointManifolds {
   /// Sets the manifold of point block p (already in *problem). `in_front_of`: the cameras
   /// (of keepInFrontOfCameras) whose principal planes every step of the point stops short
   /// of; `anchor`: an inverse-depth point's anchor among them.
-  void set(ceres::Problem* problem, double* p, std::vector<int> in_front_of = {}, int anchor = -1) {
+  void set(ceres::Problem* problem, double* p, const std::vector<int>& in_front_of = {},
+           int anchor = -1) {
     static FeatureQuaternionManifold quaternion;
     static CheiralFeatureQuaternionManifold cheiral_quaternion;
     static CheiralInverseDepthManifold cheiral_inverse_depth[2] = {
@@ -603,9 +604,9 @@ class PointManifolds {
     const double side = !quaternion_points && p[2] < 0.0 ? -1.0 : 1.0;
     if (hold_at_infinity_) {
       if (quaternion_points) {
-        active_set_.addPoint(problem, p, std::move(in_front_of));
+        active_set_.addPoint(problem, p, in_front_of);
       } else {
-        active_set_.addInverseDepthPoint(problem, p, side, anchor, std::move(in_front_of));
+        active_set_.addInverseDepthPoint(problem, p, side, anchor, in_front_of);
       }
     } else if (quaternion_points) {
       problem->SetManifold(
@@ -666,9 +667,9 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
     double* p = points->point(j);
     if (!ceres_problem.HasParameterBlock(p)) continue;  // a point without observations
     ordering->AddElementToGroup(p, 0);
+    static const std::vector<int> kNone;
     manifolds.set(&ceres_problem, p,
-                  in_front_of_cameras ? std::move(in_front_of[static_cast<std::size_t>(j)])
-                                      : std::vector<int>(),
+                  in_front_of_cameras ? in_front_of[static_cast<std::size_t>(j)] : kNone,
                   points->anchor[static_cast<std::size_t>(j)]);
   }
   for (int i = 0; i < problem->numCameras(); ++i) {
@@ -782,7 +783,7 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
         double* c = cameras.data() + k * kBalCameraSize;
         if (local.HasParameterBlock(c)) local.SetParameterBlockConstant(c);
       }
-      manifolds.set(&local, points->point(j), std::move(in_front_of), anchor_index);
+      manifolds.set(&local, points->point(j), in_front_of, anchor_index);
       ceres::Solver::Options so;
       so.linear_solver_type = ceres::DENSE_QR;
       so.max_num_iterations = options.max_iterations;

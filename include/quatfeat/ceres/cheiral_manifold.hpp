@@ -5,6 +5,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -41,6 +42,34 @@ struct CameraPose {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
 };
+
+namespace internal {
+
+/// The indices of the cameras a point is kept in front of, the first kInline of them inside
+/// the object. Ceres calls Plus for every point in turn; with the indices beside the rest of
+/// the point's manifold it reads no memory block of its own for them.
+class CameraIndices {
+ public:
+  static constexpr std::size_t kInline = 8;
+
+  CameraIndices() = default;
+  explicit CameraIndices(const std::vector<int>& cameras) : size_(cameras.size()) {
+    const std::size_t inside = std::min(size_, kInline);
+    std::copy_n(cameras.begin(), inside, inline_.begin());
+    rest_.assign(cameras.begin() + static_cast<std::ptrdiff_t>(inside), cameras.end());
+  }
+
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  int operator[](std::size_t j) const { return j < kInline ? inline_[j] : rest_[j - kInline]; }
+
+ private:
+  std::size_t size_ = 0;
+  std::array<int, kInline> inline_{};
+  std::vector<int> rest_;
+};
+
+}  // namespace internal
 
 /// FeatureQuaternionManifold restricted to the closed hemisphere b >= 0.
 ///
@@ -91,8 +120,8 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   /// cameras' values of the last linearization.
   CheiralFeatureQuaternionManifold(const bool* held,
                                    const std::vector<Eigen::Vector4d>* camera_planes,
-                                   std::vector<int> cameras)
-      : held_(held), planes_{camera_planes, std::move(cameras)} {}
+                                   const std::vector<int>& cameras)
+      : held_(held), planes_{camera_planes, internal::CameraIndices(cameras)} {}
   CheiralFeatureQuaternionManifold(const CheiralFeatureQuaternionManifold&) = delete;
   CheiralFeatureQuaternionManifold& operator=(const CheiralFeatureQuaternionManifold&) = delete;
 
@@ -158,7 +187,7 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   // The front planes of the point's cameras, as the range cheiralBoxplus reads.
   struct Planes {
     const std::vector<Eigen::Vector4d>* table = nullptr;
-    std::vector<int> cameras;
+    internal::CameraIndices cameras;
     std::size_t size() const { return cameras.size(); }
     const Eigen::Vector4d& operator[](std::size_t j) const {
       return (*table)[static_cast<std::size_t>(cameras[j])];
@@ -195,13 +224,13 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
   /// linearization; both tables must outlive this manifold's use and keep their sizes.
   CheiralInverseDepthManifold(double side, const bool* held, const std::vector<CameraPose>* poses,
                               const std::vector<Eigen::Vector4d>* planes, int anchor,
-                              std::vector<int> cameras)
+                              const std::vector<int>& cameras)
       : side_(side < 0.0 ? -1.0 : 1.0),
         held_(held),
         poses_(poses),
         planes_(planes),
         anchor_(anchor),
-        cameras_(std::move(cameras)) {}
+        cameras_(cameras) {}
   CheiralInverseDepthManifold(const CheiralInverseDepthManifold&) = delete;
   CheiralInverseDepthManifold& operator=(const CheiralInverseDepthManifold&) = delete;
 
@@ -254,8 +283,8 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
   Eigen::Vector3d stopShortOfPlanes(const Eigen::Vector3d& x, const Eigen::Vector3d& p) const {
     const CameraPose& anchor = (*poses_)[static_cast<std::size_t>(anchor_)];
     double cut = 1.0;
-    for (const int c : cameras_) {
-      const Eigen::Vector4d& n = (*planes_)[static_cast<std::size_t>(c)];
+    for (std::size_t j = 0; j < cameras_.size(); ++j) {
+      const Eigen::Vector4d& n = (*planes_)[static_cast<std::size_t>(cameras_[j])];
       const Eigen::Vector3d w = anchor.R * n.head<3>();
       const Eigen::Vector3d G = side_ * Eigen::Vector3d(w(0), w(1), n(3) - w.dot(anchor.t));
       const double h = -side_ * w(2);
@@ -273,7 +302,7 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
   const std::vector<CameraPose>* poses_ = nullptr;
   const std::vector<Eigen::Vector4d>* planes_ = nullptr;
   int anchor_ = -1;
-  std::vector<int> cameras_;
+  internal::CameraIndices cameras_;
 };
 
 /// Holds points at infinity while their cost pushes them outward, and gives each of its
@@ -342,13 +371,13 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   /// front of: each step stops short of their principal planes. Throws std::invalid_argument
   /// for an index outside keepInFrontOfCameras' count.
   const CheiralFeatureQuaternionManifold& addPoint(ceres::Problem* problem, double* point,
-                                                   std::vector<int> in_front_of = {}) {
+                                                   const std::vector<int>& in_front_of = {}) {
     checkCameras(in_front_of, "addPoint");
     Point& p = newPoint(problem, point, 4, 3, 1.0, "addPoint");
     auto manifold = in_front_of.empty()
                         ? std::make_unique<CheiralFeatureQuaternionManifold>(&p.held)
                         : std::make_unique<CheiralFeatureQuaternionManifold>(
-                              &p.held, &camera_planes_, std::move(in_front_of));
+                              &p.held, &camera_planes_, in_front_of);
     const CheiralFeatureQuaternionManifold& result = *manifold;
     setManifold(point, std::move(manifold));
     return result;
@@ -358,18 +387,17 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   /// kept on side `side` of its anchor (side * rho >= 0; +1 in front, -1 behind), in front of
   /// the cameras `in_front_of` (with `anchor`, the anchor's index, both of
   /// keepInFrontOfCameras; none by default).
-  const CheiralInverseDepthManifold& addInverseDepthPoint(ceres::Problem* problem, double* point,
-                                                          double side, int anchor = -1,
-                                                          std::vector<int> in_front_of = {}) {
+  const CheiralInverseDepthManifold& addInverseDepthPoint(
+      ceres::Problem* problem, double* point, double side, int anchor = -1,
+      const std::vector<int>& in_front_of = {}) {
     checkCameras(in_front_of, "addInverseDepthPoint");
     if (!in_front_of.empty()) checkCameras({anchor}, "addInverseDepthPoint");
     const double sign = side < 0.0 ? -1.0 : 1.0;
     Point& p = newPoint(problem, point, 3, 2, sign, "addInverseDepthPoint");
-    auto manifold =
-        in_front_of.empty()
-            ? std::make_unique<CheiralInverseDepthManifold>(sign, &p.held)
-            : std::make_unique<CheiralInverseDepthManifold>(
-                  sign, &p.held, &camera_poses_, &camera_planes_, anchor, std::move(in_front_of));
+    auto manifold = in_front_of.empty()
+                        ? std::make_unique<CheiralInverseDepthManifold>(sign, &p.held)
+                        : std::make_unique<CheiralInverseDepthManifold>(
+                              sign, &p.held, &camera_poses_, &camera_planes_, anchor, in_front_of);
     const CheiralInverseDepthManifold& result = *manifold;
     setManifold(point, std::move(manifold));
     return result;
