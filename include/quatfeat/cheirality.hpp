@@ -121,6 +121,65 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplusS
   return ontoInfinity(boxplusCoeffs(x, cheiralStepTaken(x, d, theta2, held, &along_infinity)), x);
 }
 
+/// y = [u; 0] (x)JPL x for a unit u: the geodesic of the step s u from x is
+/// q(s) = cos(s) x + sin(s) y.
+template <typename DerivedX>
+Eigen::Matrix<typename DerivedX::Scalar, 4, 1> geodesicPartner(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::Matrix<typename DerivedX::Scalar, 3, 1>& u) {
+  // Written out: u x v of a 3-vector and a block of x trips GCC 12's -Warray-bounds in float.
+  Eigen::Matrix<typename DerivedX::Scalar, 4, 1> y;
+  y << x(3) * u(0) - (u(1) * x(2) - u(2) * x(1)), x(3) * u(1) - (u(2) * x(0) - u(0) * x(2)),
+      x(3) * u(2) - (u(0) * x(1) - u(1) * x(0)), -(u(0) * x(0) + u(1) * x(1) + u(2) * x(2));
+  return y;
+}
+
+/// Of the planes n (n . x > 0) that the arc q(s) = cos(s) x + sin(s) y, s in [0, s_end],
+/// leaves, the first: sets *a_first = n . x and *c_first = n . y of the plane with the
+/// smallest zero s* = atan2(a, -c) in (0, pi) of n . q(s) = a cos s + c sin s, and returns
+/// whether there is one. A plane is left when its value at s_end, a positive multiple of
+/// a end_cos + c end_sin, is not positive (its zeros are pi apart and s_end <= pi), or
+/// always when !check_end (an arc of pi or more). cot s* = -c / a falls on (0, pi), so the
+/// first plane is the one with the largest -c / a, compared as products (a > 0): one atan2
+/// per step, not one per plane.
+template <typename DerivedX, typename Planes>
+bool firstPlaneLeft(const Eigen::MatrixBase<DerivedX>& x,
+                    const Eigen::Matrix<typename DerivedX::Scalar, 4, 1>& y, const Planes& planes,
+                    bool check_end, const typename DerivedX::Scalar& end_cos,
+                    const typename DerivedX::Scalar& end_sin, typename DerivedX::Scalar* a_first,
+                    typename DerivedX::Scalar* c_first) {
+  using Scalar = typename DerivedX::Scalar;
+  bool crossed = false;
+  for (std::size_t j = 0; j < planes.size(); ++j) {
+    const auto& n = planes[j];
+    const Scalar a = n.dot(x);
+    if (!(a > Scalar(0))) continue;  // not in front at x: nothing to keep
+    const Scalar c = n.dot(y);
+    if (check_end && a * end_cos + c * end_sin > Scalar(0)) continue;  // ends in front
+    if (!crossed || -c * *a_first > -*c_first * a) {
+      *a_first = a;
+      *c_first = c;
+      crossed = true;
+    }
+  }
+  return crossed;
+}
+
+/// Whether the step d (|d|^2 = theta2) from x is an ordinary one, setting *r to its end
+/// boxplusCoeffs(x, d): x not held, and the step shorter than pi and ending at b >= 0 (two
+/// zeros of b(s) are pi apart, so such a step never left the hemisphere). A longer step is
+/// not taken (it always leaves).
+template <typename DerivedX, typename DerivedD>
+EIGEN_ALWAYS_INLINE bool ordinaryStep(const Eigen::MatrixBase<DerivedX>& x,
+                                      const Eigen::MatrixBase<DerivedD>& d,
+                                      const typename DerivedX::Scalar& theta2, bool held,
+                                      Eigen::Matrix<typename DerivedX::Scalar, 4, 1>* r) {
+  using Scalar = typename DerivedX::Scalar;
+  const Scalar pi = Scalar(kPi<double>);
+  if (held || !(theta2 < pi * pi)) return false;
+  *r = boxplusCoeffs(x, d);
+  return !((*r)(3) < Scalar(0));
+}
+
 /// The step cheiralBoxplus took, stopped short of the first front plane its geodesic leaves
 /// (see cheiralBoxplus with planes). `e` is the step taken (cheiralStepTaken; d itself when
 /// the hemisphere did not stop it), `r` its end point. Returns r unchanged when no plane is
@@ -140,37 +199,17 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopBeforePlane
   const Scalar theta = sqrt(e.squaredNorm());
   if (!(theta > Scalar(0))) return r;
   const Vector3 u = e / theta;
-  // The geodesic q(s) = cos(s) x + sin(s) y, y = [u; 0] (x)JPL x.
-  // Written out: u x v of a 3-vector and a block of x trips GCC 12's -Warray-bounds in float.
-  Vector4 y;
-  y << x(3) * u(0) - (u(1) * x(2) - u(2) * x(1)), x(3) * u(1) - (u(2) * x(0) - u(0) * x(2)),
-      x(3) * u(2) - (u(0) * x(1) - u(1) * x(0)), -(u(0) * x(0) + u(1) * x(1) + u(2) * x(2));
+  const Vector4 y = geodesicPartner(x, u);
   const Scalar pi = Scalar(kPi<double>);
   // The end of the step, once for every plane (the compiler does not hoist libm's calls).
   const bool shorter_than_pi = theta < pi;
   const Scalar cos_theta = shorter_than_pi ? Scalar(cos(theta)) : Scalar(0);
   const Scalar sin_theta = shorter_than_pi ? Scalar(sin(theta)) : Scalar(0);
-  // Of the planes the step leaves, the first has the smallest zero s* = atan2(a, -c) in
-  // (0, pi); cot s* = -c / a falls on (0, pi), so it is the one with the largest -c / a,
-  // compared as products (a > 0): one atan2 per step, not one per plane.
   Scalar a_first(0);
   Scalar c_first(0);
-  bool crossed = false;
-  for (std::size_t j = 0; j < planes.size(); ++j) {
-    const auto& n = planes[j];
-    const Scalar a = n.dot(x);
-    if (!(a > Scalar(0))) continue;  // not in front at x: nothing to keep
-    const Scalar c = n.dot(y);
-    // n . q(s) = a cos s + c sin s has its zeros pi apart: a step shorter than pi that ends
-    // in front never left.
-    if (shorter_than_pi && a * cos_theta + c * sin_theta > Scalar(0)) continue;
-    if (!crossed || -c * a_first > -c_first * a) {
-      a_first = a;
-      c_first = c;
-      crossed = true;
-    }
+  if (!firstPlaneLeft(x, y, planes, shorter_than_pi, cos_theta, sin_theta, &a_first, &c_first)) {
+    return r;
   }
-  if (!crossed) return r;
   const Scalar s_star = atan2(a_first, -c_first);  // the first zero
   if (!(s_star <= theta)) return r;                // ends in front but by rounding
   const Scalar s_stop = fraction * s_star;
@@ -180,6 +219,58 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopBeforePlane
   // hemisphere's own stop), except by rounding.
   if (along_infinity || q(3) < Scalar(0)) q = ontoInfinity(q, x);
   return q;
+}
+
+/// cheiralBoxplus with planes once the ordinary step (|d|^2 = theta2) has left the hemisphere
+/// or is longer than pi, or x is held at infinity. In the common case, a step along its own
+/// geodesic that reaches infinity at s_h = atan2(x_b, u . v) < |d| (every step longer than
+/// pi that is not at infinity; Ceres' projected gradient Plus(x, -g) is one), the hemisphere
+/// is one more boundary on the same geodesic: a plane is left before infinity exactly when
+/// its value at s_h, a cos s_h + c sin s_h, a positive multiple of a (u . v) + c x_b, is not
+/// positive. So the step is formed once, with the sine and cosine of its end, instead of
+/// being taken to infinity first and then cut. The result is the one of the two stops in
+/// turn: bit for bit when no plane is left, to rounding in the stop's arc otherwise (the arc
+/// is measured along d / |d| instead of along the shortened step's own direction). Every
+/// other case (held, at infinity stepping outward, a step that ended at b < 0 by rounding)
+/// takes the two stops in turn.
+template <typename DerivedX, typename DerivedD, typename Planes>
+EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopAtBoundaries(
+    const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
+    const typename DerivedX::Scalar& theta2, bool held, const Planes& planes,
+    const typename DerivedX::Scalar& fraction, bool* stopped) {
+  using Scalar = typename DerivedX::Scalar;
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  using std::atan2;
+  using std::sqrt;
+  if (!held) {
+    const Scalar theta = sqrt(theta2);
+    const Vector3 u = d / theta;
+    const Scalar c_h = u.dot(x.template head<3>());
+    const bool leaves_at_once = x(3) == Scalar(0) && !(c_h < Scalar(0));
+    const Scalar s_h = leaves_at_once ? Scalar(0) : atan2(x(3), c_h);
+    if (s_h > Scalar(0) && theta > s_h) {
+      const Vector4 y = geodesicPartner(x, u);
+      // A plane is left before infinity when its value at s_h is not positive.
+      Scalar a_first(0);
+      Scalar c_first(0);
+      const bool crossed = firstPlaneLeft(x, y, planes, true, c_h, x(3), &a_first, &c_first);
+      if (crossed) {
+        const Scalar s_star = atan2(a_first, -c_first);
+        if (s_star <= s_h) {
+          Vector4 q = boxplusCoeffs(x, Vector3(fraction * s_star * u));
+          if (q(3) < Scalar(0)) q = ontoInfinity(q, x);
+          return q;
+        }
+      }
+      // cheiralBoxplusStop's step, s_h u, written the same way.
+      return ontoInfinity(boxplusCoeffs(x, Vector3(s_h * u)), x);
+    }
+  }
+  bool along_infinity = false;
+  const Vector3 e = cheiralStepTaken(x, d, theta2, held, &along_infinity);
+  const Vector4 r = ontoInfinity(boxplusCoeffs(x, e), x);
+  return stopBeforePlanes(x, e, along_infinity, r, planes, fraction, stopped);
 }
 
 }  // namespace internal
@@ -214,15 +305,12 @@ EIGEN_ALWAYS_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplu
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedX, 4);
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DerivedD, 3);
   using Scalar = typename DerivedX::Scalar;
-  const Scalar pi = Scalar(kPi<double>);
   const bool held = at_infinity == AtInfinity::kHeld && x(3) == Scalar(0);
-  Eigen::Matrix<Scalar, 4, 1> r = boxplusCoeffs(x, d);
   const Scalar theta2 = d.squaredNorm();
-  // Two zeros of b(s) are pi apart: a step shorter than pi that ends at b >= 0 never left
-  // the hemisphere.
-  const bool inside = !held && !(r(3) < Scalar(0)) && theta2 < pi * pi;
-  if (stopped != nullptr) *stopped = !inside;
-  if (inside) return r;
+  Eigen::Matrix<Scalar, 4, 1> r;
+  const bool ordinary = internal::ordinaryStep(x, d, theta2, held, &r);
+  if (stopped != nullptr) *stopped = !ordinary;
+  if (ordinary) return r;
   return internal::cheiralBoxplusStop(x, d, theta2, held);
 }
 
@@ -264,25 +352,23 @@ Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(
     AtInfinity at_infinity, const Planes& planes, const typename DerivedX::Scalar& fraction,
     bool* stopped = nullptr) {
   using Scalar = typename DerivedX::Scalar;
-  bool hemisphere_stopped = false;
-  Eigen::Matrix<Scalar, 4, 1> r = cheiralBoxplus(x, d, at_infinity, &hemisphere_stopped);
-  if (stopped != nullptr) *stopped = hemisphere_stopped;
-  if (planes.size() == 0) return r;
-  if (!hemisphere_stopped) {
-    // The ordinary step, shorter than pi: it left a half-space only if it ends outside it.
-    bool left = false;
-    for (std::size_t j = 0; j < planes.size() && !left; ++j) {
-      left = !(planes[j].dot(r) > Scalar(0)) && planes[j].dot(x) > Scalar(0);
-    }
-    if (!left) return r;
-    return internal::stopBeforePlanes(x, Eigen::Matrix<Scalar, 3, 1>(d), false, r, planes, fraction,
-                                      stopped);
-  }
-  bool along_infinity = false;
+  if (planes.size() == 0) return cheiralBoxplus(x, d, at_infinity, stopped);
   const bool held = at_infinity == AtInfinity::kHeld && x(3) == Scalar(0);
-  const Eigen::Matrix<Scalar, 3, 1> e =
-      internal::cheiralStepTaken(x, d, d.squaredNorm(), held, &along_infinity);
-  return internal::stopBeforePlanes(x, e, along_infinity, r, planes, fraction, stopped);
+  const Scalar theta2 = d.squaredNorm();
+  Eigen::Matrix<Scalar, 4, 1> r;
+  if (!internal::ordinaryStep(x, d, theta2, held, &r)) {
+    if (stopped != nullptr) *stopped = true;
+    return internal::stopAtBoundaries(x, d, theta2, held, planes, fraction, stopped);
+  }
+  // The ordinary step, shorter than pi: it left a half-space only if it ends outside it.
+  if (stopped != nullptr) *stopped = false;
+  bool left = false;
+  for (std::size_t j = 0; j < planes.size() && !left; ++j) {
+    left = !(planes[j].dot(r) > Scalar(0)) && planes[j].dot(x) > Scalar(0);
+  }
+  if (!left) return r;
+  return internal::stopBeforePlanes(x, Eigen::Matrix<Scalar, 3, 1>(d), false, r, planes, fraction,
+                                    stopped);
 }
 
 }  // namespace quatfeat

@@ -323,5 +323,50 @@ TYPED_TEST(CoreCheirality, StepStopsHalfwayToTheFirstFrontPlaneItWouldLeave) {
   EXPECT_GT(at_infinity, 50);  // held or outward points at infinity, moving along it
 }
 
+TYPED_TEST(CoreCheirality, LongStepStopsAtTheFirstOfInfinityAndTheFrontPlanes) {
+  // Steps longer than pi (Ceres' projected gradient Plus(x, -g) is one) and steps that
+  // cross infinity, from finite points: the one-pass stop of stopAtBoundaries equals the
+  // hemisphere's stop followed by the front planes' cut of the step it took.
+  using Scalar = TypeParam;
+  using V3 = typename TestFixture::V3;
+  using V4 = typename TestFixture::V4;
+  Random rng(31);
+  const double tol = std::is_same<Scalar, float>::value ? 1e-5 : 1e-13;
+  int by_plane = 0, at_infinity = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector4d xd = cheiralRepresentative(rng.unitQuaternion());
+    if (!(xd(3) > 0.02)) continue;
+    const auto planes = frontPlanesOf<Scalar>(xd, &rng, 1 + i % 6);
+    const double length = i % 2 == 0 ? rng.uniform(M_PI, 10.0) : std::exp(rng.uniform(0.0, 8.0));
+    const V4 x = xd.cast<Scalar>();
+    const V3 d = (rng.gaussian3().normalized() * length).cast<Scalar>();
+    bool hemisphere_stopped = false;
+    cheiralBoxplus(x, d, &hemisphere_stopped);
+    if (!hemisphere_stopped) continue;  // shorter than its way to infinity: an ordinary step
+    bool stopped = false;
+    const V4 r = cheiralBoxplus(x, d, AtInfinity::kFree, planes, Scalar(0.5), &stopped);
+    EXPECT_TRUE(stopped);
+    ASSERT_GE(r(3), Scalar(0));
+    for (const V4& n : planes) ASSERT_GT(n.dot(r), Scalar(0));
+    bool along_infinity = false;
+    const V3 e = internal::cheiralStepTaken(x, d, d.squaredNorm(), false, &along_infinity);
+    ASSERT_FALSE(along_infinity);
+    const V4 at_boundary = internal::ontoInfinity(boxplusCoeffs(x, e), x);
+    bool cut = false;
+    const V4 reference =
+        internal::stopBeforePlanes(x, e, false, at_boundary, planes, Scalar(0.5), &cut);
+    if (cut) {
+      ++by_plane;
+      EXPECT_LE((r - reference).norm(), Scalar(tol)) << "x " << xd.transpose();
+    } else {
+      ++at_infinity;
+      EXPECT_EQ(r, reference);  // no plane left: the hemisphere's stop, bit for bit
+      EXPECT_EQ(r(3), Scalar(0));
+    }
+  }
+  EXPECT_GT(by_plane, 500);
+  EXPECT_GT(at_infinity, 200);
+}
+
 }  // namespace
 }  // namespace quatfeat
