@@ -227,8 +227,9 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopBeforePlane
 /// pi that is not at infinity; Ceres' projected gradient Plus(x, -g) is one), the hemisphere
 /// is one more boundary on the same geodesic: a plane is left before infinity exactly when
 /// its value at s_h, a cos s_h + c sin s_h, a positive multiple of a (u . v) + c x_b, is not
-/// positive. So the step is formed once, with the sine and cosine of its end, instead of
-/// being taken to infinity first and then cut. The result is the one of the two stops in
+/// positive. So the decision needs no sine or cosine, and the end point is formed once (one
+/// sine and cosine) instead of the step being taken to infinity first and then cut. The
+/// result is the one of the two stops in
 /// turn: bit for bit when no plane is left, to rounding in the stop's arc otherwise (the arc
 /// is measured along d / |d| instead of along the shortened step's own direction). Every
 /// other case (held, at infinity stepping outward, a step that ended at b < 0 by rounding)
@@ -237,7 +238,7 @@ template <typename DerivedX, typename DerivedD, typename Planes>
 EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopAtBoundaries(
     const Eigen::MatrixBase<DerivedX>& x, const Eigen::MatrixBase<DerivedD>& d,
     const typename DerivedX::Scalar& theta2, bool held, const Planes& planes,
-    const typename DerivedX::Scalar& fraction, bool* stopped) {
+    const typename DerivedX::Scalar& fraction) {
   using Scalar = typename DerivedX::Scalar;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
@@ -270,7 +271,7 @@ EIGEN_DONT_INLINE Eigen::Matrix<typename DerivedX::Scalar, 4, 1> stopAtBoundarie
   bool along_infinity = false;
   const Vector3 e = cheiralStepTaken(x, d, theta2, held, &along_infinity);
   const Vector4 r = ontoInfinity(boxplusCoeffs(x, e), x);
-  return stopBeforePlanes(x, e, along_infinity, r, planes, fraction, stopped);
+  return stopBeforePlanes(x, e, along_infinity, r, planes, fraction, nullptr);
 }
 
 }  // namespace internal
@@ -358,7 +359,7 @@ Eigen::Matrix<typename DerivedX::Scalar, 4, 1> cheiralBoxplus(
   Eigen::Matrix<Scalar, 4, 1> r;
   if (!internal::ordinaryStep(x, d, theta2, held, &r)) {
     if (stopped != nullptr) *stopped = true;
-    return internal::stopAtBoundaries(x, d, theta2, held, planes, fraction, stopped);
+    return internal::stopAtBoundaries(x, d, theta2, held, planes, fraction);
   }
   // The ordinary step, shorter than pi: it left a half-space only if it ends outside it.
   if (stopped != nullptr) *stopped = false;

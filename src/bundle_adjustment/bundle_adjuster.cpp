@@ -649,8 +649,8 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   SharedIntrinsics intrinsics(*problem, options);
   ceres::Problem ceres_problem(manifolds.problemOptions());
   const bool in_front_of_cameras = manifolds.keepsPointsInFrontOfCameras();
-  std::vector<std::vector<int>> in_front_of(
-      in_front_of_cameras ? static_cast<std::size_t>(problem->numPoints()) : 0);
+  // Every point's guarded cameras (none unless in_front_of_cameras).
+  std::vector<std::vector<int>> in_front_of(static_cast<std::size_t>(problem->numPoints()));
   for (const auto& o : problem->observations) {
     const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
     if (addObservation(&ceres_problem, options, o, problem->tangentialOf(o.camera), loss,
@@ -667,9 +667,7 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
     double* p = points->point(j);
     if (!ceres_problem.HasParameterBlock(p)) continue;  // a point without observations
     ordering->AddElementToGroup(p, 0);
-    static const std::vector<int> kNone;
-    manifolds.set(&ceres_problem, p,
-                  in_front_of_cameras ? in_front_of[static_cast<std::size_t>(j)] : kNone,
+    manifolds.set(&ceres_problem, p, in_front_of[static_cast<std::size_t>(j)],
                   points->anchor[static_cast<std::size_t>(j)]);
   }
   for (int i = 0; i < problem->numCameras(); ++i) {
