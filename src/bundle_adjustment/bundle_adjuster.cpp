@@ -649,16 +649,31 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   SharedIntrinsics intrinsics(*problem, options);
   ceres::Problem ceres_problem(manifolds.problemOptions());
   const bool in_front_of_cameras = manifolds.keepsPointsInFrontOfCameras();
+  // The observed points' blocks first, in their order (the solver's order too: the ordering
+  // below sorts each group by address), so that Ceres' objects for them lie one after another
+  // in memory: Ceres visits every block at every step. For the same reason the lists of
+  // guarded cameras are made after the residual blocks, from which observations are kept.
+  for (int j = 0; j < problem->numPoints(); ++j) {
+    if (points->anchor[static_cast<std::size_t>(j)] >= 0) {
+      ceres_problem.AddParameterBlock(points->point(j), points->size);
+    }
+  }
+  std::vector<char> kept(problem->observations.size(), 0);
+  for (std::size_t k = 0; k < problem->observations.size(); ++k) {
+    const auto& o = problem->observations[k];
+    const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
+    kept[k] = addObservation(&ceres_problem, options, o, problem->tangentialOf(o.camera), loss,
+                             problem->camera(o.camera), problem->camera(anchor),
+                             points->point(o.point), &intrinsics)
+                  ? 1
+                  : 0;
+    report->observations_kept_in_front += kept[k];
+  }
   // Every point's guarded cameras (none unless in_front_of_cameras).
   std::vector<std::vector<int>> in_front_of(static_cast<std::size_t>(problem->numPoints()));
-  for (const auto& o : problem->observations) {
-    const int anchor = points->anchor[static_cast<std::size_t>(o.point)];
-    if (addObservation(&ceres_problem, options, o, problem->tangentialOf(o.camera), loss,
-                       problem->camera(o.camera), problem->camera(anchor), points->point(o.point),
-                       &intrinsics)) {
-      ++report->observations_kept_in_front;
-      if (in_front_of_cameras) in_front_of[static_cast<std::size_t>(o.point)].push_back(o.camera);
-    }
+  for (std::size_t k = 0; k < problem->observations.size() && in_front_of_cameras; ++k) {
+    const auto& o = problem->observations[k];
+    if (kept[k] != 0) in_front_of[static_cast<std::size_t>(o.point)].push_back(o.camera);
   }
   if (in_front_of_cameras)
     manifolds.keepInFrontOfCameras(problem->camera(0), problem->numCameras());

@@ -4,6 +4,7 @@
 // manifolds.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -12,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include <ceres/ceres.h>
+
+#include <Eigen/Geometry>
 
 #include "quatfeat/bal_camera.hpp"
 #include "quatfeat/ceres.hpp"
@@ -305,6 +308,59 @@ TEST(CeresCheiralityActiveSet, KeepsEachStepShortOfThePrincipalPlanesOfItsCamera
   EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
   EXPECT_GT(refreshed, 1);
   for (auto& c : tiny.cameras) EXPECT_TRUE(BalCamera(c.data()).inFront(tiny.point));
+}
+
+// The points' camera lists share one table: each point's manifold cuts its steps at exactly
+// its own cameras' planes, however long its list (none, one, more than eight) and however
+// many lists were added after it.
+TEST(CeresCheiralityActiveSet, EachPointStopsAtItsOwnCamerasPlanes) {
+  test::Random rng(11);
+  constexpr std::size_t kCameras = 12;
+  std::vector<CameraPose> poses(kCameras);
+  for (CameraPose& pose : poses) {
+    pose.R =
+        Eigen::Quaterniond(
+            Eigen::Vector4d(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalized())
+            .toRotationMatrix();
+    pose.t = rng.gaussian3();
+  }
+  CheiralityActiveSet active_set;
+  ceres::Problem problem(active_set.problemOptions());
+  active_set.keepInFrontOfCameras(
+      kCameras, -1, [&](CameraPose* out) { std::copy(poses.begin(), poses.end(), out); });
+  constexpr std::size_t kPoints = 40;
+  std::vector<Eigen::Vector4d> points(kPoints);
+  std::vector<std::vector<int>> lists(kPoints);
+  std::vector<const CheiralFeatureQuaternionManifold*> manifolds;
+  for (std::size_t i = 0; i < kPoints; ++i) {
+    points[i] = cheiralRepresentative(
+        Eigen::Vector4d(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalized());
+    const std::size_t size = i % (kCameras + 1);  // 0 to 12 cameras, from camera i on
+    for (std::size_t k = 0; k < size; ++k) lists[i].push_back(static_cast<int>((i + k) % kCameras));
+    problem.AddParameterBlock(points[i].data(), 4);
+    manifolds.push_back(&active_set.addPoint(&problem, points[i].data(), lists[i]));
+  }
+  active_set.PrepareForEvaluation(/*evaluate_jacobians=*/true, true);
+  int cut = 0;
+  int lists_over_eight = 0;
+  for (std::size_t i = 0; i < kPoints; ++i) {
+    std::vector<Eigen::Vector4d> planes;
+    for (const int c : lists[i]) {
+      const CameraPose& pose = poses[static_cast<std::size_t>(c)];
+      planes.push_back(frontPlane(pose.R, pose.t, -1));
+    }
+    lists_over_eight += planes.size() > 8 ? 1 : 0;
+    for (int trial = 0; trial < 20; ++trial) {
+      const Eigen::Vector3d d = rng.uniform(0.2, 2.7) * rng.unitVector();
+      Eigen::Vector4d r;
+      ASSERT_TRUE(manifolds[i]->Plus(points[i].data(), d.data(), r.data()));
+      EXPECT_EQ(r, cheiralBoxplus(points[i], d, AtInfinity::kFree, planes, kFrontPlaneFraction))
+          << "point " << i << " with " << planes.size() << " cameras";
+      cut += r == cheiralBoxplus(points[i], d) ? 0 : 1;
+    }
+  }
+  EXPECT_GT(cut, 100);
+  EXPECT_GT(lists_over_eight, 3);
 }
 
 // The same for an inverse-depth point: in q a camera's front half-space is affine, so the

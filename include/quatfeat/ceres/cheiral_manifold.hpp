@@ -5,11 +5,11 @@
 #pragma once
 
 #include <algorithm>
-#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -45,28 +45,40 @@ struct CameraPose {
 
 namespace internal {
 
-/// The indices of the cameras a point is kept in front of, the first kInline of them inside
-/// the object. Ceres calls Plus for every point in turn; with the indices beside the rest of
-/// the point's manifold it reads no memory block of its own for them.
-class CameraIndices {
+/// The cameras an active set keeps its points in front of, as the points' manifolds read
+/// them: every camera's pose and front plane (frontPlane) at the last linearization, and
+/// every point's camera list, the lists one after another in one array. Ceres calls Plus for
+/// every point in turn; each manifold holds only where its list lies in this table, so the
+/// pass reads small objects and one array in order instead of a list inside every object.
+struct FrontTable {
+  std::vector<CameraPose> poses;
+  std::vector<Eigen::Vector4d> planes;
+  std::vector<int> cameras;
+};
+
+/// One point's cameras in a FrontTable: a range of their front planes, as cheiralBoxplus
+/// reads it. Empty by default.
+class PointCameras {
  public:
-  static constexpr std::size_t kInline = 8;
+  PointCameras() = default;
+  /// The cameras table->cameras[begin, begin + count).
+  PointCameras(const FrontTable* table, std::uint32_t begin, std::uint32_t count)
+      : table_(table), begin_(begin), count_(count) {}
 
-  CameraIndices() = default;
-  explicit CameraIndices(const std::vector<int>& cameras) : size_(cameras.size()) {
-    const std::size_t inside = std::min(size_, kInline);
-    std::copy_n(cameras.begin(), inside, inline_.begin());
-    rest_.assign(cameras.begin() + static_cast<std::ptrdiff_t>(inside), cameras.end());
+  std::size_t size() const { return count_; }
+  bool empty() const { return count_ == 0; }
+  /// The j-th camera's index.
+  std::size_t camera(std::size_t j) const {
+    return static_cast<std::size_t>(table_->cameras[begin_ + j]);
   }
-
-  std::size_t size() const { return size_; }
-  bool empty() const { return size_ == 0; }
-  int operator[](std::size_t j) const { return j < kInline ? inline_[j] : rest_[j - kInline]; }
+  /// The j-th camera's front plane.
+  const Eigen::Vector4d& operator[](std::size_t j) const { return table_->planes[camera(j)]; }
+  const FrontTable& table() const { return *table_; }
 
  private:
-  std::size_t size_ = 0;
-  std::array<int, kInline> inline_{};
-  std::vector<int> rest_;
+  const FrontTable* table_ = nullptr;
+  std::uint32_t begin_ = 0;
+  std::uint32_t count_ = 0;
 };
 
 }  // namespace internal
@@ -112,16 +124,12 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   /// Held at infinity while *held is true and b = 0. *held belongs to one point and must
   /// outlive this manifold's use; CheiralityActiveSet::addPoint makes such manifolds.
   explicit CheiralFeatureQuaternionManifold(const bool* held) : held_(held) {}
-  /// Held as above, and kept in front of cameras: Plus stops a step at kFrontPlaneFraction
-  /// of the arc to the first principal plane of the cameras `cameras` (indices into
-  /// *camera_planes, their front planes n with n . x > 0 in front) that it would cross
-  /// (cheiralBoxplus with planes). *camera_planes must outlive this manifold's use and keep
-  /// its size; CheiralityActiveSet::addPoint makes such manifolds and keeps the planes at the
-  /// cameras' values of the last linearization.
-  CheiralFeatureQuaternionManifold(const bool* held,
-                                   const std::vector<Eigen::Vector4d>* camera_planes,
-                                   const std::vector<int>& cameras)
-      : held_(held), planes_{camera_planes, internal::CameraIndices(cameras)} {}
+  /// Held as above, and kept in front of the cameras `cameras`: Plus stops a step at
+  /// kFrontPlaneFraction of the arc to the first of their principal planes that it would
+  /// cross (cheiralBoxplus with planes). CheiralityActiveSet::addPoint makes such manifolds;
+  /// the table they read is its own, kept at the cameras' values of the last linearization.
+  CheiralFeatureQuaternionManifold(const bool* held, internal::PointCameras cameras)
+      : held_(held), planes_(cameras) {}
   CheiralFeatureQuaternionManifold(const CheiralFeatureQuaternionManifold&) = delete;
   CheiralFeatureQuaternionManifold& operator=(const CheiralFeatureQuaternionManifold&) = delete;
 
@@ -149,7 +157,7 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   }
 
   bool PlusJacobian(const double* x, double* jacobian) const override {
-    base_.PlusJacobian(x, jacobian);
+    FeatureQuaternionManifold().PlusJacobian(x, jacobian);
     if (held(x)) {
       jacobian[9] = jacobian[10] = jacobian[11] = 0.0;
     }
@@ -160,7 +168,8 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
                                    const double* ambient_matrix,
                                    double* tangent_matrix) const override {
     if (!held(x)) {
-      return base_.RightMultiplyByPlusJacobian(x, num_rows, ambient_matrix, tangent_matrix);
+      return FeatureQuaternionManifold().RightMultiplyByPlusJacobian(x, num_rows, ambient_matrix,
+                                                                     tangent_matrix);
     }
     // A F with F's last row zero: row i is a_xyz [v x] = (a_xyz x v)^T... written out.
     const double vx = x[0], vy = x[1], vz = x[2];
@@ -175,28 +184,18 @@ class CheiralFeatureQuaternionManifold final : public ceres::Manifold {
   }
 
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
-    return base_.Minus(y, x, y_minus_x);
+    return FeatureQuaternionManifold().Minus(y, x, y_minus_x);
   }
   bool MinusJacobian(const double* x, double* jacobian) const override {
-    return base_.MinusJacobian(x, jacobian);
+    return FeatureQuaternionManifold().MinusJacobian(x, jacobian);
   }
 
  private:
   bool held(const double* x) const { return held_ != nullptr && x[3] == 0.0 && *held_; }
 
-  // The front planes of the point's cameras, as the range cheiralBoxplus reads.
-  struct Planes {
-    const std::vector<Eigen::Vector4d>* table = nullptr;
-    internal::CameraIndices cameras;
-    std::size_t size() const { return cameras.size(); }
-    const Eigen::Vector4d& operator[](std::size_t j) const {
-      return (*table)[static_cast<std::size_t>(cameras[j])];
-    }
-  };
-
+  // Small on purpose (see internal::FrontTable): a pointer, a range and the vtable.
   const bool* held_ = nullptr;
-  Planes planes_;
-  FeatureQuaternionManifold base_;
+  internal::PointCameras planes_;
 };
 
 /// Anchored inverse depth q = [alpha, beta, rho] (bal_inverse_depth.hpp) restricted to the
@@ -219,18 +218,12 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
   /// manifolds.
   CheiralInverseDepthManifold(double side, const bool* held)
       : side_(side < 0.0 ? -1.0 : 1.0), held_(held) {}
-  /// Held as above, and kept in front of the cameras `cameras`: (*poses)[anchor] is the
-  /// anchor's pose and (*planes)[c] camera c's front plane (frontPlane), both at the last
-  /// linearization; both tables must outlive this manifold's use and keep their sizes.
-  CheiralInverseDepthManifold(double side, const bool* held, const std::vector<CameraPose>* poses,
-                              const std::vector<Eigen::Vector4d>* planes, int anchor,
-                              const std::vector<int>& cameras)
-      : side_(side < 0.0 ? -1.0 : 1.0),
-        held_(held),
-        poses_(poses),
-        planes_(planes),
-        anchor_(anchor),
-        cameras_(cameras) {}
+  /// Held as above, and kept in front of the cameras `cameras`, with the anchor's pose
+  /// cameras.table().poses[anchor]: CheiralityActiveSet::addInverseDepthPoint makes such
+  /// manifolds; the table they read is its own, kept at the last linearization.
+  CheiralInverseDepthManifold(double side, const bool* held, int anchor,
+                              internal::PointCameras cameras)
+      : side_(side < 0.0 ? -1.0 : 1.0), held_(held), anchor_(anchor), cameras_(cameras) {}
   CheiralInverseDepthManifold(const CheiralInverseDepthManifold&) = delete;
   CheiralInverseDepthManifold& operator=(const CheiralInverseDepthManifold&) = delete;
 
@@ -281,10 +274,10 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
   // n = [n_v; n_w] side * n . X(q) = G . q + h with w = R_a n_v, G = side [w_0, w_1,
   // n_w - w . t_a], h = -side w_2: affine in q, and on the segment linear in its parameter.
   Eigen::Vector3d stopShortOfPlanes(const Eigen::Vector3d& x, const Eigen::Vector3d& p) const {
-    const CameraPose& anchor = (*poses_)[static_cast<std::size_t>(anchor_)];
+    const CameraPose& anchor = cameras_.table().poses[static_cast<std::size_t>(anchor_)];
     double cut = 1.0;
     for (std::size_t j = 0; j < cameras_.size(); ++j) {
-      const Eigen::Vector4d& n = (*planes_)[static_cast<std::size_t>(cameras_[j])];
+      const Eigen::Vector4d& n = cameras_[j];
       const Eigen::Vector3d w = anchor.R * n.head<3>();
       const Eigen::Vector3d G = side_ * Eigen::Vector3d(w(0), w(1), n(3) - w.dot(anchor.t));
       const double h = -side_ * w(2);
@@ -299,10 +292,8 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
 
   double side_;
   const bool* held_ = nullptr;
-  const std::vector<CameraPose>* poses_ = nullptr;
-  const std::vector<Eigen::Vector4d>* planes_ = nullptr;
   int anchor_ = -1;
-  internal::CameraIndices cameras_;
+  internal::PointCameras cameras_;
 };
 
 /// Holds points at infinity while their cost pushes them outward, and gives each of its
@@ -331,8 +322,8 @@ class CheiralInverseDepthManifold final : public ceres::Manifold {
 /// quaternion (k = b, side +1) this is the tangent-space test g_t . v <= 0, the inward step
 /// being d = -v: F v = [0; -1] at b = 0, so g_t . v = -g[3]. The work is proportional to the
 /// observations of the points at infinity only. The residual blocks of the points are
-/// indexed at the first decision, and again when points are added or the problem's number
-/// of residual blocks changes.
+/// indexed when a point first reaches its boundary (never, in a solve where none does), and
+/// again when points are added or the problem's number of residual blocks changes.
 ///
 /// Threads: the held flags are plain bools written only here, in PrepareForEvaluation, which
 /// Ceres calls on the solving thread before it evaluates a point; the Plus and PlusJacobian
@@ -374,13 +365,7 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
                                                    const std::vector<int>& in_front_of = {}) {
     checkCameras(in_front_of, "addPoint");
     Point& p = newPoint(problem, point, 4, 3, 1.0, "addPoint");
-    auto manifold = in_front_of.empty()
-                        ? std::make_unique<CheiralFeatureQuaternionManifold>(&p.held)
-                        : std::make_unique<CheiralFeatureQuaternionManifold>(
-                              &p.held, &camera_planes_, in_front_of);
-    const CheiralFeatureQuaternionManifold& result = *manifold;
-    setManifold(point, std::move(manifold));
-    return result;
+    return makeManifold<CheiralFeatureQuaternionManifold>(point, &p.held, listCameras(in_front_of));
   }
 
   /// The same for the anchored inverse-depth block `point` = [alpha beta rho] (3 entries)
@@ -394,13 +379,8 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     if (!in_front_of.empty()) checkCameras({anchor}, "addInverseDepthPoint");
     const double sign = side < 0.0 ? -1.0 : 1.0;
     Point& p = newPoint(problem, point, 3, 2, sign, "addInverseDepthPoint");
-    auto manifold = in_front_of.empty()
-                        ? std::make_unique<CheiralInverseDepthManifold>(sign, &p.held)
-                        : std::make_unique<CheiralInverseDepthManifold>(
-                              sign, &p.held, &camera_poses_, &camera_planes_, anchor, in_front_of);
-    const CheiralInverseDepthManifold& result = *manifold;
-    setManifold(point, std::move(manifold));
-    return result;
+    return makeManifold<CheiralInverseDepthManifold>(point, sign, &p.held, anchor,
+                                                     listCameras(in_front_of));
   }
 
   /// Keeps points in front of `cameras` cameras that look along viewing_sign * z (-1 for BAL,
@@ -412,11 +392,11 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   /// once, before adding the points.
   void keepInFrontOfCameras(std::size_t cameras, int viewing_sign,
                             std::function<void(CameraPose* poses)> refresh) {
-    if (!camera_poses_.empty()) {
+    if (!front_.poses.empty()) {
       throw std::logic_error("CheiralityActiveSet::keepInFrontOfCameras: called twice");
     }
-    camera_poses_.assign(cameras, CameraPose());
-    camera_planes_.assign(cameras, Eigen::Vector4d::Zero());
+    front_.poses.assign(cameras, CameraPose());
+    front_.planes.assign(cameras, Eigen::Vector4d::Zero());
     viewing_sign_ = viewing_sign < 0 ? -1 : 1;
     refresh_poses_ = std::move(refresh);
   }
@@ -424,17 +404,21 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_evaluation_point*/) override {
     if (!evaluate_jacobians) return;
     if (refresh_poses_) {
-      refresh_poses_(camera_poses_.data());
-      for (std::size_t c = 0; c < camera_poses_.size(); ++c) {
-        camera_planes_[c] = frontPlane(camera_poses_[c].R, camera_poses_[c].t, viewing_sign_);
+      refresh_poses_(front_.poses.data());
+      for (std::size_t c = 0; c < front_.poses.size(); ++c) {
+        front_.planes[c] = frontPlane(front_.poses[c].R, front_.poses[c].t, viewing_sign_);
       }
     }
     if (problem_ == nullptr) return;
-    if (!indexed_ || problem_->NumResidualBlocks() != indexed_residual_blocks_) index();
     held_count_ = 0;
+    bool checked = false;  // whether the index is known to be current in this evaluation
     for (std::size_t i = 0; i < points_.size(); ++i) {
       Point& p = points_[i];
       if (p.block[p.coordinate] != 0.0) continue;  // inside: nothing to decide
+      if (!checked) {
+        if (!indexed_ || problem_->NumResidualBlocks() != indexed_residual_blocks_) index();
+        checked = true;
+      }
       p.held = !inwardLowersCost(p, i);
       held_count_ += p.held ? 1 : 0;
     }
@@ -463,10 +447,10 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
 
   void checkCameras(const std::vector<int>& cameras, const char* caller) const {
     for (const int c : cameras) {
-      if (c < 0 || static_cast<std::size_t>(c) >= camera_poses_.size()) {
+      if (c < 0 || static_cast<std::size_t>(c) >= front_.poses.size()) {
         throw std::invalid_argument(std::string("CheiralityActiveSet::") + caller + ": camera " +
                                     std::to_string(c) + " is not one of the " +
-                                    std::to_string(camera_poses_.size()) +
+                                    std::to_string(front_.poses.size()) +
                                     " cameras of keepInFrontOfCameras");
       }
     }
@@ -499,13 +483,30 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
     return points_.back();
   }
 
-  void setManifold(double* point, std::unique_ptr<ceres::Manifold> manifold) {
+  // Appends a point's cameras (checked) to the table its manifold reads them from.
+  internal::PointCameras listCameras(const std::vector<int>& cameras) {
+    const std::size_t begin = front_.cameras.size();
+    if (begin + cameras.size() > std::numeric_limits<std::uint32_t>::max()) {
+      throw std::length_error("CheiralityActiveSet: more than 2^32 cameras over all points");
+    }
+    front_.cameras.insert(front_.cameras.end(), cameras.begin(), cameras.end());
+    return {&front_, static_cast<std::uint32_t>(begin), static_cast<std::uint32_t>(cameras.size())};
+  }
+
+  // Makes the point's manifold and sets it, each on the heap on its own: next to the
+  // PlusJacobian that Ceres then makes for it, which it reads in the same pass over the
+  // points (kept together in one deque instead, the manifolds measured slower on problem-49).
+  template <typename Manifold, typename... Args>
+  const Manifold& makeManifold(double* point, Args&&... args) {
+    auto manifold = std::make_unique<Manifold>(std::forward<Args>(args)...);
+    const Manifold& result = *manifold;
     if (problem_owns_manifolds_) {
       problem_->SetManifold(point, manifold.release());  // the problem deletes it
     } else {
       owned_.push_back(std::move(manifold));
       problem_->SetManifold(point, owned_.back().get());
     }
+    return result;
   }
 
   // The residual blocks of every point, in the problem's order, as one flat list:
@@ -614,9 +615,9 @@ class CheiralityActiveSet final : public ceres::EvaluationCallback {
   std::vector<std::size_t> residual_begin_;
   bool indexed_ = false;
   int indexed_residual_blocks_ = 0;
-  // keepInFrontOfCameras: every camera's pose and front plane, read by the points' manifolds.
-  std::vector<CameraPose> camera_poses_;
-  std::vector<Eigen::Vector4d> camera_planes_;
+  // keepInFrontOfCameras: every camera's pose and front plane and every point's cameras,
+  // read by the points' manifolds.
+  internal::FrontTable front_;
   int viewing_sign_ = 1;
   std::function<void(CameraPose* poses)> refresh_poses_;
   int held_count_ = 0;
