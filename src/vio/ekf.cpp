@@ -115,10 +115,13 @@ Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise) {
   return P;
 }
 
-Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G,
-                                              const Eigen::Matrix3d& R_BG) {
-  const Eigen::Matrix3d Su = skew(u_G);
-  return Su * Su * R_BG.transpose();
+Eigen::Matrix3d globalAttitudeJacobian(const FeatureQuaternion<double>& f,
+                                       const Eigen::Matrix3d& R_BG) {
+  Eigen::Matrix3d J_f;
+  Eigen::Matrix<double, 3, 6> J_pose;
+  transform(f, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &J_f, &J_pose);
+  // R = I + [w x] for the world rotation w = R^_GB theta is transform()'s pose error -w.
+  return -J_pose.leftCols<3>() * R_BG.transpose();
 }
 
 RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
@@ -491,11 +494,14 @@ int Ekf<Model>::restrictYoungGain(const std::vector<Measurement>& meas, BatchGai
   // feature's inverse distance is known to no better than mature_ratio, the Jacobians that
   // moved it (whose translation part is proportional to that inverse distance) are poor,
   // and so are the correlations they built with the IMU state. Its measurement then
-  // corrects only the young features and, in global axes, the rotational states (the
-  // attitude, which it sees directly through H_theta, and the gyro bias, tied to the
-  // attitude by the IMU propagation alone): the other gain rows are zeroed. The covariance
-  // update is exact for the gain as restricted (covarianceUpdate()), so P stays the
-  // covariance of the estimate.
+  // corrects only the young features' points relative to the camera: the gain rows of the
+  // IMU state and of the mature features are zeroed. In global axes a feature's error
+  // moves with the attitude's (globalAttitudeJacobian(): e = G theta at a fixed point in
+  // the camera frame), so holding the attitude while the camera-frame point takes its
+  // optimal correction is the row K_f - G K_theta; zeroing K_theta alone would move the
+  // feature as if the attitude had been corrected too (docs/vio.md "The global-axes early
+  // fragility"). The covariance update is exact for the gain as restricted
+  // (covarianceUpdate()), so P stays the covariance of the estimate.
   if (!(config_.mature_ratio > 0.0)) return 0;
   const std::vector<char> young = youngTracks();
   std::vector<Eigen::Index>& young_rows = gain->young_rows;
@@ -513,15 +519,16 @@ int Ekf<Model>::restrictYoungGain(const std::vector<Measurement>& meas, BatchGai
   Eigen::MatrixXd& Kt = gain->Kt_young;
   Kt.noalias() = E.transpose() * gain->Vt.transpose();
   gain->dKt = Kt;  // the rows as they were
-  if (Model::kGlobalAxes) {
-    Kt.middleCols<kImuDim - kVel>(kVel).setZero();  // v, b_a, p
-  } else {
-    Kt.leftCols<kImuDim>().setZero();  // the whole IMU state
-  }
   for (int k = 0; k < numFeatures(); ++k) {
-    if (!young[k]) Kt.middleCols<3>(kImuDim + 3 * k).setZero();
+    auto cols = Kt.middleCols<3>(kImuDim + 3 * k);
+    if (!young[k]) {
+      cols.setZero();
+    } else if constexpr (Model::kGlobalAxes) {
+      cols -= Kt.middleCols<3>(kTheta) * globalAttitudeJacobian(tracks_[k].f, x_.R_BG).transpose();
+    }
   }
-  gain->dKt -= Kt;  // minus the rows as they are now
+  Kt.leftCols<kImuDim>().setZero();  // the whole IMU state
+  gain->dKt -= Kt;                   // minus the rows as they are now
   return static_cast<int>(ny / 2);
 }
 
@@ -719,22 +726,24 @@ void Ekf<Model>::addFeatures(const CameraFrame& frame, FrameReport* report) {
     tracks_.push_back(t);
     const Eigen::Index fi = n_old + 3 * a;
     P.block<3, 3>(fi, fi) = P_ff;
-    if (Model::kGlobalAxes && config_.init.quaternion_measured_bearing) {
-      // In global axes the measured bearing carries the attitude error too:
-      // u_G = R^_GB (I + [theta x]) u_B, so du = -[u x] R^_GB theta; the chart error across
-      // u that turns the bearing by du is d = du x u (boxplus at b = 0 moves v by u x d), so
-      // d = J theta with J = [u x]^2 R^_GB: the new feature is correlated with everything the
-      // attitude is correlated with.
-      const Eigen::Matrix3d J = globalBearingAttitudeJacobian(u, x_.R_BG);
-      const Eigen::MatrixXd cross = J * P_.topRows<3>();  // 3 x n_old
-      P.block(fi, 0, 3, n_old) = cross;
-      P.block(0, fi, n_old, 3) = cross.transpose();
-      P.block<3, 3>(fi, fi) += J * P_.topLeftCorner<3, 3>() * J.transpose();
-      J_new.push_back(J);
-      for (int b = 0; b < a; ++b) {  // and with the features added before it in this image
-        const Eigen::Matrix3d Pab = J * P_.topLeftCorner<3, 3>() * J_new[b].transpose();
-        P.block<3, 3>(fi, n_old + 3 * b) = Pab;
-        P.block<3, 3>(n_old + 3 * b, fi) = Pab.transpose();
+    if constexpr (Model::kGlobalAxes) {
+      if (config_.init.quaternion_measured_bearing) {
+        // In global axes the measured bearing carries the attitude error too:
+        // u_G = R^_GB (I + [theta x]) u_B, so du = -[u x] R^_GB theta; the chart error across
+        // u that turns the bearing by du is d = du x u (boxplus at b = 0 moves v by u x d), so
+        // d = J theta with J = [u x]^2 R^_GB (globalAttitudeJacobian() at b = 0): the new
+        // feature is correlated with everything the attitude is correlated with.
+        const Eigen::Matrix3d J = globalAttitudeJacobian(t.f, x_.R_BG);
+        const Eigen::MatrixXd cross = J * P_.topRows<3>();  // 3 x n_old
+        P.block(fi, 0, 3, n_old) = cross;
+        P.block(0, fi, n_old, 3) = cross.transpose();
+        P.block<3, 3>(fi, fi) += J * P_.topLeftCorner<3, 3>() * J.transpose();
+        J_new.push_back(J);
+        for (int b = 0; b < a; ++b) {  // and with the features added before it in this image
+          const Eigen::Matrix3d Pab = J * P_.topLeftCorner<3, 3>() * J_new[b].transpose();
+          P.block<3, 3>(fi, n_old + 3 * b) = Pab;
+          P.block<3, 3>(n_old + 3 * b, fi) = Pab.transpose();
+        }
       }
     }
   }

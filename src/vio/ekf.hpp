@@ -61,8 +61,10 @@ struct EkfConfig {
   bool observability_constrained = true;
   /// Young features: a feature is mature once the 1 sigma of its inverse distance is below
   /// this fraction of the inverse distance; until then its measurements correct only the
-  /// young features (and, in global axes, the attitude and gyro bias). 0 lets every
-  /// feature correct the whole state from its first measurement (the plain EKF).
+  /// young features, in the camera frame: the IMU state and the mature features' points
+  /// relative to the camera stay where they are (in global axes a young feature's correction
+  /// is taken at a fixed attitude, globalAttitudeJacobian()). 0 lets every feature correct
+  /// the whole state from its first measurement (the plain EKF).
   double mature_ratio = 0.1;
   /// Far-feature cut-off (docs/vio.md "Far features"): when set (metres, finite, > 0), after
   /// each update a feature the filter holds to be beyond it is marginalized, and a new
@@ -156,11 +158,15 @@ struct RelativeMotion {
 RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
                               bool global_axes);
 
-/// d f0~ / d theta for a global-axes feature initialized as f0 = [R_GB u_B; 0] from the
-/// body-frame bearing u_B (u_G = R_GB u_B): the chart error of f0 caused by the attitude
-/// error theta, [u_G x]^2 R_GB (docs/vio.md "Initialization").
-Eigen::Matrix3d globalBearingAttitudeJacobian(const Eigen::Vector3d& u_G,
-                                              const Eigen::Matrix3d& R_BG);
+/// d f~ / d theta for a global-axes feature f whose point is fixed in the body (and camera)
+/// frame: R_GB = R^_GB (I + [theta x]) turns its axes by the world rotation R^_GB theta, so
+/// its chart error is -J_theta R^_GB, J_theta the attitude columns of transform()'s J_g_pose
+/// at R = I, p = 0. Two uses (docs/vio.md): a feature initialized from the body-frame bearing
+/// u_B, f0 = [R^_GB u_B; 0], has the error G theta + (bearing error), where G = [u_G x]^2 R^_GB;
+/// and a young feature's measurement, which holds the IMU state and the camera-frame point,
+/// corrects the global feature by K_f - G K_theta.
+Eigen::Matrix3d globalAttitudeJacobian(const FeatureQuaternion<double>& f,
+                                       const Eigen::Matrix3d& R_BG);
 
 /// sigma(rho) of the inverse distance rho = b / |v| (first order, through
 /// homogeneousJacobian()), given the feature's homogeneous point h and nv = |v|.

@@ -109,5 +109,31 @@ INSTANTIATE_TEST_SUITE_P(Variants, VioEkfShortRun,
                          ::testing::Values("inverse_depth", "quaternion_camera",
                                            "quaternion_global"));
 
+TEST(VioEkfShortRunEarlyGyroBias, GlobalAxesStayInsideTheBandLikeTheCameraFrame) {
+  // Flights 500-502 with initial-error seeds 31-33: one starts with a gyro turn-on bias of
+  // 0.023 rad/s (2.6 sigma), so the attitude error is tens of mrad within the first second,
+  // while every feature is young. quaternion_global left the band here (position ANEES 12.6
+  // against 6.34) while its young features corrected the attitude; with the young-feature
+  // rule taken in the camera frame (restrictYoungGain()) it must stay inside, like
+  // quaternion_camera.
+  constexpr int kRuns = 3;
+  SimConfig sim;
+  sim.duration = 20.0;
+  std::vector<SimRun> runs;
+  for (int k = 0; k < kRuns; ++k) runs.push_back(simulate(sim, 500 + k));
+  const Eigen::Vector2d band = aneesBounds(kRuns, 3);
+  for (const char* name : {"quaternion_camera", "quaternion_global"}) {
+    std::vector<RunResult> results;
+    for (int k = 0; k < kRuns; ++k) {
+      RunOptions options;
+      options.init_seed = 31 + k;
+      results.push_back(runFilter(runs[k], name, EkfConfig{}, options));
+    }
+    const FilterSummary s = summarize(results);
+    EXPECT_LT(s.anees_position, band(1)) << name;
+    EXPECT_LT(s.anees_orientation, band(1)) << name;
+  }
+}
+
 }  // namespace
 }  // namespace quatfeat::vio

@@ -106,28 +106,44 @@ TEST(VioEkfJacobian, RelativeMotionMatchesNumeric) {
   }
 }
 
-TEST(VioEkfJacobian, GlobalInitializationAttitudeJacobianMatchesNumeric) {
-  // f0(theta) = FromBearing(R_GB(theta) u_B) with R_BG = so3Exp(-theta) R^_BG: its chart
-  // error against f0(0), by central differences in theta.
+TEST(VioEkfJacobian, GlobalAttitudeJacobianMatchesNumeric) {
+  // f(theta): the global-axes feature of a point held fixed in the body frame, when the
+  // attitude is R_BG = so3Exp(-theta) R^_BG; its chart error against f(0), by central
+  // differences in theta. Points at infinity (b = 0, also the initialization f0 = [u_G; 0],
+  // where the Jacobian is [u_G x]^2 R^_GB), near and far, and b < 0.
   std::mt19937 rng(16);
   for (int trial = 0; trial < 5; ++trial) {
     const ImuState x = test::randomImuState(rng);
     const Eigen::Vector3d u_B = test::randomVector(rng, 1.0).normalized();
-    const Eigen::Vector3d u_G = x.R_BG.transpose() * u_B;
-    const FeatureQuaternion<double> f0 = FeatureQuaternion<double>::FromBearing(u_G);
-    const auto fn = [&](const Eigen::Vector3d& theta) {
-      const Eigen::Matrix3d R_BG = so3Exp(Eigen::Vector3d(-theta)) * x.R_BG;
-      return FeatureQuaternion<double>::FromBearing(R_BG.transpose() * u_B);
-    };
-    const auto plus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) {
-      return Eigen::Vector3d(a + d);
-    };
-    const auto minus = [](const FeatureQuaternion<double>& a, const FeatureQuaternion<double>& b) {
-      return a.boxminus(b);
-    };
-    const auto num =
-        numericJacobianWith<3, 3, double>(fn, Eigen::Vector3d::Zero().eval(), plus, minus);
-    EXPECT_TRUE(jacobianNear(globalBearingAttitudeJacobian(f0.vec(), x.R_BG), num, kTol));
+    for (const double depth : {0.0, 1e-3, 1.0, 30.0, 1e4, 1e9}) {
+      for (const double sign : {1.0, -1.0}) {
+        // [v_B; b] in body axes; its global-axes quaternion is [R_GB v_B; b].
+        const FeatureQuaternion<double> f_B =
+            depth > 0.0 ? FeatureQuaternion<double>::FromBearingDepth(u_B, depth)
+                        : FeatureQuaternion<double>::FromBearing(u_B);
+        const Eigen::Vector4d c_B = sign * f_B.coeffs();
+        const auto fn = [&](const Eigen::Vector3d& theta) {
+          const Eigen::Matrix3d R_GB = (so3Exp(Eigen::Vector3d(-theta)) * x.R_BG).transpose();
+          Eigen::Vector4d c;
+          c << R_GB * c_B.head<3>(), c_B(3);
+          return FeatureQuaternion<double>::FromUnitCoeffsUnchecked(c);
+        };
+        const FeatureQuaternion<double> f = fn(Eigen::Vector3d::Zero());
+        const auto plus = [](const Eigen::Vector3d& a, const Eigen::Vector3d& d) {
+          return Eigen::Vector3d(a + d);
+        };
+        const auto minus = [](const FeatureQuaternion<double>& a,
+                              const FeatureQuaternion<double>& b) { return a.boxminus(b); };
+        const auto num =
+            numericJacobianWith<3, 3, double>(fn, Eigen::Vector3d::Zero().eval(), plus, minus);
+        const Eigen::Matrix3d G = globalAttitudeJacobian(f, x.R_BG);
+        EXPECT_TRUE(jacobianNear(G, num, kTol)) << "depth " << depth << " sign " << sign;
+        if (depth == 0.0) {
+          const Eigen::Matrix3d Su = skew(f.vec());
+          EXPECT_TRUE(jacobianNear(G, Su * Su * x.R_BG.transpose(), 1e-12));
+        }
+      }
+    }
   }
 }
 

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <type_traits>
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "support/numeric_jacobian.hpp"
 #include "vio/ekf.hpp"
 #include "vio/ekf_test_support.hpp"
 
@@ -17,6 +19,20 @@ namespace quatfeat::vio {
 namespace {
 
 using test::JointState;
+
+/// One image observing feature k (id k) along dirs[k] with noise of `sigma` across it.
+CameraFrame noisyFrame(const std::vector<Eigen::Vector3d>& dirs, double sigma, std::mt19937& rng) {
+  CameraFrame frame;
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    FeatureObservation obs;
+    obs.id = static_cast<std::int64_t>(k);
+    obs.bearing = (dirs[k] + Eigen::Vector3d(noise(rng), noise(rng), 0.0)).normalized();
+    obs.normalized = obs.bearing.head<2>() / obs.bearing(2);
+    frame.observations.push_back(obs);
+  }
+  return frame;
+}
 
 template <typename Model>
 class VioEkfUpdate : public ::testing::Test {
@@ -45,14 +61,7 @@ class VioEkfUpdate : public ::testing::Test {
       P_.middleRows<3>(fi) *= s;
       P_.middleCols<3>(fi) *= s;
     }
-    std::normal_distribution<double> noise(0.0, 2.0 * sensors_.bearing_sigma);
-    for (int k = 0; k < kFeatures; ++k) {
-      FeatureObservation obs;
-      obs.id = k;
-      obs.bearing = (dirs_[k] + Eigen::Vector3d(noise(rng), noise(rng), 0.0)).normalized();
-      obs.normalized = obs.bearing.head<2>() / obs.bearing(2);
-      frame_.observations.push_back(obs);
-    }
+    frame_ = noisyFrame(dirs_, 2.0 * sensors_.bearing_sigma, rng);
   }
 
   /// The dense reference update; young features' gain rows restricted as documented in
@@ -84,12 +93,17 @@ class VioEkfUpdate : public ::testing::Test {
       for (int k = 0; k < kFeatures; ++k) {
         if (!young[k]) continue;
         auto cols = K.middleCols<2>(2 * k);
-        // v, b_a, p never; attitude and gyro bias only in global axes.
-        cols.middleRows<kImuDim - kVel>(kVel).setZero();
-        if (!Model::kGlobalAxes) cols.topRows<kVel>().setZero();
+        // The young features' points relative to the camera take their optimal correction
+        // (in global axes at a fixed attitude: K_f - G K_theta); nothing else moves.
         for (int j = 0; j < kFeatures; ++j) {
-          if (!young[j]) cols.middleRows<3>(kImuDim + 3 * j).setZero();
+          auto rows = cols.middleRows<3>(kImuDim + 3 * j);
+          if (!young[j]) {
+            rows.setZero();
+          } else if constexpr (Model::kGlobalAxes) {
+            rows -= globalAttitudeJacobian(f_[j], x_.R_BG) * cols.middleRows<3>(kTheta);
+          }
         }
+        cols.topRows<kImuDim>().setZero();
       }
     }
     const Eigen::VectorXd dx = K * r;
@@ -151,19 +165,11 @@ TYPED_TEST(VioEkfUpdate, YoungFeaturesLeaveTheImuStateAndMatureFeaturesAlone) {
   const Ekf<TypeParam> ekf = this->filterUpdate(ratio);
   EXPECT_EQ(ekf.stats().measurements_young, TestFixture::kFeatures);
   const Vector15 d = ekf.imuState().boxminus(this->x_);
-  EXPECT_EQ(d.tail<kImuDim - kVel>().norm(), 0.0);  // v, b_a, p untouched
-  if (!TypeParam::kGlobalAxes) {
-    EXPECT_LT(d.head<3>().norm(), 1e-15);  // zero correction; rounding of the attitude log
-    EXPECT_EQ(d.segment<3>(kGyroBias).norm(), 0.0);
-  } else {
-    EXPECT_GT(d.head<3>().norm(), 0.0);  // global axes: the attitude is seen directly
-    EXPECT_GT(d.segment<3>(kGyroBias).norm(), 0.0);
-  }
+  EXPECT_EQ(d.tail<kImuDim - kGyroBias>().norm(), 0.0);  // b_g, v, b_a, p untouched
+  EXPECT_LT(d.head<3>().norm(), 1e-15);  // zero correction; rounding of the attitude log
   const Matrix15 P_II = ekf.covariance().template topLeftCorner<kImuDim, kImuDim>();
   const Matrix15 P_II0 = this->P_.template topLeftCorner<kImuDim, kImuDim>();
-  if (!TypeParam::kGlobalAxes) {
-    EXPECT_LT((P_II - P_II0).cwiseAbs().maxCoeff(), 1e-12 * P_II0.cwiseAbs().maxCoeff());
-  }
+  EXPECT_LT((P_II - P_II0).cwiseAbs().maxCoeff(), 1e-12 * P_II0.cwiseAbs().maxCoeff());
   // The features did learn.
   for (int k = 0; k < TestFixture::kFeatures; ++k) {
     EXPECT_GT(ekf.tracks()[k].f.boxminus(this->f_[k]).norm(), 0.0) << "feature " << k;
@@ -311,6 +317,81 @@ TEST(VioEkfFarFeatures, ConfigRejectsBadCutOffs) {
   EkfConfig c;
   c.max_feature_depth_sigmas = -1.0;
   EXPECT_THROW(c.validate(), std::invalid_argument);
+}
+
+TEST(VioEkfUpdateYoungRule, GlobalAxesCorrectLikeTheCameraFrame) {
+  // The same estimate in both frames: global-axes features f_G and their camera-frame
+  // images f_C = [R_CG v; b] (the camera is at the body origin), with the covariance mapped
+  // by M = d (IMU, f_C) / d (IMU, f_G) (central differences through the error states). Every
+  // feature young: both updates must hold the IMU state, and the corrected global features
+  // must be the corrected camera-frame ones in global axes. Both frames see the same
+  // measurement through Jacobians related by M, so this holds to rounding, not only to first
+  // order, for points at 12 and 90 m and at infinity.
+  std::mt19937 rng(57);
+  const SensorSetup sensors = test::testSensors();
+  const ImuState x = test::randomImuState(rng);
+  const double depths[] = {12.0, 90.0, -1.0};
+  constexpr int n = 3;
+  test::JointState<FeatureQuaternion<double>> global;
+  global.x = x;
+  std::vector<Eigen::Vector3d> dirs;
+  for (int k = 0; k < n; ++k) {
+    dirs.push_back(Eigen::Vector3d(0.1 * (k - 1), 0.05 * k, 1.0).normalized());
+    global.f.push_back(
+        test::makeFeature<QuaternionGlobalModel>(dirs[k], depths[k], x, sensors.R_CB));
+  }
+  const auto toCamera = [&](const test::JointState<FeatureQuaternion<double>>& g) {
+    test::JointState<FeatureQuaternion<double>> c;
+    c.x = g.x;
+    const Eigen::Matrix3d R_CG = sensors.R_CB * g.x.R_BG;
+    for (const FeatureQuaternion<double>& f : g.f) {
+      Eigen::Vector4d h = f.coeffs();
+      h.head<3>() = R_CG * h.head<3>();
+      c.f.push_back(FeatureQuaternion<double>::FromUnitCoeffsUnchecked(h));
+    }
+    return c;
+  };
+  constexpr int dim = kImuDim + 3 * n;
+  const auto plus = [](const test::JointState<FeatureQuaternion<double>>& s,
+                       const Eigen::Matrix<double, dim, 1>& d) { return s.boxplus(d); };
+  const auto minus = [](const test::JointState<FeatureQuaternion<double>>& a,
+                        const test::JointState<FeatureQuaternion<double>>& b) {
+    return a.template boxminus<dim>(b);
+  };
+  const Eigen::Matrix<double, dim, dim> M =
+      quatfeat::test::numericJacobianWith<dim, dim, double>(toCamera, global, plus, minus);
+  const Eigen::MatrixXd P_G = test::randomCovariance(rng, dim, 0.01);
+  const Eigen::MatrixXd P_C = M * P_G * M.transpose();
+  const test::JointState<FeatureQuaternion<double>> camera = toCamera(global);
+
+  const CameraFrame frame = noisyFrame(dirs, 2.0 * sensors.bearing_sigma, rng);
+  EkfConfig config;
+  config.max_features = n;
+  config.mature_ratio = 1e-6;  // nothing is known to 1e-6: every feature young
+  const auto update = [&](auto* ekf, const test::JointState<FeatureQuaternion<double>>& s,
+                          const Eigen::MatrixXd& P) {
+    std::vector<typename std::remove_pointer_t<decltype(ekf)>::Track> tracks;
+    for (int k = 0; k < n; ++k) tracks.push_back({k, s.f[k], 0});
+    ekf->resetState(s.x, tracks, P);
+    EXPECT_EQ(ekf->processFrame(frame).used, n);
+    EXPECT_EQ(ekf->stats().measurements_young, n);
+    test::JointState<FeatureQuaternion<double>> out;
+    out.x = ekf->imuState();
+    for (const auto& t : ekf->tracks()) out.f.push_back(t.f);
+    return out;
+  };
+  QuaternionGlobalEkf global_ekf(config, sensors);
+  QuaternionCameraEkf camera_ekf(config, sensors);
+  const auto global_after = update(&global_ekf, global, P_G);
+  const auto camera_after = update(&camera_ekf, camera, P_C);
+  EXPECT_LT(global_after.x.boxminus(x).norm(), 1e-15);
+  EXPECT_LT(camera_after.x.boxminus(x).norm(), 1e-15);
+  const auto mapped = toCamera(global_after);
+  for (int k = 0; k < n; ++k) {
+    const double moved = camera_after.f[k].boxminus(camera.f[k]).norm();
+    EXPECT_GT(moved, 1e-6) << "feature " << k;  // the update did correct it
+    EXPECT_LT(mapped.f[k].boxminus(camera_after.f[k]).norm(), 1e-6 * moved) << "feature " << k;
+  }
 }
 
 }  // namespace
