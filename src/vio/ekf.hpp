@@ -163,8 +163,8 @@ RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Ei
 /// its chart error is -J_theta R^_GB, J_theta the attitude columns of transform()'s J_g_pose
 /// at R = I, p = 0. Two uses (docs/vio.md): a feature initialized from the body-frame bearing
 /// u_B, f0 = [R^_GB u_B; 0], has the error G theta + (bearing error), where G = [u_G x]^2 R^_GB;
-/// and a young feature's measurement, which holds the IMU state and the camera-frame point,
-/// corrects the global feature by K_f - G K_theta.
+/// and a young feature's measurement, which holds the IMU state, corrects the global feature
+/// by K_f - G K_theta (the camera-frame point's optimal correction at a fixed attitude).
 Eigen::Matrix3d globalAttitudeJacobian(const FeatureQuaternion<double>& f,
                                        const Eigen::Matrix3d& R_BG);
 
