@@ -115,13 +115,16 @@ Matrix15 initialImuCovariance(const EkfConfig& config, const ImuNoise& noise) {
   return P;
 }
 
-Eigen::Matrix3d globalAttitudeJacobian(const FeatureQuaternion<double>& f,
-                                       const Eigen::Matrix3d& R_BG) {
+Eigen::Matrix3d globalRotationJacobian(const FeatureQuaternion<double>& f) {
   Eigen::Matrix3d J_f;
   Eigen::Matrix<double, 3, 6> J_pose;
   transform(f, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &J_f, &J_pose);
-  // R = I + [w x] for the world rotation w = R^_GB theta is transform()'s pose error -w.
-  return -J_pose.leftCols<3>() * R_BG.transpose();
+  return -J_pose.leftCols<3>();
+}
+
+Eigen::Matrix3d globalAttitudeJacobian(const FeatureQuaternion<double>& f,
+                                       const Eigen::Matrix3d& R_BG) {
+  return globalRotationJacobian(f) * R_BG.transpose();
 }
 
 RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,

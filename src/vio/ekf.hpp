@@ -158,13 +158,19 @@ struct RelativeMotion {
 RelativeMotion relativeMotion(const ImuState& x_i, const ImuState& x_j, const Eigen::Matrix3d& R_CB,
                               bool global_axes);
 
+/// d f~ / d w for a global-axes feature f turned by a small world rotation w
+/// (v -> (I + [w x]) v, b fixed): -J_theta, J_theta the attitude columns of transform()'s
+/// J_g_pose at R = I, p = 0 (its pose error R = (I - [theta x]) R^ makes R = I + [w x] the
+/// error theta = -w). The yaw direction (yawNullspace()) and the attitude Jacobian below.
+Eigen::Matrix3d globalRotationJacobian(const FeatureQuaternion<double>& f);
+
 /// d f~ / d theta for a global-axes feature f whose point is fixed in the body (and camera)
-/// frame: R_GB = R^_GB (I + [theta x]) turns its axes by the world rotation R^_GB theta, so
-/// its chart error is -J_theta R^_GB, J_theta the attitude columns of transform()'s J_g_pose
-/// at R = I, p = 0. Two uses (docs/vio.md): a feature initialized from the body-frame bearing
-/// u_B, f0 = [R^_GB u_B; 0], has the error G theta + (bearing error), where G = [u_G x]^2 R^_GB;
-/// and a young feature's measurement, which holds the IMU state, corrects the global feature
-/// by K_f - G K_theta (the camera-frame point's optimal correction at a fixed attitude).
+/// frame: R_GB = R^_GB (I + [theta x]) turns its axes by the world rotation w = R^_GB theta,
+/// so its chart error is globalRotationJacobian(f) R^_GB. Two uses (docs/vio.md): a feature
+/// initialized from the body-frame bearing u_B, f0 = [R^_GB u_B; 0], has the error G theta +
+/// (bearing error), where G = [u_G x]^2 R^_GB; and a young feature's measurement, which holds the
+/// IMU state, corrects the global feature by K_f - G K_theta (the camera-frame point's optimal
+/// correction at a fixed attitude).
 Eigen::Matrix3d globalAttitudeJacobian(const FeatureQuaternion<double>& f,
                                        const Eigen::Matrix3d& R_BG);
 
@@ -222,14 +228,9 @@ Eigen::VectorXd yawNullspace(const ImuState& x, const Range& features, FeatureOf
   u.segment<3>(kVel) = z.cross(x.v_G);
   u.segment<3>(kPos) = z.cross(x.p_G);
   if constexpr (Model::kGlobalAxes) {
-    // transform()'s pose error: R = (I - [theta x]) R^, so R = I + [delta z x] is theta = -delta z.
     for (std::size_t k = 0; k < features.size(); ++k) {
-      typename Model::Feature g;
-      Eigen::Matrix3d J_f;
-      Eigen::Matrix<double, 3, 6> J_pose;
-      Model::move(feature_of(features[k]), Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), &g,
-                  &J_f, &J_pose);
-      u.segment<3>(kImuDim + 3 * static_cast<Eigen::Index>(k)) = -J_pose.template leftCols<3>() * z;
+      u.segment<3>(kImuDim + 3 * static_cast<Eigen::Index>(k)) =
+          globalRotationJacobian(feature_of(features[k])) * z;
     }
   }
   return u;

@@ -325,8 +325,9 @@ TEST(VioEkfUpdateYoungRule, GlobalAxesCorrectLikeTheCameraFrame) {
   // by M = d (IMU, f_C) / d (IMU, f_G) (central differences through the error states). Every
   // feature young: both updates must hold the IMU state, and the corrected global features
   // must be the corrected camera-frame ones in global axes. Both frames see the same
-  // measurement through Jacobians related by M, so this holds to rounding, not only to first
-  // order, for points at 12 and 90 m and at infinity.
+  // measurement through Jacobians related by M, so this holds exactly, not only to first
+  // order, up to the error of the central-difference M (checked to 1e-6 of each
+  // correction), for points at 12 and 90 m and at infinity.
   std::mt19937 rng(57);
   const SensorSetup sensors = test::testSensors();
   const ImuState x = test::randomImuState(rng);
