@@ -96,6 +96,32 @@ endif()
 
 include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatWarnings.cmake)
 
+# QUATFEAT_WITH_BLAS: AUTO (default) routes Eigen's large dense products in quatfeat's own
+# code (tests, apps, src/, the Python module: the VIO filter's covariance updates) through
+# OpenBLAS when it is found, ON requires it, OFF never looks. OpenBLAS picks its kernels for
+# the CPU at run time, so a portable build gets the CPU's full vector width (docs/vio.md
+# "Speed"). The headers never get it: quatfeat::quatfeat's consumers choose their own BLAS.
+set(QUATFEAT_WITH_BLAS AUTO CACHE STRING
+    "Eigen's products in quatfeat's own code through OpenBLAS: AUTO (when found), ON or OFF")
+set_property(CACHE QUATFEAT_WITH_BLAS PROPERTY STRINGS AUTO ON OFF)
+string(TOUPPER "${QUATFEAT_WITH_BLAS}" _quatfeat_with_blas)
+set(QUATFEAT_HAVE_BLAS OFF)
+if(NOT _quatfeat_with_blas MATCHES "^(OFF|NO|FALSE|N|0)$")
+  set(BLA_VENDOR OpenBLAS)
+  find_package(BLAS QUIET)
+  if(BLAS_FOUND)
+    set(QUATFEAT_HAVE_BLAS ON)
+    target_compile_definitions(quatfeat_dev_flags INTERFACE EIGEN_USE_BLAS)
+    target_link_libraries(quatfeat_dev_flags INTERFACE ${BLAS_LIBRARIES})
+    message(STATUS "quatfeat: OpenBLAS found (${BLAS_LIBRARIES}), Eigen's products use it")
+  elseif(_quatfeat_with_blas MATCHES "^(ON|YES|TRUE|Y|1)$")
+    message(FATAL_ERROR "quatfeat: QUATFEAT_WITH_BLAS is ON but OpenBLAS was not found "
+      "(Debian: apt-get install libopenblas-serial-dev), or set it to AUTO or OFF")
+  else()
+    message(STATUS "quatfeat: OpenBLAS not found, Eigen's own products are used")
+  endif()
+endif()
+
 if(QUATFEAT_INSTALL)
   include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatInstall.cmake)
 endif()

@@ -6,7 +6,7 @@
 set -euo pipefail
 
 packages=(cmake ninja-build g++ libeigen3-dev libceres-dev libgtest-dev libgmock-dev
-          libbenchmark-dev libcli11-dev nlohmann-json3-dev libbz2-dev
+          libbenchmark-dev libcli11-dev nlohmann-json3-dev libbz2-dev libopenblas-serial-dev
           python3 python3-dev python3-venv python3-matplotlib python3-numpy
           clang-format clang-tidy "$@")
 
