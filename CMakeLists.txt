@@ -20,26 +20,12 @@ option(QUATFEAT_BUILD_PYTHON "Build the Python extension module (pip install . s
 set(QUATFEAT_PREBUILT_LIBRARIES "" CACHE PATH
     "With QUATFEAT_BUILD_PYTHON alone: a quatfeat build folder whose src/ libraries the module links instead of compiling them")
 
+include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatOptions.cmake)
+
 # QUATFEAT_WITH_CERES: AUTO (default) provides quatfeat::ceres when Ceres 2.1+ is found, ON
-# requires it, OFF never looks for it. A value the parent project set before
-# add_subdirectory() is kept; ON/OFF also accept CMake's other boolean spellings.
-if(DEFINED QUATFEAT_WITH_CERES)
-  set(_quatfeat_with_ceres_default "${QUATFEAT_WITH_CERES}")
-else()
-  set(_quatfeat_with_ceres_default AUTO)
-endif()
-set(QUATFEAT_WITH_CERES "${_quatfeat_with_ceres_default}" CACHE STRING
+# requires it, OFF never looks for it.
+quatfeat_auto_option(QUATFEAT_WITH_CERES
     "Provide quatfeat::ceres: AUTO (when Ceres 2.1+ is found), ON (require Ceres) or OFF")
-set_property(CACHE QUATFEAT_WITH_CERES PROPERTY STRINGS AUTO ON OFF)
-string(TOUPPER "${QUATFEAT_WITH_CERES}" _quatfeat_with_ceres)
-if(_quatfeat_with_ceres MATCHES "^(ON|YES|TRUE|Y|1)$")
-  set(_quatfeat_with_ceres ON)
-elseif(_quatfeat_with_ceres MATCHES "^(OFF|NO|FALSE|N|0)$")
-  set(_quatfeat_with_ceres OFF)
-elseif(NOT _quatfeat_with_ceres STREQUAL "AUTO")
-  message(FATAL_ERROR
-    "quatfeat: QUATFEAT_WITH_CERES is '${QUATFEAT_WITH_CERES}'; use AUTO, ON or OFF")
-endif()
 
 # The default build type is set only for quatfeat's own build, never for a parent project.
 get_property(_quatfeat_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
@@ -67,7 +53,7 @@ target_compile_features(quatfeat INTERFACE cxx_std_17)
 # QUATFEAT_HAVE_CERES (used by the subdirectories): quatfeat::ceres is provided. A parent
 # project's own Ceres::ceres target is used as it is.
 set(QUATFEAT_HAVE_CERES OFF)
-if(NOT _quatfeat_with_ceres STREQUAL "OFF")
+if(NOT QUATFEAT_WITH_CERES_MODE STREQUAL "OFF")
   if(NOT TARGET Ceres::ceres)
     find_package(Ceres 2.1 CONFIG QUIET)
   endif()
@@ -82,7 +68,7 @@ if(NOT _quatfeat_with_ceres STREQUAL "OFF")
     else()
       message(STATUS "quatfeat: using the existing Ceres::ceres, quatfeat::ceres provided")
     endif()
-  elseif(_quatfeat_with_ceres STREQUAL "ON")
+  elseif(QUATFEAT_WITH_CERES_MODE STREQUAL "ON")
     message(FATAL_ERROR
       "quatfeat: QUATFEAT_WITH_CERES is ON but Ceres 2.1+ was not found. Point Ceres_DIR "
       "(or CMAKE_PREFIX_PATH) at a Ceres 2.1+ installation, or set QUATFEAT_WITH_CERES to "
@@ -101,12 +87,10 @@ include(${PROJECT_SOURCE_DIR}/cmake/QuatfeatWarnings.cmake)
 # OpenBLAS when it is found, ON requires it, OFF never looks. OpenBLAS picks its kernels for
 # the CPU at run time, so a portable build gets the CPU's full vector width (docs/vio.md
 # "Speed"). The headers never get it: quatfeat::quatfeat's consumers choose their own BLAS.
-set(QUATFEAT_WITH_BLAS AUTO CACHE STRING
+quatfeat_auto_option(QUATFEAT_WITH_BLAS
     "Eigen's products in quatfeat's own code through OpenBLAS: AUTO (when found), ON or OFF")
-set_property(CACHE QUATFEAT_WITH_BLAS PROPERTY STRINGS AUTO ON OFF)
-string(TOUPPER "${QUATFEAT_WITH_BLAS}" _quatfeat_with_blas)
 set(QUATFEAT_HAVE_BLAS OFF)
-if(NOT _quatfeat_with_blas MATCHES "^(OFF|NO|FALSE|N|0)$")
+if(NOT QUATFEAT_WITH_BLAS_MODE STREQUAL "OFF")
   set(BLA_VENDOR OpenBLAS)
   find_package(BLAS QUIET)
   if(BLAS_FOUND)
@@ -114,7 +98,7 @@ if(NOT _quatfeat_with_blas MATCHES "^(OFF|NO|FALSE|N|0)$")
     target_compile_definitions(quatfeat_dev_flags INTERFACE EIGEN_USE_BLAS)
     target_link_libraries(quatfeat_dev_flags INTERFACE ${BLAS_LIBRARIES})
     message(STATUS "quatfeat: OpenBLAS found (${BLAS_LIBRARIES}), Eigen's products use it")
-  elseif(_quatfeat_with_blas MATCHES "^(ON|YES|TRUE|Y|1)$")
+  elseif(QUATFEAT_WITH_BLAS_MODE STREQUAL "ON")
     message(FATAL_ERROR "quatfeat: QUATFEAT_WITH_BLAS is ON but OpenBLAS was not found "
       "(Debian: apt-get install libopenblas-serial-dev), or set it to AUTO or OFF")
   else()
