@@ -22,7 +22,9 @@ std::vector<ReportItem> reportItems(const SolveReport& r) {
       {"initial_cost", r.structure_first ? "initial cost (after structure-first)" : "initial cost",
        scientific(r.initial_cost), r.initial_cost},
       {"final_cost", "final cost", scientific(r.final_cost), r.final_cost},
-      {"initial_rms_reprojection_error", "initial RMS reprojection error [px]",
+      {"initial_rms_reprojection_error",
+       r.structure_first ? "input RMS reprojection error [px]"
+                         : "initial RMS reprojection error [px]",
        format("%.6f", r.initial_rms_reprojection_error), r.initial_rms_reprojection_error},
       {"rms_reprojection_error", "final RMS reprojection error [px]",
        format("%.6f", r.rms_reprojection_error), r.rms_reprojection_error},
