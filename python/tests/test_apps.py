@@ -69,6 +69,15 @@ def test_bundle_adjust_writes_json_when_asked(data_dir, tmp_path):
     assert _strip_timings(json.loads(out.read_text())) == _strip_timings(py)
 
 
+def test_bundle_adjust_output_bal_reads_back_at_the_final_cost(data_dir, tmp_path):
+    out = tmp_path / "adjusted.txt.bz2"
+    first = quatfeat.bundle_adjust(_bal(data_dir), max_iterations=10, output_bal=out)
+    assert first["output_bal"] == str(out) and out.is_file()
+    again = quatfeat.bundle_adjust(str(out), structure_first="off", max_iterations=0)
+    assert again["num_observations"] == first["num_observations"]
+    assert math.isclose(again["initial_cost"], first["final_cost"], rel_tol=1e-9)
+
+
 @pytest.mark.parametrize(
     "kwargs, message",
     [

@@ -142,6 +142,10 @@ void addFlags(CLI::App& app, Options* o) {
                  "write every point's start and end (homogeneous, side of its first camera, "
                  "cost) as CSV to this path")
       ->check(outputFile());
+  app.add_option("--output-bal", o->output_bal,
+                 "write the adjusted problem as a BAL file to this path (.bz2: compressed; "
+                 "points at infinity far along their direction); any input")
+      ->check(outputFile());
   app.add_flag("--compare-unperturbed", o->compare_unperturbed,
                "with --perturb-depth: also solve from the unperturbed start and report how "
                "many points return to that optimum");
@@ -286,6 +290,8 @@ void printSummary(std::ostream& out, const Options& f, const Input& in, const So
                        std::to_string(in.colmap->points_at_infinity.size()));
     if (!f.output.empty()) ba::printReportRow(out, "adjusted model written to", f.output);
   }
+  if (!f.output_bal.empty())
+    ba::printReportRow(out, "adjusted BAL problem written to", f.output_bal);
   if (r.termination == "FAILURE") out << "  Ceres: " << r.message << "\n";
 }
 
@@ -298,6 +304,7 @@ nlohmann::json summaryJson(const Options& f, const Input& in, const Solved& s) {
   j["bal"] = orNull(f.bal);
   j["colmap"] = orNull(f.colmap);
   j["output"] = orNull(f.output);
+  j["output_bal"] = orNull(f.output_bal);
   if (in.colmap) {
     j["refine_intrinsics"] = f.refine_intrinsics;
     j["colmap_format"] = in.colmap->format == ba::colmap::Format::kText ? "text" : "binary";
@@ -370,6 +377,7 @@ int run(const Options& f, std::ostream& out, nlohmann::json* report, std::ostrea
                                  &in.colmap->points_at_infinity);
       if (!f.output.empty()) replaceModelFolder(in.colmap->model, f.output, in.colmap->format);
     }
+    if (!f.output_bal.empty()) ba::writeBalFile(in.problem, f.output_bal);
     printSummary(out, f, in, s);
     const nlohmann::json j = summaryJson(f, in, s);
     if (report != nullptr) *report = j;

@@ -35,6 +35,7 @@ struct Options {
   std::string json;
   std::string csv;
   std::string points_csv;
+  std::string output_bal;  // the adjusted problem as a BAL file (any input)
   std::string plot;
   bool compare_unperturbed = false;
   int synthetic_cameras = 8;

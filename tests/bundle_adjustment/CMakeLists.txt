@@ -67,6 +67,13 @@ if(TARGET quatfeat-bundle-adjust)
            COMMAND ${expect} 2 "/nonexistent: no COLMAP model" ${app} --quiet --colmap /nonexistent)
   add_test(NAME BundleAdjustmentApp.OutputNeedsColmap
            COMMAND ${expect} 2 "--output needs --colmap" ${app} --quiet --output x)
+  # --output-bal: the adjusted problem, read back, has the cost the solve ended at.
+  add_test(NAME BundleAdjustmentApp.OutputBalReadsBackAtTheFinalCost
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/output_bal_roundtrip.sh ${app}
+                   ${CMAKE_CURRENT_BINARY_DIR}/output-bal)
+  add_test(NAME BundleAdjustmentApp.OutputBalFolderCheckedFirst
+           COMMAND ${expect} 2 "--output-bal: the folder /nonexistent does not exist" ${app}
+                   --quiet --output-bal /nonexistent/x.txt)
   add_test(NAME BundleAdjustmentApp.SyntheticSolves
            COMMAND ${expect} 0 "termination +CONVERGENCE" ${app} --quiet --points quaternion
                    --synthetic-points 60 --max-iterations 30
