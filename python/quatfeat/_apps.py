@@ -75,7 +75,8 @@ def bundle_adjust(bal_path: "str | os.PathLike[str] | None" = None, points: str 
     RMS errors, iterations, timings, cheirality counts; for COLMAP also the ids of the points
     written at infinity). Options are the app's flags, e.g. max_iterations=20,
     solver="dense_schur", perturb_depth=0.5, fix_cameras=True; files (json=, csv=,
-    points_csv=, output_bal=, plot=) are written only when asked for. Needs a quatfeat built with Ceres."""
+    points_csv=, output_bal=, plot=) are written only when asked for. Needs a quatfeat built
+    with Ceres."""
     if "bundle_adjust" not in _quatfeat._apps:
         raise RuntimeError("this quatfeat was built without Ceres: bundle_adjust is not available")
     return _run("bundle_adjust", {"bal": bal_path, "points": points, **options})
