@@ -126,10 +126,12 @@ std::optional<FQ> checkTransform(const FQ& f, const Matrix3& R, const Vector3& p
   if (np > big / 4) return std::nullopt;
   require(isUnit(g.coeffs()), "transform is finite and unit");
   require(J_g_pose.allFinite(), "transform's pose Jacobian is finite");
-  Eigen::Matrix<long double, 4, 1> tf;
-  tf.head<3>() = R.template cast<long double>() *
-                 (f.vec().template cast<long double>() - f.w() * p.template cast<long double>());
-  tf(3) = f.w();
+  // The bound uses s = |T f| as transform() computes it, in Scalar: v - b p can cancel to
+  // far less in Scalar than in long double, and it is that s the Jacobian divides by.
+  Eigen::Matrix<Scalar, 4, 1> tf_s;
+  tf_s.template head<3>() = R * (f.vec() - f.w() * p);
+  tf_s(3) = f.w();
+  const Eigen::Matrix<long double, 4, 1> tf = tf_s.template cast<long double>();
   if (2 * (1 + np) / std::sqrt(tf.squaredNorm()) < big / 16) {
     require(J_g_f.allFinite(), "transform's feature Jacobian is finite");
   }
