@@ -87,6 +87,7 @@ SolveOptions benchmarkSolveOptions(const BenchmarkOptions& options, PointModel p
   o.hold_at_infinity = options.hold_at_infinity;
   o.keep_in_front = options.keep_in_front;
   o.max_iterations = options.max_iterations;
+  o.tolerances = options.tolerances;
   o.threads = options.threads;
   o.loss = options.loss;
   o.loss_scale = options.loss_scale;
@@ -127,6 +128,7 @@ void validate(const BenchmarkOptions& options) {
     throw std::invalid_argument("seeds must be in 1..1000");
   }
   if (options.max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
+  validate(options.tolerances);
   if (options.threads < 1) throw std::invalid_argument("threads must be >= 1");
   const std::vector<std::string>& losses = lossNames();
   if (std::find(losses.begin(), losses.end(), options.loss) == losses.end()) {
@@ -351,6 +353,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["modes"] = nlohmann::json::array();
   for (const BenchmarkMode m : o.modes) j["modes"].push_back(toString(m));
   j["max_iterations"] = o.max_iterations;
+  writeTolerances(o.tolerances, &j);
   j["seeds"] = o.seeds;
   j["seed"] = o.seed;
   j["threads"] = o.threads;

@@ -50,6 +50,8 @@ struct BenchmarkOptions {
   int seeds = 10;  // perturbations per cell, seeded seed, seed + 1, ...
   std::uint32_t seed = 1;
   int max_iterations = 100;
+  /// SolveOptions::tolerances of every solve.
+  StopTolerances tolerances;
   int threads = 2;
   Cheirality cheirality = Cheirality::kEnforce;
   /// SolveOptions::structure_first of every solve: each point re-triangulated linearly

@@ -170,11 +170,12 @@ std::string num(double v, const char* fmt = "%.6e") { return format(fmt, v); }
 
 void writeTraceCsv(const std::string& path, const ba::SolveReport& r) {
   std::ofstream out = output::openForWriting(path);
-  out << "iteration,cost,gradient_max_norm,step_norm,cumulative_seconds,step_accepted\n";
+  out << "iteration,cost,gradient_max_norm,step_norm,cumulative_seconds,step_accepted,"
+         "trust_region_radius\n";
   for (const auto& it : r.trace) {
     out << it.iteration << ',' << num(it.cost, "%.17g") << ',' << num(it.gradient_max_norm, "%.6g")
         << ',' << num(it.step_norm, "%.6g") << ',' << num(it.cumulative_seconds, "%.6f") << ','
-        << (it.step_accepted ? 1 : 0) << '\n';
+        << (it.step_accepted ? 1 : 0) << ',' << num(it.trust_region_radius, "%.6g") << '\n';
   }
   output::finishWriting(out, path);
 }
@@ -324,6 +325,7 @@ nlohmann::json summaryJson(const Options& f, const Input& in, const Solved& s) {
   j["threads"] = f.solve.threads;
   j["loss"] = f.solve.loss;
   j["max_iterations"] = f.solve.max_iterations;
+  ba::writeTolerances(f.solve.tolerances, &j);
   j["perturb_depth"] = f.perturb_depth ? nlohmann::json(*f.perturb_depth) : nlohmann::json();
   j["fix_cameras"] = f.solve.fix_cameras;
   j["seed"] = f.seed;

@@ -15,6 +15,7 @@
 #include <atomic>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <ceres/ceres.h>
@@ -47,7 +48,8 @@ class TraceCallback final : public ceres::IterationCallback {
         seconds_offset_(seconds_offset) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     trace_->push_back({s.iteration + iteration_offset_, s.cost, s.gradient_max_norm, s.step_norm,
-                       s.cumulative_time_in_seconds + seconds_offset_, s.step_is_successful});
+                       s.cumulative_time_in_seconds + seconds_offset_, s.step_is_successful,
+                       s.trust_region_radius});
     if (s.iteration == 0) cpu_at_start_ = std::clock();
     if (*hook_ && s.iteration > 0) (*hook_)(s.iteration + iteration_offset_, s.cost);
     return ceres::SOLVER_CONTINUE;
@@ -62,6 +64,12 @@ class TraceCallback final : public ceres::IterationCallback {
   int iteration_offset_;
   double seconds_offset_;
 };
+
+void setTolerances(const StopTolerances& t, ceres::Solver::Options* options) {
+  options->function_tolerance = t.function;
+  options->gradient_tolerance = t.gradient;
+  options->parameter_tolerance = t.parameter;
+}
 
 std::unique_ptr<ceres::LossFunction> makeLoss(const std::string& name, double scale) {
   if (name == "none") return nullptr;
@@ -640,10 +648,10 @@ ceres::LinearSolverType parseLinearSolver(const std::string& name) {
 
 // Joint Levenberg-Marquardt over all cameras and points (one trust region). `report` gets
 // the solve's figures; a resumed solve (the repair round) passes the iterations and seconds
-// of the solves before it.
+// of the solves before it, and the trust-region radius they ended with (0: Ceres' default).
 void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& options,
                 ceres::LossFunction* loss, SolveReport* report, int iteration_offset = 0,
-                double seconds_offset = 0.0) {
+                double seconds_offset = 0.0, double initial_radius = 0.0) {
   const ceres::LinearSolverType linear_solver = parseLinearSolver(options.linear_solver);
   PointManifolds manifolds(options);
   SharedIntrinsics intrinsics(*problem, options);
@@ -708,11 +716,9 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
     solver_options.linear_solver_ordering = ordering;
   }
   solver_options.max_num_iterations = options.max_iterations;
-  if (options.run_all_iterations) {
-    solver_options.function_tolerance = 0.0;
-    solver_options.gradient_tolerance = 0.0;
-    solver_options.parameter_tolerance = 0.0;
-  }
+  if (initial_radius > 0.0) solver_options.initial_trust_region_radius = initial_radius;
+  setTolerances(options.run_all_iterations ? StopTolerances{0.0, 0.0, 0.0} : options.tolerances,
+                &solver_options);
   solver_options.num_threads = options.threads;
   solver_options.minimizer_progress_to_stdout = options.verbose;
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
@@ -800,6 +806,7 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       ceres::Solver::Options so;
       so.linear_solver_type = ceres::DENSE_QR;
       so.max_num_iterations = options.max_iterations;
+      setTolerances(options.tolerances, &so);
       so.logging_type = ceres::SILENT;
       ceres::Solver::Summary summary;
       ceres::Solve(so, &local, &summary);
@@ -909,8 +916,17 @@ void repairRounds(BalProblem* problem, const SolveOptions& options, ceres::LossF
     SolveOptions resumed = options;
     resumed.max_iterations = left;
     SolveReport next;
+    // The resumed solve starts from the trust region the last one ended with when that is
+    // smaller than Ceres' initial one: from the larger radius its first steps would be the
+    // ones the solve before it has already rejected, each a linear solve (seed 7301: 6 of 6
+    // per resume). A larger end radius is not carried over: the refined points are a new
+    // start for the trust region too.
     const double seconds = report->trace.empty() ? 0.0 : report->trace.back().cumulative_seconds;
-    solveJoint(problem, &points, resumed, loss, &next, report->iterations, seconds);
+    const double radius = report->trace.empty()
+                              ? 0.0
+                              : std::min(report->trace.back().trust_region_radius,
+                                         ceres::Solver::Options().initial_trust_region_radius);
+    solveJoint(problem, &points, resumed, loss, &next, report->iterations, seconds, radius);
     fromPointBlocks(points, problem);
     const int total = report->iterations + next.iterations;
     if (total > 0) {
@@ -943,8 +959,20 @@ int progressUnits(const BalProblem& problem, const SolveOptions& options) {
              : options.max_iterations;
 }
 
+void validate(const StopTolerances& tolerances) {
+  const std::pair<const char*, double> named[] = {{"function_tolerance", tolerances.function},
+                                                  {"gradient_tolerance", tolerances.gradient},
+                                                  {"parameter_tolerance", tolerances.parameter}};
+  for (const auto& [name, value] : named) {
+    if (!(std::isfinite(value) && value >= 0.0)) {
+      throw std::invalid_argument(std::string(name) + " must be finite and >= 0");
+    }
+  }
+}
+
 SolveReport solveBundleAdjustment(BalProblem* problem, const SolveOptions& options) {
   if (options.threads < 1) throw std::invalid_argument("threads must be >= 1");
+  validate(options.tolerances);
   if (options.max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
   if (!(options.loss_scale > 0.0 && std::isfinite(options.loss_scale))) {
     throw std::invalid_argument("loss_scale must be finite and > 0");

@@ -47,6 +47,21 @@ const std::vector<std::string>& structureSolverNames();
 const std::vector<std::string>& linearSolverNames();
 const std::vector<std::string>& lossNames();
 
+/// Ceres' stopping tests of every solve (ceres::Solver::Options; the defaults are Ceres'):
+/// the relative cost change of a step, the gradient's max norm after projection, and the step
+/// norm relative to the parameters' norm |x|. The last one depends on the parameterization:
+/// Cartesian points far away (or the Cartesian model's stand-ins for points at infinity,
+/// kInfinitySurrogateDistance along their direction) make |x| large and a long step "small";
+/// unit quaternions keep |x| at the cameras' scale. 0 switches a test off. Each must be
+/// finite and >= 0 (solveBundleAdjustment throws std::invalid_argument otherwise).
+struct StopTolerances {
+  double function = 1e-6;
+  double gradient = 1e-10;
+  double parameter = 1e-8;
+};
+/// Throws std::invalid_argument naming the first tolerance that is not finite and >= 0.
+void validate(const StopTolerances& tolerances);
+
 struct SolveOptions {
   PointModel points = PointModel::kQuaternion;
   JacobianMode jacobians = JacobianMode::kAnalytic;
@@ -89,8 +104,10 @@ struct SolveOptions {
   std::vector<int> intrinsics_group;
   std::vector<std::array<bool, 3>> refined_intrinsics;
   int max_iterations = 50;
-  /// Joint solves: Ceres' function, gradient and parameter tolerances set to 0, so that
-  /// the solve runs all max_iterations (measureIterationCost compares models so).
+  StopTolerances tolerances;
+  /// Joint solves: Ceres' function, gradient and parameter tolerances set to 0 whatever
+  /// `tolerances` says, so that the solve runs all max_iterations (measureIterationCost
+  /// compares models so).
   bool run_all_iterations = false;
   int threads = 1;
   std::string linear_solver = "sparse_schur";
@@ -111,6 +128,9 @@ struct IterationRecord {
   double step_norm = 0.0;
   double cumulative_seconds = 0.0;
   bool step_accepted = false;
+  /// Ceres' trust-region radius after the iteration (the next step's; 1 / mu of
+  /// Levenberg-Marquardt).
+  double trust_region_radius = 0.0;
 };
 
 /// What a solve did. The member names are the JSON names of every report that writes them

@@ -90,6 +90,12 @@ nlohmann::json reportJson(const SolveReport& report) {
   return j;
 }
 
+void writeTolerances(const StopTolerances& tolerances, nlohmann::json* json) {
+  (*json)["function_tolerance"] = tolerances.function;
+  (*json)["gradient_tolerance"] = tolerances.gradient;
+  (*json)["parameter_tolerance"] = tolerances.parameter;
+}
+
 void printReportRow(std::ostream& out, const std::string& label, const std::string& value) {
   out << format("  %-36s %s\n", label.c_str(), value.c_str());
 }

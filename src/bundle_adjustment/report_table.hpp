@@ -31,6 +31,11 @@ std::vector<ReportItem> reportItems(const SolveReport& report);
 /// reportItems() as one JSON object, {key: value}.
 nlohmann::json reportJson(const SolveReport& report);
 
+/// The stopping tolerances as `function_tolerance`, `gradient_tolerance` and
+/// `parameter_tolerance` of *json (the options of quatfeat-bundle-adjust's and
+/// quatfeat-ba-benchmark's JSON).
+void writeTolerances(const StopTolerances& tolerances, nlohmann::json* json);
+
 /// One row of a text report: the label left-aligned in 36 characters, then the value.
 void printReportRow(std::ostream& out, const std::string& label, const std::string& value);
 

@@ -4,6 +4,8 @@
 // come from the enums' tables (bundle_adjuster.hpp).
 #pragma once
 
+#include <limits>
+
 #include <CLI/CLI.hpp>
 
 #include "bundle_adjustment/bundle_adjuster.hpp"
@@ -34,6 +36,21 @@ void addSolveModeFlags(CLI::App& app, Options* o) {
   apps::addOnOff(app, "--hold-at-infinity", &o->hold_at_infinity,
                  "with --cheirality enforce and quaternion or inverse-depth points: hold points "
                  "at infinity while their cost pushes outward (the active set)");
+  const double any = std::numeric_limits<double>::max();
+  app.add_option("--function-tolerance", o->tolerances.function,
+                 "stop when a step changes the cost by at most this fraction of it (Ceres; 0: "
+                 "never)")
+      ->check(apps::finiteRange(0.0, any))
+      ->capture_default_str();
+  app.add_option("--gradient-tolerance", o->tolerances.gradient,
+                 "stop when the projected gradient's max norm is at most this (Ceres; 0: never)")
+      ->check(apps::finiteRange(0.0, any))
+      ->capture_default_str();
+  app.add_option("--parameter-tolerance", o->tolerances.parameter,
+                 "stop when a step is at most this fraction of the parameters' norm (Ceres; "
+                 "0: never; far Cartesian points make that norm large)")
+      ->check(apps::finiteRange(0.0, any))
+      ->capture_default_str();
   app.add_option("--threads", o->threads, "Ceres threads")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

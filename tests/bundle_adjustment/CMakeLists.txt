@@ -38,6 +38,8 @@ if(TARGET quatfeat-bundle-adjust)
            COMMAND ${expect} 2 "/nonexistent/x.txt: cannot open" ${app} --quiet --bal /nonexistent/x.txt)
   add_test(NAME BundleAdjustmentApp.OutOfRangeFlag
            COMMAND ${expect} 2 "threads" ${app} --threads 0)
+  add_test(NAME BundleAdjustmentApp.NegativeToleranceRefused
+           COMMAND ${expect} 2 "--parameter-tolerance" ${app} --parameter-tolerance -1e-8)
   add_test(NAME BundleAdjustmentApp.UnknownStructureSolver
            COMMAND ${expect} 2 "--structure-solver: bogus" ${app} --quiet --fix-cameras
                    --structure-solver bogus)

@@ -2,12 +2,14 @@
 // models; few iterations, so the tests stay fast.
 #include "bundle_adjustment/bundle_adjuster.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <ceres/solver.h>
 #include <gtest/gtest.h>
 
 #include "bal_test_data.hpp"
@@ -138,10 +140,68 @@ TEST(BundleAdjustmentSolve, RejectsBadOptions) {
   o.loss = "huber";
   o.loss_scale = 0.0;
   EXPECT_THROW(solveBundleAdjustment(&p, o), std::invalid_argument);
+  for (const double bad : {-1e-9, std::nan(""), HUGE_VAL}) {
+    for (double StopTolerances::*t :
+         {&StopTolerances::function, &StopTolerances::gradient, &StopTolerances::parameter}) {
+      o = SolveOptions();
+      o.tolerances.*t = bad;
+      EXPECT_THROW(solveBundleAdjustment(&p, o), std::invalid_argument);
+    }
+  }
   EXPECT_THROW(parsePointModel("polar"), std::invalid_argument);
   EXPECT_THROW(parseCheirality("maybe"), std::invalid_argument);
   EXPECT_EQ(parsePointModel("inverse_depth"), PointModel::kInverseDepth);
   EXPECT_EQ(parseCheirality("ignore"), Cheirality::kIgnore);
+}
+
+// The stopping tolerances are Ceres' by default and reach both kinds of solve: a function
+// tolerance of 1/2 stops a joint solve at its first step and shortens the per-point solves;
+// a parameter tolerance of 1 (the step as long as the parameters) stops the first step too,
+// with its own message; 0 (never) lets the solve run on.
+TEST(BundleAdjustmentSolve, StopTolerancesAreCeresDefaultsAndReachEverySolve) {
+  const ceres::Solver::Options ceres_defaults;
+  const StopTolerances defaults;
+  EXPECT_EQ(defaults.function, ceres_defaults.function_tolerance);
+  EXPECT_EQ(defaults.gradient, ceres_defaults.gradient_tolerance);
+  EXPECT_EQ(defaults.parameter, ceres_defaults.parameter_tolerance);
+
+  const BalProblem start = makeSyntheticProblem(6, 200, 0.5, 3);
+  SolveOptions o;
+  o.points = PointModel::kQuaternion;
+  o.max_iterations = 30;
+  const auto solve = [&start](const SolveOptions& options) {
+    BalProblem p = start;
+    return solveBundleAdjustment(&p, options);
+  };
+  const SolveReport ordinary = solve(o);
+  ASSERT_GT(ordinary.iterations, 2);
+  o.tolerances.function = 0.5;
+  const SolveReport coarse = solve(o);
+  EXPECT_LE(coarse.iterations, 1);
+  EXPECT_NE(coarse.message.find("Function tolerance"), std::string::npos) << coarse.message;
+  o.tolerances = StopTolerances();
+  o.tolerances.parameter = 1.0;
+  const SolveReport long_steps = solve(o);
+  EXPECT_LT(long_steps.iterations, ordinary.iterations);
+  EXPECT_NE(long_steps.message.find("Parameter tolerance"), std::string::npos)
+      << long_steps.message;
+  o.tolerances = StopTolerances{0.0, 0.0, 0.0};
+  const SolveReport never = solve(o);
+  EXPECT_EQ(never.iterations, o.max_iterations);
+
+  o = SolveOptions();
+  o.fix_cameras = true;  // per-point solves, from points moved off their optimum
+  o.structure_first = false;
+  const auto solve_moved = [&start](const SolveOptions& options) {
+    BalProblem p = start;
+    perturbDepth(&p, 3.0, 5);
+    return solveBundleAdjustment(&p, options);
+  };
+  const SolveReport per_point = solve_moved(o);
+  ASSERT_GT(per_point.mean_point_iterations, 2.0);
+  o.tolerances.function = 0.5;
+  const SolveReport per_point_coarse = solve_moved(o);
+  EXPECT_LT(per_point_coarse.mean_point_iterations, per_point.mean_point_iterations);
 }
 
 // problem-49-7776-pre: far points that an unconstrained homogeneous solve sends through
@@ -336,11 +396,21 @@ TEST(BundleAdjustmentRepair, ResumesAJointSolveThatLeftPointsOnASlope) {
   EXPECT_LE(r.iterations, o.max_iterations);
   EXPECT_EQ(r.observations_turned_behind, 0);
   EXPECT_EQ(u.observations_turned_behind, 0);
-  // The trace runs on through the resumed solve.
+  // The trace runs on through the resumed solve, which starts (its iteration 0 repeats the
+  // last iteration's number) from the trust-region radius the solve before it ended with, or
+  // from Ceres' initial one if that is smaller.
+  const double initial_radius = ceres::Solver::Options().initial_trust_region_radius;
+  int resumed = 0;
   for (std::size_t i = 1; i < r.trace.size(); ++i) {
     EXPECT_GE(r.trace[i].iteration, r.trace[i - 1].iteration);
     EXPECT_GE(r.trace[i].cumulative_seconds, r.trace[i - 1].cumulative_seconds);
+    EXPECT_GT(r.trace[i].trust_region_radius, 0.0);
+    if (r.trace[i].iteration != r.trace[i - 1].iteration) continue;
+    ++resumed;
+    EXPECT_EQ(r.trace[i].trust_region_radius,
+              std::min(r.trace[i - 1].trust_region_radius, initial_radius));
   }
+  EXPECT_EQ(resumed, r.repair_rounds);
   EXPECT_EQ(r.trace.back().iteration, r.iterations);
 }
 
