@@ -23,6 +23,10 @@ namespace {
 // The depth sweep's exponents: depth = baseline 10^(i/4), i in [kSweepFirst, kSweepLast].
 constexpr int kSweepFirst = -4;
 constexpr int kSweepLast = 20;
+// The pass puts no point nearer to the centre of one of its cameras than this fraction of
+// the widest distance from its first camera to another (a tenth of the sweep's nearest
+// depth; see outOfBounds).
+constexpr double kNearestFraction = 0.01;
 
 // The cameras of a problem with their rotations computed once: the pass evaluates every
 // observation at some eighty positions of its point, and BalCamera computes R = Exp(omega)
@@ -31,8 +35,10 @@ class PosedCameras {
  public:
   explicit PosedCameras(const BalProblem& problem) : problem_(problem) {
     R_.reserve(static_cast<std::size_t>(problem.numCameras()));
+    centres_.reserve(static_cast<std::size_t>(problem.numCameras()));
     for (int i = 0; i < problem.numCameras(); ++i) {
       R_.push_back(BalCamera(problem.camera(i)).rotation());
+      centres_.push_back(BalCamera(problem.camera(i)).centre());
     }
   }
   const BalProblem& problem() const { return problem_; }
@@ -45,6 +51,7 @@ class PosedCameras {
            X(3) * BalCamera(problem_.camera(i)).translation();
   }
   const Eigen::Matrix3d& rotation(int i) const { return R_[static_cast<std::size_t>(i)]; }
+  const Eigen::Vector3d& centre(int i) const { return centres_[static_cast<std::size_t>(i)]; }
   // BalCamera::inFront of camera i, from its camera point P of X (weight w).
   static bool inFront(const Eigen::Vector3d& P, double w) {
     Eigen::Vector4d X_C;
@@ -56,6 +63,7 @@ class PosedCameras {
  private:
   const BalProblem& problem_;
   std::vector<Eigen::Matrix3d> R_;
+  std::vector<Eigen::Vector3d> centres_;
 };
 
 // Which of a point's observations (the same order) have X in front of their camera, into
@@ -68,14 +76,34 @@ void sidesOf(const PosedCameras& cameras, const std::vector<int>& observations,
   }
 }
 
-// Whether X is behind (or on the principal plane of) a camera among `observations` that had
-// the point in front (`front`, from sidesOf at the position it would move from).
-bool turnsAnyBehind(const PosedCameras& cameras, const std::vector<int>& observations,
-                    const std::vector<char>& front, const Eigen::Vector4d& X) {
+// The distance below which the pass keeps one point (its `observations`) from the centre of
+// each of its cameras: kNearestFraction times the widest distance from the first camera's
+// centre to another's (0 when they coincide).
+double nearestAllowed(const PosedCameras& cameras, const std::vector<int>& observations) {
+  const Eigen::Vector3d& c = cameras.centre(cameras.observation(observations.front()).camera);
+  double widest = 0.0;
+  for (const int k : observations) {
+    widest = std::max(widest, (cameras.centre(cameras.observation(k).camera) - c).norm());
+  }
+  return std::isfinite(widest) ? kNearestFraction * widest : 0.0;
+}
+
+// Where the pass may not put a point: behind (or on the principal plane of) a camera among
+// `observations` that had it in front (`front`, from sidesOf at the position it would move
+// from), or nearer than `nearest` to the centre of one of those cameras (a finite X). A point
+// on a camera's centre, along its ray, fits that camera's observation exactly whatever it is,
+// an outlier's too; the refinement can slide a point there (on a generated problem of 1.0e6
+// observations it put 59 within 1e-4 m of a camera, the nearest 3.8e-8 m), and the solve's
+// Jacobian of that observation, about f |P| / P_z^2, is then large enough (1e9-1e10 against
+// 1e4 typically) that Ceres' Jacobi scaling freezes the camera's pose.
+bool outOfBounds(const PosedCameras& cameras, const std::vector<int>& observations,
+                 const std::vector<char>& front, double nearest, const Eigen::Vector4d& X) {
+  const bool finite = X(3) != 0.0;
+  const Eigen::Vector3d p = finite ? Eigen::Vector3d(X.head<3>() / X(3)) : Eigen::Vector3d::Zero();
   for (std::size_t n = 0; n < observations.size(); ++n) {
-    if (front[n] != 0 && !cameras.inFront(cameras.observation(observations[n]).camera, X)) {
-      return true;
-    }
+    const int camera = cameras.observation(observations[n]).camera;
+    if (front[n] != 0 && !cameras.inFront(camera, X)) return true;
+    if (finite && (p - cameras.centre(camera)).norm() < nearest) return true;
   }
   return false;
 }
@@ -174,8 +202,8 @@ constexpr std::size_t kSweptRays = 3;
 // lambda grows. Returns the cost at *X, which is never above `cost` (the cost at *X on entry).
 // `front` is a buffer for the sides at `from`.
 double refinePoint(const PosedCameras& cameras, const std::vector<int>& observations,
-                   const Eigen::Vector4d& from, const ceres::LossFunction* loss, Eigen::Vector4d* X,
-                   double cost, std::vector<char>* front_buffer) {
+                   const Eigen::Vector4d& from, const ceres::LossFunction* loss, double nearest,
+                   Eigen::Vector4d* X, double cost, std::vector<char>* front_buffer) {
   const FeatureQuaternionManifold chart;
   sidesOf(cameras, observations, from, front_buffer);
   const std::vector<char>& front = *front_buffer;
@@ -217,7 +245,7 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
       Eigen::Vector3d delta = A.ldlt().solve(-g);
       Eigen::Vector4d trial;
       bool feasible = delta.allFinite() && chart.Plus(x.data(), delta.data(), trial.data()) &&
-                      !turnsAnyBehind(cameras, observations, front, trial);
+                      !outOfBounds(cameras, observations, front, nearest, trial);
       if (!feasible && x(3) == 0.0) {
         // A point at infinity whose step would pass through it (to the far side of its
         // cameras) is held there, as the solve's active set holds it: the step solves the
@@ -231,7 +259,7 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
         if (feasible) {
           trial(3) = 0.0;
           trial.normalize();
-          feasible = !turnsAnyBehind(cameras, observations, front, trial);
+          feasible = !outOfBounds(cameras, observations, front, nearest, trial);
         }
       }
       if (!feasible) {
@@ -266,14 +294,15 @@ double refinePoint(const PosedCameras& cameras, const std::vector<int>& observat
 // `front` is refinePoint's buffer.
 void refineBasin(const PosedCameras& cameras, const std::vector<int>& observations,
                  const std::vector<char>& start_front, const ceres::LossFunction* loss,
-                 bool bring_in_front, Eigen::Vector4d* X, Score* score, std::vector<char>* front) {
+                 bool bring_in_front, double nearest, Eigen::Vector4d* X, Score* score,
+                 std::vector<char>* front) {
   const Eigen::Vector4d from = *X;
-  refinePoint(cameras, observations, from, loss, X, score->cost, front);
+  refinePoint(cameras, observations, from, loss, nearest, X, score->cost, front);
   *score = scoreOf(cameras, observations, *X, loss, bring_in_front);
   if ((*X)(3) == 0.0) return;
   const Eigen::Vector3d d = ((*X)(3) < 0.0 ? -1.0 : 1.0) * X->head<3>().normalized();
   const Eigen::Vector4d far(d.x(), d.y(), d.z(), 0.0);
-  if (!d.allFinite() || turnsAnyBehind(cameras, observations, start_front, far)) return;
+  if (!d.allFinite() || outOfBounds(cameras, observations, start_front, nearest, far)) return;
   const Score far_score = scoreOf(cameras, observations, far, loss, bring_in_front);
   if (far_score <= *score) {
     *X = far;
@@ -408,6 +437,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
         sidesOf(cameras, obs, start, &sides.start);
         const std::vector<char>& start_front = sides.start;
+        const double nearest = nearestAllowed(cameras, obs);
         // The candidates: the linear triangulation; the point at infinity along the mean
         // observed ray (a far point whose triangulation the camera errors have thrown among the
         // cameras fits its rays far better there, and the solve brings it in from infinity);
@@ -427,7 +457,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         scores.assign(candidates.size(), Score{});
         for (std::size_t i = 0; i < candidates.size(); ++i) {
           const std::optional<Eigen::Vector4d>& X = candidates[i];
-          if (X && !turnsAnyBehind(cameras, obs, start_front, *X)) {
+          if (X && !outOfBounds(cameras, obs, start_front, nearest, *X)) {
             scores[i] = scoreOf(cameras, obs, *X, loss, bring_in_front);
           }
         }
@@ -461,7 +491,8 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
           Eigen::Vector4d X = basin.X;
           Score score = basin.score;
           if (at_infinity && (basin.own || refined_others++ < kRefinedBasins)) {
-            refineBasin(cameras, obs, start_front, loss, bring_in_front, &X, &score, &sides.front);
+            refineBasin(cameras, obs, start_front, loss, bring_in_front, nearest, &X, &score,
+                        &sides.front);
           }
           if (clearlyBetter(score, best)) {
             best = score;
@@ -485,7 +516,8 @@ double polishPoints(BalProblem* problem, const ceres::LossFunction* loss, bool b
         Eigen::Vector4d X = start;
         Score score = start_score;
         sidesOf(cameras, obs, start, &sides.start);
-        refineBasin(cameras, obs, sides.start, loss, bring_in_front, &X, &score, &sides.front);
+        refineBasin(cameras, obs, sides.start, loss, bring_in_front, nearestAllowed(cameras, obs),
+                    &X, &score, &sides.front);
         if (!clearlyBetter(score, start_score)) return false;
         problem->points[j] = X;
         gain[j] = start_score.cost - score.cost;

@@ -40,10 +40,13 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
 /// distance from that observation's camera to another observing camera's (a coarse search
 /// over the depth that a far point's DLT cannot make). A candidate is discarded when it
 /// would put the point behind a camera that observes it in front at the start (it may bring
-/// it in front of one it was behind). Positions rank by the number of the point's
-/// observations that have it behind their camera (with `bring_in_front`; otherwise not at
-/// all), then by the cost 0.5 sum rho(|r|^2) (rho the `loss`, or none). The three best of
-/// the start, the triangulation, infinity and each sweep depth that ranks above both its
+/// it in front of one it was behind), or a finite point nearer to the centre of one of its
+/// cameras than 1% of the widest distance from its first camera to another (the refinement
+/// and polishPoints keep that bound too: on a camera's centre a point fits an outlier pixel of
+/// that camera exactly, and the solve's Jacobian there freezes the camera). Positions rank by the
+/// number of the point's observations that have it behind their camera (with `bring_in_front`;
+/// otherwise not at all), then by the cost 0.5 sum rho(|r|^2) (rho the `loss`, or none). The three
+/// best of the start, the triangulation, infinity and each sweep depth that ranks above both its
 /// neighbours are refined by Levenberg-Marquardt on the point alone (no step turning a
 /// camera behind that has the point in front), and the best result replaces the start when
 /// it ranks above it beyond rounding; a refined result that ranks no worse at infinity in its

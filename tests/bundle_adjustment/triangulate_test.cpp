@@ -459,6 +459,42 @@ TEST(BundleAdjustmentRetriangulate, KeepsTheBestDepthAlongTheFirstRayUnderAnOutl
   EXPECT_LE((X.head<3>() / X(3) - truth.head<3>()).norm(), 0.05);
 }
 
+TEST(BundleAdjustmentRetriangulate, KeepsAPointOffTheCentreOfItsCameras) {
+  // Camera 1 stands 1 m behind camera 0 on its axis (both unrotated, looking down -z); the
+  // point lies 50 m ahead on that axis, and camera 0's pixel is an outlier (100, 50) px off.
+  // Along camera 0's ray through that pixel a point fits camera 0 exactly, and camera 1 sees
+  // it within 500 |d| 0.2 px of its observation at depth d: the cost falls to 0 as the point
+  // slides onto camera 0's centre. The pass keeps every point at least kNearestFraction = 1%
+  // of the widest distance between its cameras (1 cm here) from each of them.
+  BalProblem problem;
+  for (const double z : {0.0, 1.0}) {
+    const std::vector<double> c = balCamera({0.0, 0.0, z}, 500.0, 0.0, 0.0);
+    problem.cameras.insert(problem.cameras.end(), c.begin(), c.end());
+  }
+  problem.points = {Eigen::Vector4d(0.0, 0.0, -50.0, 1.0)};
+  problem.observations = {{0, 0, 100.0, 50.0}, {1, 0, 0.0, 0.0}};
+  const Eigen::Vector3d ray = Eigen::Vector3d(100.0 / 500.0, 50.0 / 500.0, -1.0).normalized();
+  const auto on_ray = [&ray](double depth) { return (depth * ray).homogeneous().eval(); };
+  // The scene is what it is meant to be: nearer to camera 0 is cheaper, all the way in.
+  EXPECT_LT(huberCost(problem, 0, on_ray(1e-6)), huberCost(problem, 0, on_ray(0.01)));
+  EXPECT_LT(huberCost(problem, 0, on_ray(0.01)), huberCost(problem, 0, problem.points[0]));
+
+  const ceres::HuberLoss huber(1.0);
+  for (int threads : {1, 2}) {
+    BalProblem p = problem;
+    retriangulatePoints(&p, &huber, true, true, threads);
+    const Eigen::Vector4d& X = p.points[0];
+    ASSERT_NE(X(3), 0.0);
+    EXPECT_GE((X.head<3>() / X(3)).norm(), 0.01);
+    EXPECT_GE((X.head<3>() / X(3) - Eigen::Vector3d(0.0, 0.0, 1.0)).norm(), 0.01);
+    EXPECT_TRUE(inFront(p.camera(0), X) && inFront(p.camera(1), X));
+    // The repair round's refinement keeps the same distance, from a start beside the bound.
+    p.points[0] = on_ray(0.02);
+    polishPoints(&p, &huber, true, threads, nullptr);
+    EXPECT_GE((p.points[0].head<3>() / p.points[0](3)).norm(), 0.01);
+  }
+}
+
 TEST(BundleAdjustmentRetriangulate, UndoesADepthPerturbation) {
   const BalProblem truth = exactSyntheticProblem(7);
   BalProblem problem = truth;
