@@ -1,7 +1,7 @@
 // The flags quatfeat-bundle-adjust and quatfeat-ba-benchmark share, each written once with
-// one help text: how the solves treat cheirality, the robust loss and the threads. Bound to
-// any options struct with those fields (SolveOptions, BenchmarkOptions), typed: the names
-// come from the enums' tables (bundle_adjuster.hpp).
+// one help text: how the solves treat cheirality, the robust loss, Ceres' stopping tolerances and
+// the threads. Bound to any options struct with those fields (SolveOptions, BenchmarkOptions),
+// typed: the names come from the enums' tables (bundle_adjuster.hpp).
 #pragma once
 
 #include <limits>
