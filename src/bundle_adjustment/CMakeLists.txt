@@ -23,8 +23,8 @@ quatfeat_add_dev_target(quatfeat_bal)
 quatfeat_fuzz_coverage(TARGETS quatfeat_bal)
 
 add_library(quatfeat_bundle_adjustment STATIC
-  benchmark.cpp bundle_adjuster.cpp iteration_cost.cpp report_table.cpp triangulate.cpp
-  stress_problem.cpp
+  benchmark.cpp bundle_adjuster.cpp camera_accuracy.cpp iteration_cost.cpp report_table.cpp
+  triangulate.cpp   stress_problem.cpp
   bundle_adjust_app.cpp ba_benchmark_app.cpp ba_generate_app.cpp colmap_bal.cpp)
 quatfeat_module_includes(quatfeat_bundle_adjustment)
 target_link_libraries(quatfeat_bundle_adjustment

@@ -42,6 +42,10 @@ const CLI::Validator kDepthFactor(
 
 void addFlags(CLI::App& app, Options* o) {
   app.add_option("--bal", o->flags.bal, "BAL problem files (plain text or .bz2)")->required();
+  app.add_option("--truth", o->flags.truth,
+                 "BAL files of the true cameras, one per --bal file in its order "
+                 "(quatfeat-ba-generate --truth): every full-BA run's cameras are scored "
+                 "against them after a similarity alignment");
   ba::BenchmarkOptions& b = o->benchmark;
   addChoices(app, "--points", &b.points, ba::pointModelNames(), ba::parsePointModel, ba::toString,
              "point parameterizations");
@@ -97,6 +101,11 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
   if (const std::optional<int> code = parseArguments(app, args, out, err)) return code;
   try {
     ba::validate(b);
+    if (!f.truth.empty() && f.truth.size() != f.bal.size()) {
+      throw std::invalid_argument("--truth: " + std::to_string(f.truth.size()) + " files for " +
+                                  std::to_string(f.bal.size()) +
+                                  " --bal files (one per problem, in the same order)");
+    }
     if (!f.plot.empty() && f.json.empty()) f.json = f.plot + ".json";
   } catch (const std::exception& e) {
     return reportError(kName, e, err);
@@ -111,7 +120,12 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
   ba::BenchmarkResults results;
   std::vector<ba::IterationCostReport> iteration_costs;
   try {
-    for (const std::string& path : f.bal) problems.push_back({path, ba::readBalFile(path)});
+    for (std::size_t i = 0; i < f.bal.size(); ++i) {
+      problems.push_back({f.bal[i], ba::readBalFile(f.bal[i]), {}});
+      if (f.truth.empty()) continue;
+      problems.back().truth_cameras = ba::readBalFile(f.truth[i]).cameras;
+      ba::checkTruth(problems.back().problem.cameras, problems.back().truth_cameras, f.truth[i]);
+    }
     const int solves = ba::benchmarkSolveCount(static_cast<int>(problems.size()), options);
     Progress progress("ba benchmark", static_cast<std::size_t>(solves), !f.quiet);
     results = ba::runBenchmark(problems, options, [&progress] { progress.advance(); });
@@ -158,6 +172,14 @@ int run(const Options& o, std::ostream& out, nlohmann::json* report, std::ostrea
                  : std::string("the file's start");
       out << format("reference %s: %s from %s, cost %.6e\n", label.c_str(), ba::toString(*r.points),
                     from.c_str(), *r.cost);
+      if (r.accuracy && r.start_accuracy) {
+        out << format(
+            "  cameras against the truth: rotation error %.4f deg (max %.4f), centre error "
+            "%.2e of the spread; the start %.4f deg (max %.4f), %.2e\n",
+            r.accuracy->rotation_error_deg, r.accuracy->rotation_error_max_deg,
+            r.accuracy->centre_error_rel, r.start_accuracy->rotation_error_deg,
+            r.start_accuracy->rotation_error_max_deg, r.start_accuracy->centre_error_rel);
+      }
     } else {
       out << format("reference %s: none\n", label.c_str());
       err << kName << ": " << label << ": every solution moved a point to "

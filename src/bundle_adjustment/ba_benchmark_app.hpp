@@ -22,6 +22,9 @@ inline constexpr const char* kName = "quatfeat-ba-benchmark";
 struct Options {
   struct Flags {
     std::vector<std::string> bal;
+    /// The true cameras of each --bal problem, in the same order (quatfeat-ba-generate's
+    /// --truth files); empty: none.
+    std::vector<std::string> truth;
     std::string json;
     std::string csv;
     std::string plot;

@@ -43,20 +43,29 @@ std::string format(const char* fmt, double value) {
   return buf;
 }
 
+// Whether some run was scored against true cameras (the accuracy columns are shown).
+bool scored(const BenchmarkResults& results) {
+  return std::any_of(results.cells.begin(), results.cells.end(), [](const BenchmarkCell& c) {
+    return std::any_of(c.runs.begin(), c.runs.end(),
+                       [](const BenchmarkRun& r) { return r.accuracy.has_value(); });
+  });
+}
+
 // The rows of the text table (`csv` false) or the CSV, header first.
 std::vector<std::vector<std::string>> tableRows(const BenchmarkResults& results, bool csv) {
   const Cheirality cheirality = results.options.cheirality;
+  const bool accuracy = scored(results);
   BenchmarkCell blank;  // for the header of a table without cells
   blank.runs.resize(1);
   const BenchmarkCell& first = results.cells.empty() ? blank : results.cells.front();
   std::vector<std::vector<std::string>> rows(1);
-  for (const CellItem& item : cellItems(first, summarize(first), cheirality)) {
+  for (const CellItem& item : cellItems(first, summarize(first), cheirality, accuracy)) {
     if (csv ? item.csv.has_value() : item.label != nullptr) {
       rows[0].emplace_back(csv ? item.key : item.label);
     }
   }
   for (const BenchmarkCell& cell : results.cells) {
-    const std::vector<CellItem> items = cellItems(cell, summarize(cell), cheirality);
+    const std::vector<CellItem> items = cellItems(cell, summarize(cell), cheirality, accuracy);
     std::vector<std::string> row;
     for (const CellItem& item : items) {
       if (csv && item.csv) row.push_back(*item.csv);
@@ -165,11 +174,19 @@ CellSummary summarize(const BenchmarkCell& cell) {
       medianOf(cell.runs, [](const BenchmarkRun& r) { return r.behind_camera_final; });
   s.median_points_at_infinity_final =
       medianOf(cell.runs, [](const BenchmarkRun& r) { return r.points_at_infinity_final; });
+  const bool scored = std::all_of(cell.runs.begin(), cell.runs.end(),
+                                  [](const BenchmarkRun& r) { return r.accuracy.has_value(); });
+  if (scored) {
+    s.median_rotation_error_deg =
+        medianOf(cell.runs, [](const BenchmarkRun& r) { return r.accuracy->rotation_error_deg; });
+    s.median_centre_error_rel =
+        medianOf(cell.runs, [](const BenchmarkRun& r) { return r.accuracy->centre_error_rel; });
+  }
   return s;
 }
 
 std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
-                                Cheirality cheirality) {
+                                Cheirality cheirality, bool accuracy) {
   const std::string points = toString(cell.points);
   const std::string mode = toString(cell.mode);
   const auto full = [](double v) { return format("%.17g", v); };
@@ -178,7 +195,13 @@ std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
   nlohmann::json costs = nlohmann::json::array();
   for (const BenchmarkRun& r : cell.runs) costs.push_back(r.final_cost);
   const std::optional<double>& reference = cell.reference_cost;
-  return {
+  const auto optional = [](const std::optional<double>& v, const char* fmt) {
+    return v ? format(fmt, *v) : std::string("-");
+  };
+  const auto optional_csv = [&full](const std::optional<double>& v) {
+    return v ? full(*v) : std::string();
+  };
+  std::vector<CellItem> items = {
       {"bal", "bal", std::filesystem::path(cell.bal).filename().string(), cell.bal, cell.bal},
       {"mode", "mode", mode, mode, mode},
       {"points", "points", points, points, points},
@@ -199,6 +222,7 @@ std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
        seconds_csv(s.median_cpu_seconds_per_iteration), s.median_cpu_seconds_per_iteration},
       {"median_seconds", "median s", seconds(s.median_seconds), seconds_csv(s.median_seconds),
        s.median_seconds},
+
       {"max_points_changed_side", nullptr, "", std::nullopt, s.max_points_changed_side},
       {"max_points_turned_behind", nullptr, "", std::nullopt, s.max_points_turned_behind},
       {"median_behind_camera_final", nullptr, "", std::nullopt, s.median_behind_camera_final},
@@ -206,6 +230,21 @@ std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
        s.median_points_at_infinity_final},
       {"final_costs", nullptr, "", std::nullopt, std::move(costs)},
   };
+  if (accuracy) {
+    // After "median s", the table's last column so far.
+    const auto at = std::find_if(items.begin(), items.end(),
+                                 [](const CellItem& item) {
+                                   return std::string(item.key) == "median_seconds";
+                                 }) +
+                    1;
+    items.insert(
+        at, {{"median_rotation_error_deg", "rot. err. deg",
+              optional(s.median_rotation_error_deg, "%.4f"),
+              optional_csv(s.median_rotation_error_deg), orNull(s.median_rotation_error_deg)},
+             {"median_centre_error_rel", "centre err.", optional(s.median_centre_error_rel, "%.2e"),
+              optional_csv(s.median_centre_error_rel), orNull(s.median_centre_error_rel)}});
+  }
+  return items;
 }
 
 int benchmarkSolveCount(int num_problems, const BenchmarkOptions& options) {
@@ -220,6 +259,9 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
                               const BenchmarkOptions& options,
                               const std::function<void()>& on_solve) {
   validate(options);
+  for (const BenchmarkProblem& p : problems) {
+    if (!p.truth_cameras.empty()) checkTruth(p.problem.cameras, p.truth_cameras, p.name);
+  }
   BenchmarkResults results;
   results.options = options;
   // A run and where it ended (cameras and points; the observations are the problem's).
@@ -230,9 +272,9 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
     std::vector<Eigen::Vector4d> points;
   };
   // seed unset: the problem's own start.
-  const auto solve = [&](const BalProblem& start, PointModel points, BenchmarkMode mode, double K,
-                         std::optional<std::uint32_t> seed) {
-    BalProblem solution = start;
+  const auto solve = [&](const BenchmarkProblem& problem, PointModel points, BenchmarkMode mode,
+                         double K, std::optional<std::uint32_t> seed) {
+    BalProblem solution = problem.problem;
     if (seed) perturbDepth(&solution, K, *seed);
     const SolveReport r =
         solveBundleAdjustment(&solution, benchmarkSolveOptions(options, points, mode));
@@ -243,6 +285,11 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
     run.trace.clear();
     run.trace.shrink_to_fit();
     run.seed = seed;
+    const bool finite =
+        std::all_of(s.cameras.begin(), s.cameras.end(), [](double v) { return std::isfinite(v); });
+    if (mode == BenchmarkMode::kFull && !problem.truth_cameras.empty() && finite) {
+      run.accuracy = cameraAccuracy(s.cameras, problem.truth_cameras);
+    }
     return s;
   };
   const auto solutionOf = [](const Solved& s, const BalProblem& start) {
@@ -279,21 +326,22 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
       // at each K other than 1 (runs[i][0] and runs[i][1 + k * seeds + s]).
       std::vector<std::vector<Solved>> runs(options.points.size());
       for (std::size_t i = 0; i < options.points.size(); ++i) {
-        runs[i].push_back(solve(problem.problem, options.points[i], mode, 1.0, std::nullopt));
+        runs[i].push_back(solve(problem, options.points[i], mode, 1.0, std::nullopt));
       }
       for (std::size_t i = 0; i < options.points.size(); ++i) {
         for (const double K : options.perturb_depths) {
           if (K == 1.0) continue;
           for (int k = 0; k < options.seeds; ++k) {
-            runs[i].push_back(solve(problem.problem, options.points[i], mode, K,
+            runs[i].push_back(solve(problem, options.points[i], mode, K,
                                     options.seed + static_cast<std::uint32_t>(k)));
           }
         }
       }
       // The reference: the best of every run that turned no observation behind (the
       // unperturbed runs first, so that they win ties).
-      BenchmarkReference reference{problem.name, mode, std::nullopt,
-                                   std::nullopt, 1.0,  std::nullopt};
+      BenchmarkReference reference;
+      reference.bal = problem.name;
+      reference.mode = mode;
       const Solved* best = nullptr;
       for (const bool unperturbed : {true, false}) {
         for (std::size_t i = 0; i < options.points.size(); ++i) {
@@ -310,9 +358,13 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
               reference.cost = run.final_cost;
               reference.perturb_depth = s.K;
               reference.seed = run.seed;
+              reference.accuracy = run.accuracy;
             }
           }
         }
+      }
+      if (mode == BenchmarkMode::kFull && !problem.truth_cameras.empty()) {
+        reference.start_accuracy = cameraAccuracy(problem.problem.cameras, problem.truth_cameras);
       }
       results.references.push_back(reference);
       const BalProblem reference_solution =
@@ -370,18 +422,22 @@ nlohmann::json toJson(const BenchmarkResults& results) {
   j["success_floor"] = kSuccessFloor;
   j["references"] = nlohmann::json::array();
   for (const BenchmarkReference& r : results.references) {
-    j["references"].push_back(
-        {{"bal", r.bal},
-         {"mode", toString(r.mode)},
-         {"reference_points", r.points ? nlohmann::json(toString(*r.points)) : nlohmann::json()},
-         {"reference_cost", orNull(r.cost)},
-         {"reference_perturb_depth", r.points ? nlohmann::json(r.perturb_depth) : nlohmann::json()},
-         {"reference_seed", r.seed ? nlohmann::json(*r.seed) : nlohmann::json()}});
+    nlohmann::json entry = {
+        {"bal", r.bal},
+        {"mode", toString(r.mode)},
+        {"reference_points", r.points ? nlohmann::json(toString(*r.points)) : nlohmann::json()},
+        {"reference_cost", orNull(r.cost)},
+        {"reference_perturb_depth", r.points ? nlohmann::json(r.perturb_depth) : nlohmann::json()},
+        {"reference_seed", r.seed ? nlohmann::json(*r.seed) : nlohmann::json()}};
+    writeAccuracy(r.accuracy, "reference_", &entry);
+    writeAccuracy(r.start_accuracy, "start_", &entry);
+    j["references"].push_back(std::move(entry));
   }
   j["results"] = nlohmann::json::array();
+  const bool accuracy = scored(results);
   for (const BenchmarkCell& cell : results.cells) {
     nlohmann::json entry = nlohmann::json::object();
-    for (CellItem& item : cellItems(cell, summarize(cell), o.cheirality)) {
+    for (CellItem& item : cellItems(cell, summarize(cell), o.cheirality, accuracy)) {
       entry[item.key] = std::move(item.value);
     }
     j["results"].push_back(std::move(entry));
@@ -409,6 +465,7 @@ nlohmann::json toJson(const BenchmarkResults& results) {
                      {"final_cost_stray", r.final_cost_stray},
                      {"reference_cost_stray", r.reference_cost_stray},
                      {"strays", std::move(strays)}});
+      writeAccuracy(r.accuracy, "", &failed);
       j["failed_runs"].push_back(std::move(failed));
     }
   }

@@ -15,6 +15,7 @@
 
 #include "bundle_adjustment/bal_problem.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
+#include "bundle_adjustment/camera_accuracy.hpp"
 
 namespace quatfeat::bundle_adjustment {
 
@@ -36,9 +37,13 @@ inline constexpr double kSuccessTolerance = 1e-3;
 inline constexpr double kSuccessFloor = 1e-8;
 
 /// A problem to benchmark; `name` labels it in the results (the path it was read from).
+/// `truth_cameras`, when not empty, are the problem's true cameras (BAL blocks, as many as
+/// the problem's: a generated problem's --truth file); every full-BA run is then scored
+/// against them (cameraAccuracy).
 struct BenchmarkProblem {
   std::string name;
   BalProblem problem;
+  std::vector<double> truth_cameras;
 };
 
 struct BenchmarkOptions {
@@ -110,6 +115,8 @@ struct BenchmarkRun : SolveReport {
   double final_cost_stray = 0.0;
   double reference_cost_stray = 0.0;
   std::vector<StrayPoint> strays;
+  /// The run's cameras against the problem's true cameras: full BA with truth_cameras only.
+  std::optional<CameraAccuracy> accuracy;
 };
 
 /// The reference of one problem and mode: among all its runs (every parameterization, the
@@ -124,6 +131,10 @@ struct BenchmarkReference {
   std::optional<double> cost;
   double perturb_depth = 1.0;         // of the run that set it (1: the problem's start)
   std::optional<std::uint32_t> seed;  // of its perturbation; empty: the problem's start
+  /// With the problem's truth_cameras, in full BA: the reference run's cameras and the
+  /// problem's start cameras against them.
+  std::optional<CameraAccuracy> accuracy;
+  std::optional<CameraAccuracy> start_accuracy;
 };
 
 /// One problem x parameterization x perturbation x mode.
@@ -154,6 +165,9 @@ struct CellSummary {
   int max_points_turned_behind = 0;
   double median_behind_camera_final = 0.0;
   double median_points_at_infinity_final = 0.0;
+  /// Medians of the runs' CameraAccuracy (empty when the runs have none).
+  std::optional<double> median_rotation_error_deg;
+  std::optional<double> median_centre_error_rel;
 };
 
 /// Throws std::invalid_argument for a cell without runs.
@@ -172,8 +186,11 @@ struct CellItem {
 /// The one table of a cell (summary `s` of summarize(cell), `cheirality` the benchmark's
 /// mode), in the order of the text table and the CSV. toJson's results[], writeTable and
 /// writeCsv are written from it, so that each quantity is named and formatted once.
+/// With `accuracy` (some run of the results was scored against true cameras) the items
+/// median_rotation_error_deg and median_centre_error_rel follow median_seconds ("-", empty
+/// and null in cells without them: structure only).
 std::vector<CellItem> cellItems(const BenchmarkCell& cell, const CellSummary& s,
-                                Cheirality cheirality);
+                                Cheirality cheirality, bool accuracy = false);
 
 struct BenchmarkResults {
   BenchmarkOptions options;
@@ -187,8 +204,9 @@ int benchmarkSolveCount(int num_problems, const BenchmarkOptions& options);
 /// Runs the benchmark: per problem and mode first the unperturbed solve of every
 /// parameterization (the reference, and the K == 1 cells when 1 is asked for), then
 /// `seeds` perturbed solves per parameterization and K != 1. Calls on_solve (may be empty)
-/// after every solve. Throws std::invalid_argument for bad options (validate) and passes
-/// on what solveBundleAdjustment throws.
+/// after every solve. Throws std::invalid_argument for bad options (validate) or a problem
+/// whose truth_cameras are not empty and not as many numbers as its cameras (before any
+/// solve), and passes on what solveBundleAdjustment throws.
 BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
                               const BenchmarkOptions& options,
                               const std::function<void()>& on_solve = {});

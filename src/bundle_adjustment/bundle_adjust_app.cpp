@@ -1,5 +1,7 @@
 #include "bundle_adjustment/bundle_adjust_app.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <exception>
 #include <filesystem>
 #include <memory>
@@ -11,6 +13,7 @@
 
 #include "bundle_adjustment/bal_problem.hpp"
 #include "bundle_adjustment/bundle_adjuster.hpp"
+#include "bundle_adjustment/camera_accuracy.hpp"
 #include "bundle_adjustment/colmap_bal.hpp"
 #include "bundle_adjustment/colmap_model.hpp"
 #include "bundle_adjustment/report_table.hpp"
@@ -146,6 +149,10 @@ void addFlags(CLI::App& app, Options* o) {
                  "write the adjusted problem as a BAL file to this path (.bz2: compressed; "
                  "points at infinity far along their direction); any input")
       ->check(outputFile());
+  app.add_option("--truth", o->truth,
+                 "with --bal: a BAL file of the true cameras (quatfeat-ba-generate --truth); the "
+                 "start's and the result's cameras are scored against them after a similarity "
+                 "alignment");
   app.add_flag("--compare-unperturbed", o->compare_unperturbed,
                "with --perturb-depth: also solve from the unperturbed start and report how "
                "many points return to that optimum");
@@ -205,6 +212,7 @@ struct Input {
   ba::BalProblem problem;
   std::string source;  // for the table's first line
   std::optional<ColmapRun> colmap;
+  std::vector<double> truth_cameras;  // --truth's cameras (empty without it)
 };
 
 // A solve: its start (after --perturb-depth), its report and, with --compare-unperturbed,
@@ -212,6 +220,9 @@ struct Input {
 struct Solved {
   ba::BalProblem start;
   ba::SolveReport report;
+  // With --truth: the start's cameras and the result's against the true ones.
+  std::optional<ba::CameraAccuracy> start_accuracy;
+  std::optional<ba::CameraAccuracy> accuracy;
   std::optional<ba::BalProblem> reference;
   std::optional<ba::SolveReport> reference_report;
   double fraction_at_reference = -1.0;
@@ -229,6 +240,10 @@ Input readInput(const Options& f) {
   } else if (!f.bal.empty()) {
     in.problem = ba::readBalFile(f.bal);
     in.source = f.bal;
+    if (!f.truth.empty()) {
+      in.truth_cameras = ba::readBalFile(f.truth).cameras;
+      ba::checkTruth(in.problem.cameras, in.truth_cameras, f.truth);
+    }
   } else {
     in.problem = ba::makeSyntheticProblem(f.synthetic_cameras, f.synthetic_points, f.noise, f.seed);
     in.source = "synthetic (" + std::to_string(f.synthetic_cameras) + " cameras, " +
@@ -262,6 +277,12 @@ Solved solve(const Options& f, Input* in) {
   progress.finish();
   if (s.reference)
     s.fraction_at_reference = ba::fractionOfPointsAt(in->problem, *s.reference, 1e-3);
+  if (!in->truth_cameras.empty()) {
+    s.start_accuracy = ba::cameraAccuracy(s.start.cameras, in->truth_cameras);
+    const bool finite = std::all_of(in->problem.cameras.begin(), in->problem.cameras.end(),
+                                    [](double v) { return std::isfinite(v); });
+    if (finite) s.accuracy = ba::cameraAccuracy(in->problem.cameras, in->truth_cameras);
+  }
   return s;
 }
 
@@ -284,6 +305,17 @@ void printSummary(std::ostream& out, const Options& f, const Input& in, const So
     ba::printReportRow(out, "unperturbed optimum: final cost", num(s.reference_report->final_cost));
     ba::printReportRow(out, "points back at it (1e-3 rel.)",
                        num(100.0 * s.fraction_at_reference, "%.2f%%"));
+  }
+  if (s.start_accuracy) {
+    const auto row = [&out](const char* label, const std::optional<ba::CameraAccuracy>& a) {
+      ba::printReportRow(
+          out, label,
+          a ? format("%.4f deg (max %.4f), centre %.2e, focal %.2e", a->rotation_error_deg,
+                     a->rotation_error_max_deg, a->centre_error_rel, a->focal_error_rel)
+            : std::string("-"));
+    };
+    row("cameras vs truth: start", s.start_accuracy);
+    row("cameras vs truth: adjusted", s.accuracy);
   }
   if (in.colmap) {
     ba::printReportRow(out, "intrinsics", f.refine_intrinsics ? "refined (f, radial)" : "held");
@@ -336,6 +368,11 @@ nlohmann::json summaryJson(const Options& f, const Input& in, const Solved& s) {
     j["reference_final_cost"] = s.reference_report->final_cost;
     j["points_at_reference_fraction"] = s.fraction_at_reference;
   }
+  j["truth"] = orNull(f.truth);
+  if (s.start_accuracy) {
+    ba::writeAccuracy(s.accuracy, "", &j);
+    ba::writeAccuracy(s.start_accuracy, "start_", &j);
+  }
   return j;
 }
 
@@ -365,6 +402,7 @@ std::optional<int> parse(const std::vector<std::string>& args, Options* options,
                                            : "--refine-intrinsics needs --colmap");
   }
   if (options->overwrite && options->output.empty()) return refuse("--overwrite needs --output");
+  if (!options->truth.empty() && options->bal.empty()) return refuse("--truth needs --bal");
   return std::nullopt;
 }
 

@@ -36,6 +36,7 @@ struct Options {
   std::string csv;
   std::string points_csv;
   std::string output_bal;  // the adjusted problem as a BAL file (any input)
+  std::string truth;       // with --bal: a BAL file of the true cameras (scored against)
   std::string plot;
   bool compare_unperturbed = false;
   int synthetic_cameras = 8;

@@ -11,7 +11,8 @@ endif()
 find_package(BZip2 REQUIRED)
 
 quatfeat_add_test(quatfeat_bundle_adjustment_test
-  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp iteration_cost_test.cpp
+  SOURCES bal_problem_test.cpp benchmark_test.cpp bundle_adjuster_test.cpp camera_accuracy_test.cpp
+          iteration_cost_test.cpp
           report_table_test.cpp stress_problem_test.cpp triangulate_test.cpp colmap_bal_test.cpp
           tangential_test.cpp
   LIBS quatfeat_bundle_adjustment BZip2::BZip2)
@@ -36,6 +37,18 @@ if(TARGET quatfeat-bundle-adjust)
   endif()
   add_test(NAME BundleAdjustmentApp.MissingFile
            COMMAND ${expect} 2 "/nonexistent/x.txt: cannot open" ${app} --quiet --bal /nonexistent/x.txt)
+  # --truth: the cameras scored, before and after; refused without --bal or when it does not fit.
+  add_test(NAME BundleAdjustmentApp.TruthScoresTheCameras
+           COMMAND ${expect} 0 "cameras vs truth: start +0.0000 deg \\(max 0.0000\\), centre 0.00e\\+00"
+                   ${app} --quiet --bal ${PROJECT_SOURCE_DIR}/data/bal/dubrovnik-3-7-pre.txt.bz2
+                   --truth ${PROJECT_SOURCE_DIR}/data/bal/dubrovnik-3-7-pre.txt.bz2
+                   --max-iterations 3)
+  add_test(NAME BundleAdjustmentApp.TruthNeedsBal
+           COMMAND ${expect} 2 "--truth needs --bal" ${app} --quiet --truth x.txt)
+  add_test(NAME BundleAdjustmentApp.TruthCameraCount
+           COMMAND ${expect} 2 "problem-49-7776-pre.txt.bz2: the truth has 49 cameras, the problem 3"
+                   ${app} --quiet --bal ${PROJECT_SOURCE_DIR}/data/bal/dubrovnik-3-7-pre.txt.bz2
+                   --truth ${PROJECT_SOURCE_DIR}/data/bal/problem-49-7776-pre.txt.bz2)
   add_test(NAME BundleAdjustmentApp.OutOfRangeFlag
            COMMAND ${expect} 2 "threads" ${app} --threads 0)
   add_test(NAME BundleAdjustmentApp.NegativeToleranceRefused
@@ -122,6 +135,18 @@ if(TARGET quatfeat-ba-benchmark)
                    ${app} --quiet --bal ${sample} --points cartesian quaternion --perturb-depth 1
                    --modes structure --max-iterations 5 --iteration-cost 4
                    --iteration-repetitions 2)
+  # --truth: one file per --bal file, with as many cameras; then the cameras are scored.
+  add_test(NAME BundleAdjustmentBenchmarkApp.TruthFileCount
+           COMMAND ${expect} 2 "--truth: 2 files for 1 --bal files"
+                   ${app} --quiet --bal ${sample} --truth ${sample} ${sample})
+  add_test(NAME BundleAdjustmentBenchmarkApp.TruthCameraCount
+           COMMAND ${expect} 2 "problem-49-7776-pre.txt.bz2: the truth has 49 cameras, the problem 3"
+                   ${app} --quiet --bal ${sample} --perturb-depth 1 --seeds 1
+                   --truth ${PROJECT_SOURCE_DIR}/data/bal/problem-49-7776-pre.txt.bz2)
+  add_test(NAME BundleAdjustmentBenchmarkApp.TruthScoresTheCameras
+           COMMAND ${expect} 0 "^  cameras against the truth: rotation error [0-9.]+ deg .*; the start 0.0000 deg"
+                   ${app} --quiet --bal ${sample} --truth ${sample} --points quaternion
+                   --perturb-depth 1 --modes full --max-iterations 5)
   add_test(NAME BundleAdjustmentBenchmarkApp.IterationCostOutOfRange
            COMMAND ${expect} 2 "--iteration-cost"
                    ${app} --quiet --bal ${sample} --iteration-cost 5000)

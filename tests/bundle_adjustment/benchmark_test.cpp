@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "bundle_adjustment/stress_problem.hpp"
+
 namespace quatfeat::bundle_adjustment {
 namespace {
 
@@ -27,7 +29,7 @@ BenchmarkOptions smallOptions() {
 }
 
 std::vector<BenchmarkProblem> syntheticProblems() {
-  return {{"synthetic", makeSyntheticProblem(4, 40, 0.5, 3)}};
+  return {{"synthetic", makeSyntheticProblem(4, 40, 0.5, 3), {}}};
 }
 
 // The success rule spelled out again, independently of succeeded().
@@ -357,8 +359,9 @@ TEST(BundleAdjustmentBenchmark, SummaryOfHandMadeRuns) {
 
 TEST(BundleAdjustmentBenchmark, TableAndCsvHaveARowPerCell) {
   BenchmarkResults results;
-  results.references.push_back(
-      {"dir/a.txt", BenchmarkMode::kFull, std::nullopt, std::nullopt, 1.0, std::nullopt});
+  BenchmarkReference reference;
+  reference.bal = "dir/a.txt";
+  results.references.push_back(reference);
   BenchmarkCell cell;
   cell.bal = "dir/a.txt";
   BenchmarkRun run;
@@ -538,6 +541,86 @@ TEST(BundleAdjustmentBenchmark, FailedRunsNameTheirStrayPoints) {
   }
   EXPECT_GT(failed, 0);
   EXPECT_EQ(j["failed_runs"].size(), static_cast<std::size_t>(failed));
+}
+
+// With the true cameras, every full-BA run is scored against them (and the reference and the
+// start beside it); structure-only runs keep the start's cameras and are not scored.
+TEST(BundleAdjustmentBenchmark, ScoresFullRunsAgainstTheTrueCameras) {
+  StressOptions stress;
+  stress.cameras = 10;
+  stress.points = 300;
+  stress.seed = 21;
+  const StressProblem generated = makeStressProblem(stress);
+  BenchmarkOptions o = smallOptions();
+  o.points = {PointModel::kQuaternion};
+  o.loss = "huber";
+  o.loss_scale = 2.0;
+  const BenchmarkResults results =
+      runBenchmark({{"generated", generated.start, generated.truth.cameras}}, o);
+  ASSERT_EQ(results.references.size(), 2u);
+  const BenchmarkReference& full = results.references[0];
+  ASSERT_EQ(full.mode, BenchmarkMode::kFull);
+  ASSERT_TRUE(full.accuracy && full.start_accuracy);
+  const CameraAccuracy start = cameraAccuracy(generated.start.cameras, generated.truth.cameras);
+  EXPECT_EQ(full.start_accuracy->rotation_error_deg, start.rotation_error_deg);
+  EXPECT_GT(start.rotation_error_deg, 0.1);  // the generator's start: 0.3-0.5 deg off
+  // The solve brings the cameras nearer the truth than they start.
+  EXPECT_LT(full.accuracy->rotation_error_deg, 0.5 * start.rotation_error_deg);
+  EXPECT_LT(full.accuracy->centre_error_rel, start.centre_error_rel);
+  EXPECT_FALSE(results.references[1].accuracy || results.references[1].start_accuracy);
+  const nlohmann::json j = toJson(results);
+  for (const BenchmarkCell& cell : results.cells) {
+    SCOPED_TRACE(toString(cell.mode));
+    const CellSummary summary = summarize(cell);
+    for (const BenchmarkRun& run : cell.runs) {
+      EXPECT_EQ(run.accuracy.has_value(), cell.mode == BenchmarkMode::kFull);
+    }
+    EXPECT_EQ(summary.median_rotation_error_deg.has_value(), cell.mode == BenchmarkMode::kFull);
+    EXPECT_EQ(summary.median_centre_error_rel.has_value(), cell.mode == BenchmarkMode::kFull);
+  }
+  for (const auto& cell : j["results"]) {
+    EXPECT_EQ(cell["median_rotation_error_deg"].is_number(), cell["mode"] == "full");
+    EXPECT_EQ(cell["median_centre_error_rel"].is_number(), cell["mode"] == "full");
+  }
+  EXPECT_EQ(j["references"][0]["reference_rotation_error_deg"], full.accuracy->rotation_error_deg);
+  EXPECT_EQ(j["references"][0]["start_centre_error_rel"], start.centre_error_rel);
+  EXPECT_TRUE(j["references"][1]["reference_rotation_error_deg"].is_null());
+  // The text table and the CSV carry the two columns; structure rows show "-" / empty.
+  std::ostringstream table, csv;
+  writeTable(results, table);
+  writeCsv(results, csv);
+  EXPECT_NE(table.str().find("median s  rot. err. deg  centre err.\n"), std::string::npos)
+      << table.str();
+  EXPECT_NE(csv.str().find(",median_seconds,median_rotation_error_deg,median_centre_error_rel\n"),
+            std::string::npos)
+      << csv.str();
+  EXPECT_NE(csv.str().find(",,\n"), std::string::npos) << csv.str();  // a structure row
+  // Without the truth nothing is scored, and neither the table nor the JSON has the columns.
+  const BenchmarkResults unscored = runBenchmark({{"generated", generated.start, {}}}, o);
+  for (const BenchmarkCell& cell : unscored.cells) {
+    EXPECT_FALSE(summarize(cell).median_rotation_error_deg.has_value());
+  }
+  EXPECT_FALSE(unscored.references[0].accuracy.has_value());
+  std::ostringstream plain;
+  writeTable(unscored, plain);
+  EXPECT_EQ(plain.str().find("rot. err."), std::string::npos);
+  EXPECT_FALSE(toJson(unscored)["results"][0].contains("median_rotation_error_deg"));
+}
+
+TEST(BundleAdjustmentBenchmark, RefusesTrueCamerasThatDoNotFit) {
+  const BalProblem problem = makeSyntheticProblem(4, 40, 0.5, 3);
+  std::vector<double> fewer(problem.cameras.begin(), problem.cameras.end() - kBalCameraSize);
+  try {
+    runBenchmark({{"p", problem, fewer}}, smallOptions());
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("p: the truth has 3 cameras, the problem 4"),
+              std::string::npos)
+        << e.what();
+  }
+  std::vector<double> unfocused = problem.cameras;
+  unfocused[6] = 0.0;
+  EXPECT_THROW(runBenchmark({{"p", problem, unfocused}}, smallOptions()), std::invalid_argument);
 }
 
 }  // namespace
