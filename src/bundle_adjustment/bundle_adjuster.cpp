@@ -646,6 +646,12 @@ ceres::LinearSolverType parseLinearSolver(const std::string& name) {
   return type;
 }
 
+// The cost of what ceres::Solve leaves in the parameter blocks: on FAILURE it puts back the
+// parameters it started from (IsSolutionUsable() false), whose cost is the initial one.
+double returnedCost(const ceres::Solver::Summary& summary) {
+  return summary.IsSolutionUsable() ? summary.final_cost : summary.initial_cost;
+}
+
 // Joint Levenberg-Marquardt over all cameras and points (one trust region). `report` gets
 // the solve's figures; a resumed solve (the repair round) passes the iterations and seconds
 // of the solves before it, and the trust-region radius they ended with (0: Ceres' default).
@@ -729,7 +735,7 @@ void solveJoint(BalProblem* problem, PointBlocks* points, const SolveOptions& op
   ceres::Solve(solver_options, &ceres_problem, &summary);
   const std::clock_t cpu_end = std::clock();
   report->initial_cost = summary.initial_cost;
-  report->final_cost = summary.final_cost;
+  report->final_cost = returnedCost(summary);
   report->iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
   report->solve_seconds = summary.total_time_in_seconds;
   report->seconds_per_iteration =
@@ -812,12 +818,12 @@ void solvePerPoint(BalProblem* problem, PointBlocks* points, const SolveOptions&
       ceres::Solve(so, &local, &summary);
       const int iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
       t->initial_cost += summary.initial_cost;
-      t->final_cost += summary.final_cost;
+      t->final_cost += returnedCost(summary);
       t->iterations += iterations;
       t->max_iterations = std::max(t->max_iterations, iterations);
       if (summary.termination_type == ceres::NO_CONVERGENCE) ++t->not_converged;
       if (summary.termination_type == ceres::FAILURE) ++t->failed;
-      if (options.on_progress) options.on_progress(j, summary.final_cost);
+      if (options.on_progress) options.on_progress(j, returnedCost(summary));
     }
   };
   const auto start = std::chrono::steady_clock::now();

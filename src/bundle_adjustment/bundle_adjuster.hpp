@@ -138,6 +138,9 @@ struct IterationRecord {
 struct SolveReport {
   bool structure_first = false;  // the structure-first pass ran before initial_cost
   double initial_cost = 0.0;     // Ceres' initial cost (after the structure-first pass)
+  /// The cost of the parameters the solve returns. When Ceres ends in FAILURE it gives back
+  /// the parameters it started from, so that is its initial cost then, not the
+  /// summary's final_cost (the cost of its last iterate, which it does not return).
   double final_cost = 0.0;
   /// RMS reprojection error in pixels, no robust loss: at the input (before the
   /// structure-first pass) and at the end.

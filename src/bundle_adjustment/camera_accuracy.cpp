@@ -15,7 +15,8 @@
 
 namespace quatfeat::bundle_adjustment {
 
-CameraAccuracy cameraAccuracy(const std::vector<double>& cameras, const std::vector<double>& truth) {
+CameraAccuracy cameraAccuracy(const std::vector<double>& cameras,
+                              const std::vector<double>& truth) {
   if (cameras.size() != truth.size()) {
     throw std::invalid_argument("cameraAccuracy: " + std::to_string(cameras.size()) +
                                 " camera numbers against " + std::to_string(truth.size()) +
@@ -95,10 +96,9 @@ CameraAccuracy cameraAccuracy(const std::vector<double>& cameras, const std::vec
 void checkTruth(const std::vector<double>& cameras, const std::vector<double>& truth,
                 const std::string& name) {
   if (truth.size() != cameras.size()) {
-    throw std::invalid_argument(name + ": the truth has " +
-                                std::to_string(truth.size() / kBalCameraSize) +
-                                " cameras, the problem " +
-                                std::to_string(cameras.size() / kBalCameraSize));
+    throw std::invalid_argument(
+        name + ": the truth has " + std::to_string(truth.size() / kBalCameraSize) +
+        " cameras, the problem " + std::to_string(cameras.size() / kBalCameraSize));
   }
   try {
     cameraAccuracy(cameras, truth);

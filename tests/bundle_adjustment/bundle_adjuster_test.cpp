@@ -407,5 +407,43 @@ TEST(BundleAdjustmentRepair, ResumesAJointSolveThatLeftPointsOnASlope) {
   EXPECT_EQ(r.trace.back().iteration, r.iterations);
 }
 
+// When Ceres ends in FAILURE (here: more than 5 consecutive invalid steps, a SphereManifold<4>
+// solve whose Schur complement is not positive definite) it gives back the parameters it
+// started from. The report's final cost is the cost of what it gave back: evaluated again
+// (a solve of no iterations from the returned problem), it is the same. It used to be the
+// summary's final cost, that of an iterate Ceres did not return: 8.72e4 against the
+// 1.0006e5 of the returned cameras and points, which made this run the benchmark's
+// reference for the scene. The quaternion solve of the same start converges, and the same
+// holds for it. The scene is quatfeat-ba-generate --seed 673 --cameras 20 --points 800
+// --rotation-noise 0.1 --centre-noise 0.005, read from its file.
+TEST(BundleAdjustmentSolve, FinalCostIsThatOfTheReturnedParameters) {
+  const BalProblem start = readBalFile(std::string(QUATFEAT_SOURCE_DIR) +
+                                       "/tests/bundle_adjustment/data/generated_673.txt.bz2");
+  for (const PointModel model : {PointModel::kSphere, PointModel::kQuaternion}) {
+    SCOPED_TRACE(toString(model));
+    SolveOptions o;
+    o.points = model;
+    o.loss = "huber";
+    o.loss_scale = 2.0;
+    o.max_iterations = 100;
+    o.threads = 1;
+    BalProblem solved = start;
+    perturbDepth(&solved, 1000.0, 8);
+    const SolveReport r = solveBundleAdjustment(&solved, o);
+    EXPECT_EQ(r.termination, model == PointModel::kSphere ? "FAILURE" : "CONVERGENCE");
+    SolveOptions again = o;
+    again.structure_first = false;
+    again.repair = false;
+    again.max_iterations = 0;
+    BalProblem copy = solved;
+    const SolveReport e = solveBundleAdjustment(&copy, again);
+    EXPECT_NEAR(r.final_cost, e.initial_cost, 1e-9 * e.initial_cost);
+    if (model == PointModel::kSphere) {
+      // Nothing was kept of the failed solve: the cameras are the start's.
+      EXPECT_EQ(solved.cameras, start.cameras);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace quatfeat::bundle_adjustment

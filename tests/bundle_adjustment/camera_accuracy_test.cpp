@@ -44,8 +44,8 @@ std::vector<double> truthCameras(int n, std::mt19937* rng) {
   std::vector<double> cameras(static_cast<std::size_t>(kBalCameraSize * n));
   std::normal_distribution<double> small(0.0, 0.05);
   for (int i = 0; i < n; ++i) {
-    setCamera(&cameras, i, randomRotation(rng),
-              Eigen::Vector3d(1.5 * i, small(*rng), small(*rng)), 800.0 + 10.0 * i);
+    setCamera(&cameras, i, randomRotation(rng), Eigen::Vector3d(1.5 * i, small(*rng), small(*rng)),
+              800.0 + 10.0 * i);
   }
   return cameras;
 }
@@ -107,9 +107,8 @@ TEST(BundleAdjustmentCameraAccuracy, ErrorsAreMeasuredAsMadeInAnyGauge) {
   EXPECT_NEAR(a.rotation_error_max_deg, 0.3, 1e-9);
   EXPECT_LT(a.centre_error_rel, 1e-12);
   EXPECT_NEAR(a.focal_error_rel, 0.02, 1e-12);  // 4 of 7 cameras 2% off: the median
-  const CameraAccuracy b =
-      cameraAccuracy(inOtherWorld(turned, 0.1, randomRotation(&rng), Eigen::Vector3d(4, 5, 6)),
-                     truth);
+  const CameraAccuracy b = cameraAccuracy(
+      inOtherWorld(turned, 0.1, randomRotation(&rng), Eigen::Vector3d(4, 5, 6)), truth);
   EXPECT_NEAR(b.rotation_error_deg, a.rotation_error_deg, 1e-8);
   EXPECT_NEAR(b.rotation_error_max_deg, a.rotation_error_max_deg, 1e-8);
   EXPECT_LT(b.centre_error_rel, 1e-9);
