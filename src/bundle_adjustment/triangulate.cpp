@@ -1,6 +1,7 @@
 #include "bundle_adjustment/triangulate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -21,8 +22,12 @@ namespace quatfeat::bundle_adjustment {
 namespace {
 
 // The depth sweep's exponents: depth = baseline 10^(i/4), i in [kSweepFirst, kSweepLast].
-constexpr int kSweepFirst = -4;
+constexpr int kSweepFirst = -8;
 constexpr int kSweepLast = 20;
+// foldedPoints looks for the radial model's other preimages of a pixel up to this normalized
+// radius (89.4 degrees off the optical axis): the generated scenes' folds lie at 3-30, the
+// BAL samples' at about 1000.
+constexpr double kFoldedRadius = 100.0;
 // The pass puts no point nearer to the centre of one of its cameras than this fraction of
 // the widest distance from its first camera to another (a tenth of the sweep's nearest
 // depth; see outOfBounds).
@@ -158,27 +163,40 @@ double pointCost(const PosedCameras& cameras, const std::vector<int>& observatio
   return scoreOf(cameras, observations, X, loss, false).cost;
 }
 
-// Candidates along the ray of observation `along` (an index into `observations`): depths from
-// 0.1 to 1e5 times the widest baseline from its camera to the other observing cameras, four
-// per decade (a far point's DLT can land at any depth along its nearly parallel rays; one
-// of these is near its basin).
-void depthSweep(const BalProblem& problem, const std::vector<int>& observations, std::size_t along,
-                std::vector<std::optional<Eigen::Vector4d>>* candidates) {
-  const BalObservation& first = problem.observations[static_cast<std::size_t>(observations[along])];
-  const BalCamera anchor(problem.camera(first.camera));
+// The unit world rays the camera of observation k (rotation R) maps to its pixel (normalized
+// image point p: P ~ (p, -1) in the camera, R^T P in the world), into *rays: first that of
+// the undistorted point (none when it does not undistort), then those of foldedPoints.
+// `folded` is a buffer.
+void observedRays(const BalProblem& problem, const Eigen::Matrix3d& R, int k,
+                  std::vector<Eigen::Vector3d>* rays, std::vector<Eigen::Vector2d>* folded) {
+  rays->clear();
+  const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
   const std::optional<Eigen::Vector2d> p =
-      problem.tangentialOf(first.camera).undistort(anchor, {first.x, first.y});
+      problem.tangentialOf(o.camera).undistort(BalCamera(problem.camera(o.camera)), {o.x, o.y});
   if (!p) return;
-  const Eigen::Vector3d c = anchor.centre();
+  const Eigen::Matrix3d Rt = R.transpose();
+  rays->push_back(Rt * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized());
+  foldedPoints(problem, k, folded);
+  for (const Eigen::Vector2d& q : *folded) {
+    rays->push_back(Rt * Eigen::Vector3d(q.x(), q.y(), -1.0).normalized());
+  }
+}
+
+// Candidates along `ray` (a unit world ray of observation `along`, an index into
+// `observations`) from its camera's centre: depths from 0.01 to 1e5 times the widest
+// baseline from that camera to the other observing cameras, four per decade (a far point's
+// DLT can land at any depth along its nearly parallel rays; a point seen near the principal
+// plane of another camera can have a basin a few centimetres in front of this one; one of
+// these is near its basin).
+void depthSweep(const PosedCameras& cameras, const std::vector<int>& observations,
+                std::size_t along, const Eigen::Vector3d& ray,
+                std::vector<std::optional<Eigen::Vector4d>>* candidates) {
+  const Eigen::Vector3d& c = cameras.centre(cameras.observation(observations[along]).camera);
   double baseline = 0.0;
   for (const int k : observations) {
-    const BalCamera camera(
-        problem.camera(problem.observations[static_cast<std::size_t>(k)].camera));
-    baseline = std::max(baseline, (camera.centre() - c).norm());
+    baseline = std::max(baseline, (cameras.centre(cameras.observation(k).camera) - c).norm());
   }
   if (!(baseline > 0.0) || !std::isfinite(baseline)) return;
-  const Eigen::Vector3d ray =
-      anchor.rotation().transpose() * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized();
   for (int i = kSweepFirst; i <= kSweepLast; ++i) {
     const Eigen::Vector3d X = c + baseline * std::pow(10.0, 0.25 * i) * ray;
     candidates->push_back(Eigen::Vector4d(X.x(), X.y(), X.z(), 1.0));
@@ -360,12 +378,73 @@ struct PassScratch {
   std::vector<std::size_t> sweep_ends;
   std::vector<Basin> basins;
   Sides sides;
+  std::vector<std::vector<Eigen::Vector3d>> rays;  // observedRays of each observation
+  std::vector<Eigen::Vector2d> folded;
 };
 
 }  // namespace
 
 std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, double u_y) {
   return BalCamera(camera).undistort(Eigen::Vector2d(u_x, u_y));
+}
+
+void foldedPoints(const BalProblem& problem, int k, std::vector<Eigen::Vector2d>* out) {
+  out->clear();
+  const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
+  if (!problem.tangentialOf(o.camera).none()) return;
+  const BalCamera camera(problem.camera(o.camera));
+  const double f = camera.focal();
+  const double a = camera.k1();
+  const double b = camera.k2();
+  const Eigen::Vector2d pd = Eigen::Vector2d(o.x, o.y) / f;
+  const double rd = pd.norm();
+  if (!(f > 0.0) || !(rd > 0.0) || !std::isfinite(rd) || (a == 0.0 && b == 0.0)) return;
+  const auto g = [&](double r) { return r * (1.0 + r * r * (a + b * r * r)); };
+  // The ends of the monotone pieces within [0, kFoldedRadius]: 0, the positive roots of
+  // 5 b s^2 + 3 a s + 1 (s = r^2) below it, kFoldedRadius.
+  std::array<double, 2> s_roots{};
+  int s_count = 0;
+  if (b == 0.0) {
+    if (a < 0.0) s_roots[s_count++] = -1.0 / (3.0 * a);
+  } else {
+    const double disc = 9.0 * a * a - 20.0 * b;
+    if (disc >= 0.0) {
+      for (const double sign : {-1.0, 1.0}) {
+        const double root = (-3.0 * a + sign * std::sqrt(disc)) / (10.0 * b);
+        if (root > 0.0) s_roots[static_cast<std::size_t>(s_count++)] = root;
+      }
+    }
+  }
+  if (s_count == 2 && s_roots[1] < s_roots[0]) std::swap(s_roots[0], s_roots[1]);
+  std::array<double, 4> ends{};
+  std::size_t count = 1;  // ends[0] = 0
+  for (int i = 0; i < s_count; ++i) {
+    const double r = std::sqrt(s_roots[static_cast<std::size_t>(i)]);
+    if (r < kFoldedRadius) ends[count++] = r;
+  }
+  ends[count++] = kFoldedRadius;
+  for (std::size_t piece = 0; piece + 1 < count; ++piece) {
+    for (const double target : {rd, -rd}) {
+      if (piece == 0 && target > 0.0) continue;  // the undistorted point's root
+      double lo = ends[piece];
+      double hi = ends[piece + 1];
+      double g_lo = g(lo) - target;
+      if (!(g_lo * (g(hi) - target) < 0.0)) continue;
+      for (int it = 0; it < 100 && hi - lo > 1e-14 * hi; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const double g_mid = g(mid) - target;
+        if ((g_mid < 0.0) == (g_lo < 0.0)) {
+          lo = mid;
+          g_lo = g_mid;
+        } else {
+          hi = mid;
+        }
+      }
+      // |p| = r, along u where d(r) > 0 (target +rd) and against it where d(r) < 0.
+      const double r = 0.5 * (lo + hi);
+      out->push_back(pd * ((target > 0.0 ? r : -r) / rd));
+    }
+  }
 }
 
 std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
@@ -412,14 +491,12 @@ std::optional<Eigen::Vector4d> triangulateBal(const BalProblem& problem,
 std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
                                                    const std::vector<int>& observations) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> rays;
+  std::vector<Eigen::Vector2d> folded;
   for (const int k : observations) {
-    const BalObservation& o = problem.observations[static_cast<std::size_t>(k)];
-    const BalCamera camera(problem.camera(o.camera));
-    const std::optional<Eigen::Vector2d> p =
-        problem.tangentialOf(o.camera).undistort(camera, {o.x, o.y});
-    if (!p) continue;
-    // The ray of p = -P_xy / P_z in the camera is P ~ (p, -1); in the world, R^T P.
-    sum += camera.rotation().transpose() * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized();
+    const int camera = problem.observations[static_cast<std::size_t>(k)].camera;
+    observedRays(problem, BalCamera(problem.camera(camera)).rotation(), k, &rays, &folded);
+    if (!rays.empty()) sum += rays.front();
   }
   const double n = sum.norm();
   if (!(n > 0.0) || !std::isfinite(n)) return std::nullopt;
@@ -431,7 +508,7 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
   const PosedCameras cameras(*problem);
   return forEachTrack<PassScratch>(
       *problem, threads, [&](std::size_t j, const std::vector<int>& obs, PassScratch& scratch) {
-        auto& [candidates, scores, sweep_ends, basins, sides] = scratch;
+        auto& [candidates, scores, sweep_ends, basins, sides, rays, folded] = scratch;
         const int anchor = problem->observations[static_cast<std::size_t>(obs.front())].camera;
         const Eigen::Vector4d start = problem->points[j];
         const Score start_score = scoreOf(cameras, obs, start, loss, bring_in_front);
@@ -441,18 +518,50 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         // The candidates: the linear triangulation; the point at infinity along the mean
         // observed ray (a far point whose triangulation the camera errors have thrown among the
         // cameras fits its rays far better there, and the solve brings it in from infinity);
-        // the depth sweeps below. (Not at infinity for a point model that cannot hold w = 0:
-        // a Cartesian point there starts from a far stand-in it barely leaves.)
+        // the point at infinity along each observed ray (with an outlier among the rays, the
+        // robust cost on the plane at infinity has a sharp minimum near each direction that
+        // fits one ray exactly, and the mean ray may lie in the basin of the worse one: scene
+        // 671, point 232, two minima 1.1 deg apart); the depth sweeps below. (Not at infinity
+        // for a point model that cannot hold w = 0: a Cartesian point there starts from a far
+        // stand-in it barely leaves.)
+        rays.resize(obs.size());
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::size_t n = 0; n < obs.size(); ++n) {
+          observedRays(*problem, cameras.rotation(cameras.observation(obs[n]).camera), obs[n],
+                       &rays[n], &folded);
+          if (!rays[n].empty()) mean += rays[n].front();
+        }
         candidates = {triangulateBal(*problem, obs, anchor, start)};
-        if (at_infinity) candidates.push_back(directionAtInfinity(*problem, obs));
-        // Sweeps along the rays of up to kSweptRays observations spread over the track (a point
-        // near the principal plane of one camera may have its basin off the first ray).
+        if (at_infinity) {
+          // directionAtInfinity, from the rays at hand.
+          const double norm = mean.norm();
+          if (norm > 0.0 && std::isfinite(norm)) {
+            mean /= norm;
+            candidates.push_back(Eigen::Vector4d(mean.x(), mean.y(), mean.z(), 0.0));
+          }
+          for (const std::vector<Eigen::Vector3d>& of_one : rays) {
+            for (const Eigen::Vector3d& d : of_one) {
+              candidates.push_back(Eigen::Vector4d(d.x(), d.y(), d.z(), 0.0));
+            }
+          }
+        }
+        // Sweeps along the (undistorted) rays of up to kSweptRays observations spread over
+        // the track (a point near the principal plane of one camera may have its basin off
+        // the first ray), and along every folded ray of every observation.
         sweep_ends.clear();
         const std::size_t sweep_begin = candidates.size();
-        const std::size_t rays = std::min(obs.size(), kSweptRays);
-        for (std::size_t r = 0; r < rays; ++r) {
-          depthSweep(*problem, obs, rays > 1 ? r * (obs.size() - 1) / (rays - 1) : 0, &candidates);
+        const std::size_t swept = std::min(obs.size(), kSweptRays);
+        for (std::size_t r = 0; r < swept; ++r) {
+          const std::size_t n = swept > 1 ? r * (obs.size() - 1) / (swept - 1) : 0;
+          if (rays[n].empty()) continue;
+          depthSweep(cameras, obs, n, rays[n].front(), &candidates);
           sweep_ends.push_back(candidates.size());
+        }
+        for (std::size_t n = 0; n < obs.size(); ++n) {
+          for (std::size_t f = 1; f < rays[n].size(); ++f) {
+            depthSweep(cameras, obs, n, rays[n][f], &candidates);
+            sweep_ends.push_back(candidates.size());
+          }
         }
         scores.assign(candidates.size(), Score{});
         for (std::size_t i = 0; i < candidates.size(); ++i) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -16,6 +17,18 @@ namespace quatfeat::bundle_adjustment {
 
 /// The normalized image point p (p = -P/P_z) of a BAL pixel u: BalCamera::undistort.
 std::optional<Eigen::Vector2d> undistortBal(const double* camera, double u_x, double u_y);
+
+/// The normalized image points p other than undistortBal's that the radial BAL model maps to
+/// the pixel of observation k (an index into problem.observations), into *out: u = f d(r) p,
+/// d(r) = 1 + k1 r^2 + k2 r^4, r = |p|. Every root r > 0 of g(r) = r d(r) = +-|u| / f gives
+/// p = +-(u / f) r / |u / f|; undistortBal returns the smallest root of the + branch, before the
+/// first fold of g. Beyond that fold the polynomial turns back (g' = 1 + 3 k1 r^2 + 5 k2 r^4
+/// changes sign), and a camera can see a point far off its axis, near its principal plane, at
+/// the pixel of a point near its centre. Roots up to r = 100 (89.4 degrees off the axis; the
+/// BAL samples' folds lie near 1000, the generated scenes' at 3-30); g is monotone between
+/// the roots of g' (a quadratic in r^2), and each piece is bracketed and bisected. None for a
+/// camera without radial distortion or with tangential distortion (problem.tangentialOf).
+void foldedPoints(const BalProblem& problem, int k, std::vector<Eigen::Vector2d>* out);
 
 /// The homogeneous point X (unit norm) that best satisfies p_k P_z + P_xy = 0,
 /// P = R x + t w, for the observations `observations` (indices into problem.observations,
@@ -34,10 +47,12 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
                                                    const std::vector<int>& observations);
 
 /// The structure-first pass (docs/cheirality.md section 6), for every point with two or
-/// more observations, the cameras held. Candidates: the triangulated point, the point at
-/// infinity along the mean ray (directionAtInfinity), and points along the rays of up to
-/// three observations (first, middle, last) at depths b 10^(i/4), i = -4 .. 20, b the widest
-/// distance from that observation's camera to another observing camera's (a coarse search
+/// more observations, the cameras held. Candidates: the triangulated point, the points at
+/// infinity along the mean ray (directionAtInfinity) and along every ray the observations'
+/// cameras map to their pixels (the undistorted ray and the foldedPoints rays), and points
+/// along the undistorted rays of up to three observations (first, middle, last) and along
+/// every folded ray at depths b 10^(i/4), i = -8 .. 20, b the widest distance from that
+/// observation's camera to another observing camera's (a coarse search
 /// over the depth that a far point's DLT cannot make). A candidate is discarded when it
 /// would put the point behind a camera that observes it in front at the start (it may bring
 /// it in front of one it was behind), or a finite point nearer to the centre of one of its

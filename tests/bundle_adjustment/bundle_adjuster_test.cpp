@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <iterator>
 #include <stdexcept>
 #include <string>
@@ -362,7 +364,9 @@ TEST(BundleAdjustmentCheirality, Problem49NoObservationTurnsBehindWithoutStructu
 // --centre-noise 0.005`, found by trying seeds 600-640: 8 of them take a round), structure
 // only in one joint solve of inverse-depth points. The solve stops with points on a slope of
 // their own cost; refining them alone finds that, the solve resumes (twice here) and ends
-// 0.5% lower than without the round. Nothing else differs: every observation keeps its side.
+// lower than without the round (0.063%; 0.5% before the structure-first pass also tried the
+// rays at infinity, the folded rays and depths down to 0.01 baselines, which leave the
+// round less to find). Nothing else differs: every observation keeps its side.
 // The start is read from the file written then: generated in the test, its last bits differ
 // between compilers, and so does whether this solve needs the round.
 TEST(BundleAdjustmentRepair, ResumesAJointSolveThatLeftPointsOnASlope) {
@@ -385,7 +389,8 @@ TEST(BundleAdjustmentRepair, ResumesAJointSolveThatLeftPointsOnASlope) {
   EXPECT_GE(r.repair_rounds, 1);
   EXPECT_GT(r.points_repaired, 0);
   EXPECT_GT(r.repair_seconds, 0.0);
-  EXPECT_LT(r.final_cost, u.final_cost * (1.0 - 1e-3));
+  EXPECT_LT(r.final_cost, u.final_cost * (1.0 - 3e-4));
+
   EXPECT_LE(r.iterations, o.max_iterations);
   EXPECT_EQ(r.observations_turned_behind, 0);
   EXPECT_EQ(u.observations_turned_behind, 0);
@@ -415,10 +420,22 @@ TEST(BundleAdjustmentRepair, ResumesAJointSolveThatLeftPointsOnASlope) {
 // 1.0006e5 of the returned cameras and points, which made this run the benchmark's
 // reference for the scene. The quaternion solve of the same start converges, and the same
 // holds for it. The scene is quatfeat-ba-generate --seed 673 --cameras 20 --points 800
-// --rotation-noise 0.1 --centre-noise 0.005, read from its file.
+// --rotation-noise 0.1 --centre-noise 0.005, read from its file; the points are where the
+// structure-first pass of an earlier version put them from perturbDepth(1000, seed 8)
+// (exact, as hexadecimal floats: the pass as it is now starts this solve elsewhere, where it
+// does not fail), and the solves start from there without the pass.
 TEST(BundleAdjustmentSolve, FinalCostIsThatOfTheReturnedParameters) {
-  const BalProblem start = readBalFile(std::string(QUATFEAT_SOURCE_DIR) +
-                                       "/tests/bundle_adjustment/data/generated_673.txt.bz2");
+  const std::string data = std::string(QUATFEAT_SOURCE_DIR) + "/tests/bundle_adjustment/data/";
+  BalProblem start = readBalFile(data + "generated_673.txt.bz2");
+  std::ifstream points(data + "generated_673_sphere_start_points.txt");
+  ASSERT_TRUE(points.good());
+  for (Eigen::Vector4d& X : start.points) {
+    for (int i = 0; i < 4; ++i) {
+      std::string word;
+      ASSERT_TRUE(static_cast<bool>(points >> word));
+      X(i) = std::strtod(word.c_str(), nullptr);
+    }
+  }
   for (const PointModel model : {PointModel::kSphere, PointModel::kQuaternion}) {
     SCOPED_TRACE(toString(model));
     SolveOptions o;
@@ -427,12 +444,11 @@ TEST(BundleAdjustmentSolve, FinalCostIsThatOfTheReturnedParameters) {
     o.loss_scale = 2.0;
     o.max_iterations = 100;
     o.threads = 1;
+    o.structure_first = false;
     BalProblem solved = start;
-    perturbDepth(&solved, 1000.0, 8);
     const SolveReport r = solveBundleAdjustment(&solved, o);
     EXPECT_EQ(r.termination, model == PointModel::kSphere ? "FAILURE" : "CONVERGENCE");
     SolveOptions again = o;
-    again.structure_first = false;
     again.repair = false;
     again.max_iterations = 0;
     BalProblem copy = solved;

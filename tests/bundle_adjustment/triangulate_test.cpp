@@ -3,6 +3,7 @@
 // depth-perturbed synthetic problems and the Dubrovnik sample.
 #include "bundle_adjustment/triangulate.hpp"
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -153,6 +154,93 @@ TEST(BundleAdjustmentTriangulate, UndistortRejectsAPixelBeyondTheFold) {
   const std::optional<Eigen::Vector2d> q = undistortBal(camera, u.x(), u.y());
   ASSERT_TRUE(q.has_value());
   EXPECT_LE((*q - p).norm(), 1e-12);
+}
+
+// A problem of one camera and one observation at pixel u (for foldedPoints).
+BalProblem oneObservation(const std::array<double, kBalCameraSize>& camera,
+                          const Eigen::Vector2d& u) {
+  BalProblem p;
+  p.cameras.assign(camera.begin(), camera.end());
+  p.points = {Eigen::Vector4d(0.0, 0.0, -1.0, 1.0)};
+  BalObservation o;
+  o.camera = 0;
+  o.point = 0;
+  o.x = u.x();
+  o.y = u.y();
+  p.observations = {o};
+  return p;
+}
+
+// Every folded point is mapped to the pixel by the distortion, none is the undistorted point,
+// and none is missed: the roots are counted independently by the sign changes of
+// g(r) - (+-rho) on a grid of 2e5 radii up to 100 (g(r) = r d(r), rho = |u| / f).
+TEST(BundleAdjustmentTriangulate, FoldedPointsAreEveryOtherPreimageOfThePixel) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> focal(500.0, 1500.0), k1s(-0.05, 0.05), k2s(-2e-4, 2e-4),
+      pixel(-700.0, 700.0);
+  int with_folds = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const double f = focal(rng), k1 = k1s(rng), k2 = k2s(rng);
+    const std::array<double, kBalCameraSize> camera = {0.1, -0.2, 0.3, 1.0, 2.0, 3.0, f, k1, k2};
+    const Eigen::Vector2d u(pixel(rng), pixel(rng));
+    const BalProblem problem = oneObservation(camera, u);
+    std::vector<Eigen::Vector2d> folded;
+    foldedPoints(problem, 0, &folded);
+    const std::optional<Eigen::Vector2d> q = undistortBal(camera.data(), u.x(), u.y());
+    for (const Eigen::Vector2d& p : folded) {
+      EXPECT_LE((distort(camera.data(), p) - u).norm(), 1e-7 * u.norm())
+          << "f " << f << " k1 " << k1 << " k2 " << k2 << " p " << p.transpose();
+      EXPECT_LE(p.norm(), 100.0);
+      if (q) {
+        EXPECT_GT((p - *q).norm(), 1e-6);
+      }
+    }
+    const double rho = u.norm() / f;
+    const auto g = [&](double r) { return r * (1.0 + r * r * (k1 + k2 * r * r)); };
+    int crossings = 0;
+    const int n = 200000;
+    for (int i = 0; i < n; ++i) {
+      const double a = 100.0 * i / n, b = 100.0 * (i + 1) / n;
+      for (const double target : {rho, -rho}) {
+        if ((g(a) - target) * (g(b) - target) < 0.0) ++crossings;
+      }
+    }
+    // The undistorted point is one crossing (when it exists).
+    EXPECT_EQ(static_cast<int>(folded.size()), crossings - (q ? 1 : 0))
+        << "f " << f << " k1 " << k1 << " k2 " << k2 << " u " << u.transpose();
+    if (!folded.empty()) ++with_folds;
+  }
+  EXPECT_GT(with_folds, 100);  // most of these cameras fold back within r = 100
+}
+
+TEST(BundleAdjustmentTriangulate, FoldedPointsNoneWithoutAFoldWithinReach) {
+  std::vector<Eigen::Vector2d> folded;
+  // No radial distortion: g(r) = r.
+  foldedPoints(oneObservation({0, 0, 0, 0, 0, 0, 800.0, 0.0, 0.0}, {300.0, -200.0}), 0, &folded);
+  EXPECT_TRUE(folded.empty());
+  // k1 = -1e-7: the first fold is at r = 1826, beyond the search.
+  foldedPoints(oneObservation({0, 0, 0, 0, 0, 0, 800.0, -1e-7, 0.0}, {300.0, -200.0}), 0, &folded);
+  EXPECT_TRUE(folded.empty());
+  // k1 > 0, k2 >= 0: g increases everywhere.
+  foldedPoints(oneObservation({0, 0, 0, 0, 0, 0, 800.0, 0.02, 1e-4}, {300.0, -200.0}), 0, &folded);
+  EXPECT_TRUE(folded.empty());
+  // k1 = -0.02: g = r - 0.02 r^3 rises to its maximum at r = 4.08, crosses zero at 7.07;
+  // the pixel at rho = 0.5 has its undistorted point near 0.5, one folded point on the
+  // falling branch (r in (4.08, 7.07), same direction) and one beyond 7.07 (d < 0: the
+  // opposite direction).
+  BalProblem folding = oneObservation({0, 0, 0, 0, 0, 0, 800.0, -0.02, 0.0}, {240.0, -320.0});
+  foldedPoints(folding, 0, &folded);
+  ASSERT_EQ(folded.size(), 2u);
+  const Eigen::Vector2d direction = Eigen::Vector2d(240.0, -320.0).normalized();
+  EXPECT_GT(folded[0].norm(), 4.08);
+  EXPECT_LT(folded[0].norm(), 7.08);
+  EXPECT_NEAR(folded[0].normalized().dot(direction), 1.0, 1e-12);
+  EXPECT_GT(folded[1].norm(), 7.07);
+  EXPECT_NEAR(folded[1].normalized().dot(direction), -1.0, 1e-12);
+  // With tangential distortion the model is not radial: none.
+  folding.tangential = {Tangential{1e-3, 0.0}};
+  foldedPoints(folding, 0, &folded);
+  EXPECT_TRUE(folded.empty());
 }
 
 TEST(BundleAdjustmentTriangulate, RecoversFiniteAndFarPointsFromExactObservations) {
