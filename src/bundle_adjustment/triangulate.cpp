@@ -521,8 +521,9 @@ int retriangulatePoints(BalProblem* problem, const ceres::LossFunction* loss, bo
         // the point at infinity along each observed ray (with an outlier among the rays, the
         // robust cost on the plane at infinity has a sharp minimum near each direction that
         // fits one ray exactly, and the mean ray may lie in the basin of the worse one: scene
-        // 671, point 232, two minima 1.1 deg apart); the depth sweeps below. (Not at infinity
-        // for a point model that cannot hold w = 0: a Cartesian point there starts from a far
+        // 671, point 232, two minima 1.1 deg apart) and along each folded ray (foldedPoints:
+        // 675, point 387, best near camera 17's); the depth sweeps below. (Not at infinity for
+        // a point model that cannot hold w = 0: a Cartesian point there starts from a far
         // stand-in it barely leaves.)
         rays.resize(obs.size());
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
