@@ -285,10 +285,8 @@ BenchmarkResults runBenchmark(const std::vector<BenchmarkProblem>& problems,
     run.trace.clear();
     run.trace.shrink_to_fit();
     run.seed = seed;
-    const bool finite =
-        std::all_of(s.cameras.begin(), s.cameras.end(), [](double v) { return std::isfinite(v); });
-    if (mode == BenchmarkMode::kFull && !problem.truth_cameras.empty() && finite) {
-      run.accuracy = cameraAccuracy(s.cameras, problem.truth_cameras);
+    if (mode == BenchmarkMode::kFull && !problem.truth_cameras.empty()) {
+      run.accuracy = solvedAccuracy(s.cameras, problem.truth_cameras);
     }
     return s;
   };

@@ -1,7 +1,5 @@
 #include "bundle_adjustment/bundle_adjust_app.hpp"
 
-#include <algorithm>
-#include <cmath>
 #include <exception>
 #include <filesystem>
 #include <memory>
@@ -279,9 +277,7 @@ Solved solve(const Options& f, Input* in) {
     s.fraction_at_reference = ba::fractionOfPointsAt(in->problem, *s.reference, 1e-3);
   if (!in->truth_cameras.empty()) {
     s.start_accuracy = ba::cameraAccuracy(s.start.cameras, in->truth_cameras);
-    const bool finite = std::all_of(in->problem.cameras.begin(), in->problem.cameras.end(),
-                                    [](double v) { return std::isfinite(v); });
-    if (finite) s.accuracy = ba::cameraAccuracy(in->problem.cameras, in->truth_cameras);
+    s.accuracy = ba::solvedAccuracy(in->problem.cameras, in->truth_cameras);
   }
   return s;
 }

@@ -93,6 +93,14 @@ CameraAccuracy cameraAccuracy(const std::vector<double>& cameras,
   return a;
 }
 
+std::optional<CameraAccuracy> solvedAccuracy(const std::vector<double>& cameras,
+                                             const std::vector<double>& truth) {
+  if (!std::all_of(cameras.begin(), cameras.end(), [](double v) { return std::isfinite(v); })) {
+    return std::nullopt;
+  }
+  return cameraAccuracy(cameras, truth);
+}
+
 void checkTruth(const std::vector<double>& cameras, const std::vector<double>& truth,
                 const std::string& name) {
   if (truth.size() != cameras.size()) {

@@ -40,6 +40,11 @@ struct CameraAccuracy {
 /// origin).
 CameraAccuracy cameraAccuracy(const std::vector<double>& cameras, const std::vector<double>& truth);
 
+/// cameraAccuracy of a solve's cameras, or none when a camera number is not finite (a failed
+/// solve); the other errors of cameraAccuracy are thrown as there.
+std::optional<CameraAccuracy> solvedAccuracy(const std::vector<double>& cameras,
+                                             const std::vector<double>& truth);
+
 /// Checks true cameras `truth` (read from `name`) against a problem's `cameras` before any
 /// work: std::invalid_argument "<name>: the truth has N cameras, the problem M", or
 /// "<name>: " and what cameraAccuracy(cameras, truth) finds wrong.

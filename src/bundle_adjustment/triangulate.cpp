@@ -165,8 +165,8 @@ double pointCost(const PosedCameras& cameras, const std::vector<int>& observatio
 
 // The unit world rays the camera of observation k (rotation R) maps to its pixel (normalized
 // image point p: P ~ (p, -1) in the camera, R^T P in the world), into *rays: first that of
-// the undistorted point (none when it does not undistort), then those of foldedPoints.
-// `folded` is a buffer.
+// the undistorted point (none when it does not undistort), then those of foldedPoints
+// (`folded`, a buffer; null: the undistorted ray only).
 void observedRays(const BalProblem& problem, const Eigen::Matrix3d& R, int k,
                   std::vector<Eigen::Vector3d>* rays, std::vector<Eigen::Vector2d>* folded) {
   rays->clear();
@@ -176,6 +176,7 @@ void observedRays(const BalProblem& problem, const Eigen::Matrix3d& R, int k,
   if (!p) return;
   const Eigen::Matrix3d Rt = R.transpose();
   rays->push_back(Rt * Eigen::Vector3d(p->x(), p->y(), -1.0).normalized());
+  if (folded == nullptr) return;
   foldedPoints(problem, k, folded);
   for (const Eigen::Vector2d& q : *folded) {
     rays->push_back(Rt * Eigen::Vector3d(q.x(), q.y(), -1.0).normalized());
@@ -492,10 +493,9 @@ std::optional<Eigen::Vector4d> directionAtInfinity(const BalProblem& problem,
                                                    const std::vector<int>& observations) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> rays;
-  std::vector<Eigen::Vector2d> folded;
   for (const int k : observations) {
     const int camera = problem.observations[static_cast<std::size_t>(k)].camera;
-    observedRays(problem, BalCamera(problem.camera(camera)).rotation(), k, &rays, &folded);
+    observedRays(problem, BalCamera(problem.camera(camera)).rotation(), k, &rays, nullptr);
     if (!rays.empty()) sum += rays.front();
   }
   const double n = sum.norm();
